@@ -1,0 +1,1 @@
+"""Seams: cutting closed meshes open, seam layout, (u, v) atlases."""

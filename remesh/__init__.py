@@ -1,0 +1,1 @@
+"""Remeshing by pull-back from the sphere or a (u, v) chart."""

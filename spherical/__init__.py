@@ -1,0 +1,12 @@
+"""Spherical parameterization of closed genus-0 triangle meshes."""
+
+from . import errors
+from .errors import *  # noqa: F401,F403
+from .validate import MeshCheck, check_arrays, mesh_info, validate_mesh
+
+__all__ = list(errors.__all__) + [
+    "MeshCheck",
+    "check_arrays",
+    "mesh_info",
+    "validate_mesh",
+]

@@ -1,0 +1,123 @@
+"""Exceptions raised by the toolkit.
+
+Every problem with the *input* is a subclass of :class:`MeshError`, which is a
+:class:`ValueError`, so ``except ValueError`` still catches it.  Each subclass
+names one problem; its message says what was expected, what was found, where
+(the first offending indices) and what to do about it.
+
+Numerical failure of a method on a valid input is a :class:`RuntimeError`
+(:class:`MethodError`) naming the step that failed.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "MeshError",
+    "MeshReadError",
+    "EmptyMeshError",
+    "ArrayShapeError",
+    "FaceIndexError",
+    "NonFiniteError",
+    "DegenerateFaceError",
+    "DuplicateFaceError",
+    "UnreferencedVertexError",
+    "NonManifoldEdgeError",
+    "NonManifoldVertexError",
+    "OpenBoundaryError",
+    "ComponentsError",
+    "GenusError",
+    "OrientationError",
+    "NotStarShaped",
+    "MethodError",
+]
+
+
+class MeshError(ValueError):
+    """Base class of every input error: the mesh is not what the method needs.
+
+    Attributes
+    ----------
+    indices : numpy.ndarray or None
+        The first offending indices (vertices, faces or edges, as the message
+        says), when the problem has a location.
+    """
+
+    def __init__(self, message: str, indices=None):
+        super().__init__(message)
+        self.indices = indices
+
+
+class MeshReadError(MeshError):
+    """A file could not be read as a triangle mesh."""
+
+
+class EmptyMeshError(MeshError):
+    """The mesh has no vertices or no faces."""
+
+
+class ArrayShapeError(MeshError):
+    """``V`` is not an (n, 3) float array or ``F`` not an (m, 3) integer array."""
+
+
+class FaceIndexError(MeshError):
+    """A face refers to a vertex index outside ``0 .. n-1``."""
+
+
+class NonFiniteError(MeshError):
+    """A vertex coordinate is NaN or infinite."""
+
+
+class DegenerateFaceError(MeshError):
+    """A face repeats a vertex index or has zero area."""
+
+
+class DuplicateFaceError(MeshError):
+    """Two faces use the same three vertices."""
+
+
+class UnreferencedVertexError(MeshError):
+    """A vertex is used by no face, so a map cannot place it."""
+
+
+class NonManifoldEdgeError(MeshError):
+    """An edge is shared by more than two faces."""
+
+
+class NonManifoldVertexError(MeshError):
+    """The faces around a vertex form more than one fan."""
+
+
+class OpenBoundaryError(MeshError):
+    """The mesh has boundary edges: it is not closed."""
+
+
+class ComponentsError(MeshError):
+    """The mesh has more than one connected component."""
+
+
+class GenusError(MeshError):
+    """The closed surface is not of genus 0 (not a topological sphere)."""
+
+
+class OrientationError(MeshError):
+    """Neighbouring faces are wound in opposite directions."""
+
+
+class NotStarShaped(MeshError):
+    """The mesh has no kernel (or one too thin) for a radial projection.
+
+    Attributes
+    ----------
+    inradius : float or None
+        Radius of the largest ball inside the kernel, relative to the mesh's
+        bounding-box diagonal (negative when the kernel is empty: then it is
+        the largest violation of the face planes).
+    """
+
+    def __init__(self, message: str, indices=None, inradius=None):
+        super().__init__(message, indices)
+        self.inradius = inradius
+
+
+class MethodError(RuntimeError):
+    """A method failed numerically on a valid mesh; the message names the step."""
