@@ -68,6 +68,19 @@ def _load_obj_positions(path):
     return V, F
 
 
+def _merge_exact(V, F):
+    """Merge bit-identical positions, keeping first-occurrence order.
+
+    STL stores three corners per triangle and no vertex list; the only
+    faithful vertex list is that of the distinct positions, in file order.
+    """
+    _, first, inverse = np.unique(V, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return V[first[order]], rank[inverse.ravel()][F]
+
+
 def read_mesh(path):
     """Read a triangle mesh from a file, keeping the file's vertex order.
 
@@ -75,7 +88,10 @@ def read_mesh(path):
     ----------
     path : str or os.PathLike
         An OBJ, PLY, OFF, STL, GLB or glTF file.  A scene (GLB) is flattened
-        into one mesh; polygons are triangulated.
+        into one mesh; polygons are triangulated.  OBJ files are read by
+        position index, so texture coordinates never split a vertex; STL
+        files, which have no vertex list, get one vertex per distinct
+        position, in file order.
 
     Returns
     -------
@@ -127,6 +143,8 @@ def read_mesh(path):
             )
         V = np.asarray(loaded.vertices, dtype=np.float64)
         F = np.asarray(loaded.faces, dtype=np.int64)
+        if suffix == ".stl" and len(V):
+            V, F = _merge_exact(V, F)
     if len(V) == 0 or len(F) == 0:
         raise MeshReadError(
             f"cannot read {path} as a triangle mesh: it has {len(V)} vertices "

@@ -1,0 +1,589 @@
+"""Star-shaped kernel map: radial projection from a point of the mesh's kernel.
+
+The *kernel* of a closed polyhedron is the set of points that see every face
+from inside: the intersection of the inner halfspaces of all face planes.  A
+mesh whose kernel has interior is *star-shaped*, and projecting every vertex
+radially from any interior point of the kernel onto the unit sphere is a
+bijection with no flipped face.  :func:`kernel` builds the kernel polyhedron,
+:func:`kernel_map` projects from its volume centroid, :func:`is_star_shaped`
+measures how star-shaped a mesh is (for ``spherical info``).
+
+All geometry is done in a normalised frame (bounding-box centre at the origin,
+bounding-box diagonal 1), so every tolerance and every margin below is relative
+to the bounding-box diagonal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+
+from . import errors
+from .validate import MeshCheck, check_arrays, validate_mesh
+
+__all__ = ["Kernel", "kernel", "kernel_map", "is_star_shaped"]
+
+# A cheap candidate (vertex, area or volume centroid) is used as the interior
+# point of the halfspace intersection when it lies at least this far (relative
+# to the bounding-box diagonal) inside every face plane; otherwise the
+# Chebyshev centre is computed by linear programming.
+_SAFE_INTERIOR = 1e-3
+# Box on the LP variables (normalised frame, the mesh lies in [-0.5, 0.5]^3):
+# keeps the cutting-plane sub-problems bounded, never binds on a star-shaped mesh.
+_LP_BOX = 2.0
+# Planes added per cutting-plane round and the starting number of planes.
+_LP_START = 256
+_LP_ADD = 512
+_LP_MAX_ROUNDS = 200
+# Tolerance of the LP and of the plane tests, normalised units.
+_TOL = 1e-9
+# Directions used to pick the planes of the first, coarse kernel.
+_N_DIRECTIONS = 128
+# Candidate-plane block size of the redundancy test (bounds memory).
+_BLOCK = 1 << 22
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """The kernel polyhedron of a star-shaped mesh.
+
+    Attributes
+    ----------
+    vertices : (k, 3) numpy float64 array
+        Vertices of the kernel polyhedron (in the mesh's coordinates).
+    faces : (h, 3) numpy int64 array
+        Triangles of its convex hull, indices into ``vertices``, wound
+        counter-clockwise seen from outside.
+    center : (3,) numpy float64 array
+        Volume centroid of the kernel polyhedron: the centre of the map.
+    chebyshev_center : (3,) numpy float64 array
+        Centre of the largest ball inside the kernel.
+    inradius : float
+        Radius of that ball, in the mesh's units.
+    relative_inradius : float
+        ``inradius`` divided by the mesh's bounding-box diagonal.
+    volume : float
+        Volume of the kernel polyhedron.
+    n_planes : int
+        Number of face planes that bound the kernel (its non-redundant planes).
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    center: np.ndarray
+    chebyshev_center: np.ndarray
+    inradius: float
+    relative_inradius: float
+    volume: float
+    n_planes: int
+
+
+# ---------------------------------------------------------------------------
+# geometry in the normalised frame
+
+
+def _frame(V):
+    """Bounding-box centre and diagonal, and V in the normalised frame."""
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    mid = 0.5 * (lo + hi)
+    diag = float(np.linalg.norm(hi - lo))
+    return mid, diag, (V - mid) / diag
+
+
+def _planes(Vn, Fo):
+    """Unit outward normals ``N`` and offsets ``d``: inside is ``N @ x < d``."""
+    a, b, c = Vn[Fo[:, 0]], Vn[Fo[:, 1]], Vn[Fo[:, 2]]
+    N = np.cross(b - a, c - a)
+    length = np.linalg.norm(N, axis=1)
+    N /= length[:, None]
+    d = np.einsum("ij,ij->i", N, a)
+    return N, d, a, b, c, 0.5 * length
+
+
+def _cheap_candidates(a, b, c, area):
+    """Vertex, area-weighted and volume centroid of the surface (normalised)."""
+    verts = np.concatenate([a, b, c])
+    vertex_centroid = verts.mean(axis=0)
+    fc = (a + b + c) / 3.0
+    area_centroid = (area[:, None] * fc).sum(axis=0) / area.sum()
+    # signed volumes of the tetrahedra (origin, a, b, c)
+    vol = np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+    total = vol.sum()
+    cands = [vertex_centroid, area_centroid]
+    if abs(total) > 1e-300:
+        cands.append((vol[:, None] * fc).sum(axis=0) * 0.75 / total)
+    return np.array(cands)
+
+
+def _chebyshev(N, d, x0):
+    """Chebyshev centre of ``{x : N @ x <= d}`` by a cutting-plane LP.
+
+    Maximises ``r`` subject to ``N[f] @ x + r <= d[f]`` for every face ``f``
+    (``N`` has unit rows, so ``r`` is the distance to the nearest plane, and
+    negative when no point is inside them all: then ``-r`` is the smallest
+    possible worst violation).  Only a few planes are active at the optimum,
+    so the LP is solved on a growing subset: start from the planes nearest to
+    ``x0``, add the planes the current solution violates, stop when it
+    violates none; the result is then optimal for all planes.
+
+    Returns
+    -------
+    x : (3,) float64, r : float, worst : (k,) int64
+        The centre, the radius (normalised units) and the planes at distance
+        ``r`` from ``x`` (the active planes, nearest first).
+    """
+    m = len(N)
+    margin0 = d - N @ x0
+    k = min(m, _LP_START)
+    active = np.argpartition(margin0, k - 1)[:k] if k < m else np.arange(m)
+    bounds = [(-_LP_BOX, _LP_BOX)] * 3 + [(None, 1.0)]
+    cost = np.array([0.0, 0.0, 0.0, -1.0])
+    for _ in range(_LP_MAX_ROUNDS):
+        A = np.concatenate([N[active], np.ones((len(active), 1))], axis=1)
+        res = linprog(cost, A_ub=A, b_ub=d[active], bounds=bounds, method="highs")
+        if res.status != 0:
+            raise errors.MethodError(
+                "kernel: the Chebyshev-centre linear program failed "
+                f"({res.message}) on {len(active)} of {m} face planes"
+            )
+        x, r = res.x[:3], float(res.x[3])
+        margin = d - N @ x
+        viol = np.flatnonzero(margin < r - _TOL)
+        if not len(viol):
+            near = np.flatnonzero(margin <= r + 10 * _TOL)
+            return x, r, near[np.argsort(margin[near])]
+        if len(viol) > _LP_ADD:
+            viol = viol[np.argpartition(margin[viol], _LP_ADD - 1)[:_LP_ADD]]
+        active = np.union1d(active, viol)
+    raise errors.MethodError(
+        "kernel: the Chebyshev-centre linear program did not converge in "
+        f"{_LP_MAX_ROUNDS} cutting-plane rounds ({len(active)} of {m} planes)"
+    )
+
+
+def _fibonacci_directions(k):
+    i = np.arange(k) + 0.5
+    z = 1.0 - 2.0 * i / k
+    t = np.pi * (1.0 + 5.0**0.5) * i
+    s = np.sqrt(1.0 - z * z)
+    return np.stack([s * np.cos(t), s * np.sin(t), z], axis=1)
+
+
+def _halfspace_vertices(N, dist, step):
+    """Intersection points of ``{y : N @ y <= dist}`` (all ``dist`` > 0)."""
+    H = np.concatenate([N, -dist[:, None]], axis=1)
+    try:
+        hs = HalfspaceIntersection(H, np.zeros(3))
+    except QhullError as exc:
+        raise errors.MethodError(
+            f"kernel: halfspace intersection failed at the {step} step on "
+            f"{len(N)} planes ({str(exc).splitlines()[0]})"
+        ) from exc
+    P = hs.intersections
+    if not np.isfinite(P).all():
+        raise errors.MethodError(
+            f"kernel: halfspace intersection at the {step} step is unbounded"
+        )
+    return P, hs.dual_vertices
+
+
+def _kernel_points(N, d, c, lo, hi):
+    """Vertices of the kernel ``{x : N @ x <= d}`` around an interior point c.
+
+    A plane is redundant (does not touch the kernel) unless it cuts every
+    polyhedron that contains the kernel.  First intersect a few planes only
+    (those farthest out in the dual, in a spread of directions, plus a box
+    around the mesh) to get a coarse polyhedron containing the kernel; every
+    plane that does not cut it is redundant and is dropped; the exact kernel
+    is the intersection of the remaining planes.  This is the primal form of
+    the Akl-Toussaint throw-away step of convex-hull algorithms.
+
+    Returns the kernel vertices (normalised frame, with possible repeats
+    where more than three planes meet) and the indices of its planes.
+    """
+    m = len(N)
+    dist = d - N @ c
+    # box planes around the mesh (redundant for the kernel, bound the subsets)
+    pad = 0.05
+    Nb = np.concatenate([np.eye(3), -np.eye(3)])
+    db = np.concatenate([hi + pad - c, c - lo + pad])
+    if m <= 4 * _N_DIRECTIONS:
+        keep = np.arange(m)
+    else:
+        U = _fibonacci_directions(_N_DIRECTIONS)
+        score = (N @ U.T) / dist[:, None]
+        first = np.unique(np.argmax(score, axis=0))
+        P0, _ = _halfspace_vertices(
+            np.concatenate([N[first], Nb]), np.concatenate([dist[first], db]), "coarse"
+        )
+        R0 = float(np.sqrt((P0 * P0).sum(axis=1).max()))
+        cand = np.flatnonzero(dist < R0 * (1.0 + 1e-9) + _TOL)
+        block = max(1, _BLOCK // max(1, len(P0)))
+        cut = []
+        for s in range(0, len(cand), block):
+            idx = cand[s : s + block]
+            support = (N[idx] @ P0.T).max(axis=1)
+            cut.append(idx[support > dist[idx] - _TOL])
+        keep = np.union1d(first, np.concatenate(cut))
+    P, dual = _halfspace_vertices(
+        np.concatenate([N[keep], Nb]), np.concatenate([dist[keep], db]), "final"
+    )
+    planes = keep[dual[dual < len(keep)]]
+    return P + c, planes
+
+
+def _hull(P):
+    """Convex hull of points: unique vertices, outward triangles, volume, centroid."""
+    try:
+        hull = ConvexHull(P)
+    except QhullError as exc:
+        raise errors.MethodError(
+            "kernel: convex hull of the kernel's vertices failed "
+            f"({str(exc).splitlines()[0]})"
+        ) from exc
+    used = hull.vertices
+    remap = np.full(len(P), -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    T = remap[hull.simplices].astype(np.int64)
+    Q = P[used]
+    a, b, c = Q[T[:, 0]], Q[T[:, 1]], Q[T[:, 2]]
+    wrong = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
+    T[wrong] = T[wrong][:, ::-1]
+    o = Q.mean(axis=0)
+    a, b, c = Q[T[:, 0]] - o, Q[T[:, 1]] - o, Q[T[:, 2]] - o
+    vol = np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+    volume = float(vol.sum())
+    centroid = o + (vol[:, None] * (a + b + c)).sum(axis=0) / (4.0 * volume)
+    return Q, T, volume, centroid
+
+
+# ---------------------------------------------------------------------------
+# messages
+
+
+def _not_star_error(r, worst):
+    f = int(worst[0]) if len(worst) else None
+    where = f", e.g. face {f}" if f is not None else ""
+    return errors.NotStarShaped(
+        "mesh is not star-shaped: no point sees every face from inside (the "
+        f"best point is {-r:.3g} of the bounding-box diagonal outside some face "
+        f"plane{where}); use a bijective method such as --method tutte",
+        indices=np.asarray(worst[:5], dtype=np.int64),
+        inradius=float(r),
+    )
+
+
+def _thin_error(r, min_inradius, worst):
+    return errors.NotStarShaped(
+        "mesh kernel is too thin for a safe radial projection: the kernel's "
+        f"inradius is {r:.3g} of the bounding-box diagonal, below the safe "
+        f"margin min_inradius={min_inradius:g}; use a bijective method such "
+        "as --method tutte (or lower min_inradius)",
+        indices=np.asarray(worst[:5], dtype=np.int64),
+        inradius=float(r),
+    )
+
+
+def _check_min_inradius(min_inradius):
+    value = float(min_inradius)
+    if not np.isfinite(value) or value < 0:
+        raise ValueError(
+            f"min_inradius must be a finite number >= 0, got {min_inradius!r}"
+        )
+    return value
+
+
+# ---------------------------------------------------------------------------
+# the steps on a validated mesh
+
+
+def _star_margin(check):
+    """Chebyshev centre and radius of the face planes (normalised frame)."""
+    mid, diag, Vn = _frame(check.V)
+    N, d, a, b, c, area = _planes(Vn, check.F_outward)
+    cands = _cheap_candidates(a, b, c, area)
+    margins = (d[None, :] - cands @ N.T).min(axis=1)
+    x0 = cands[int(np.argmax(margins))]
+    return (mid, diag, Vn, N, d, a, b, c, area, cands, margins) + _chebyshev(N, d, x0)
+
+
+def _kernel_checked(check, *, min_inradius=1e-6):
+    """:func:`kernel` on a mesh already validated (a :class:`MeshCheck`)."""
+    min_inradius = _check_min_inradius(min_inradius)
+    mid, diag, Vn = _frame(check.V)
+    N, d, a, b, c, area = _planes(Vn, check.F_outward)
+    cands = _cheap_candidates(a, b, c, area)
+    margins = (d[None, :] - cands @ N.T).min(axis=1)
+    best = int(np.argmax(margins))
+    if margins[best] >= max(_SAFE_INTERIOR, min_inradius):
+        interior = cands[best]
+    else:
+        x, r, worst = _chebyshev(N, d, cands[best])
+        if r <= 0:
+            raise _not_star_error(r, worst)
+        if r < min_inradius:
+            raise _thin_error(r, min_inradius, worst)
+        interior = x
+    lo, hi = Vn.min(axis=0), Vn.max(axis=0)
+    P, planes = _kernel_points(N, d, interior, lo, hi)
+    Q, T, volume, centroid = _hull(P)
+    # Chebyshev ball of the kernel: only its own planes matter
+    xc, rc, worst = _chebyshev(N[planes], d[planes], centroid)
+    if rc < min_inradius:
+        raise _thin_error(rc, min_inradius, planes[worst])
+    if float((d - N @ centroid).min()) <= 0:
+        raise errors.MethodError(
+            "kernel: the centroid of the kernel polyhedron is not strictly "
+            "inside every face plane (the kernel is numerically degenerate)"
+        )
+    return Kernel(
+        vertices=Q * diag + mid,
+        faces=T,
+        center=centroid * diag + mid,
+        chebyshev_center=xc * diag + mid,
+        inradius=rc * diag,
+        relative_inradius=rc,
+        volume=volume * diag**3,
+        n_planes=int(len(planes)),
+    )
+
+
+def _check_center(center):
+    try:
+        c = np.asarray(center, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise errors.ArrayShapeError(
+            f"center must be 3 real numbers, could not convert it ({exc})"
+        ) from exc
+    if c.shape != (3,):
+        raise errors.ArrayShapeError(
+            f"center must have shape (3,), found {c.shape}"
+        )
+    if not np.isfinite(c).all():
+        raise errors.NonFiniteError(
+            f"center must be finite, found {c.tolist()}"
+        )
+    return c.copy()
+
+
+def _project_checked(check, center):
+    """S = (V - c) / |V - c|, and the faces it flips (relative to F's winding)."""
+    Y = check.V - center
+    S = Y / np.linalg.norm(Y, axis=1)[:, None]
+    F = check.F
+    det = np.einsum("ij,ij->i", S[F[:, 0]], np.cross(S[F[:, 1]], S[F[:, 2]]))
+    flipped = np.flatnonzero(det * check.orientation <= 0)
+    return S, flipped
+
+
+def _kernel_map_checked(check, *, center=None, min_inradius=1e-6):
+    """:func:`kernel_map` on a mesh already validated (a :class:`MeshCheck`)."""
+    min_inradius = _check_min_inradius(min_inradius)
+    if center is None:
+        c = _kernel_checked(check, min_inradius=min_inradius).center
+    else:
+        c = _check_center(center)
+        mid, diag, Vn = _frame(check.V)
+        N, d = _planes(Vn, check.F_outward)[:2]
+        margin = d - N @ ((c - mid) / diag)
+        worst = int(np.argmin(margin))
+        if margin[worst] <= min_inradius:
+            bad = np.flatnonzero(margin <= min_inradius)
+            raise errors.NotStarShaped(
+                f"center {c.tolist()} is not inside the kernel: it is "
+                f"{-margin[worst]:.3g} of the bounding-box diagonal outside the "
+                f"plane of face {worst} ({len(bad)} face planes closer than "
+                f"min_inradius={min_inradius:g}); omit center= to use the "
+                "kernel's centroid, or pass a point of spherical.kernel(V, F)",
+                indices=bad[np.argsort(margin[bad])][:5],
+            )
+    S, flipped = _project_checked(check, c)
+    if len(flipped):
+        raise errors.MethodError(
+            f"kernel_map: radial projection flipped {len(flipped)} faces, first "
+            f"at faces {', '.join(str(int(i)) for i in flipped[:5])}; the kernel "
+            "is numerically too thin: use a bijective method such as "
+            "--method tutte"
+        )
+    return S
+
+
+def _is_star_shaped_checked(check, *, min_inradius=1e-6):
+    """:func:`is_star_shaped` on a mesh already validated (a :class:`MeshCheck`)."""
+    min_inradius = _check_min_inradius(min_inradius)
+    mid, diag, Vn = _frame(check.V)
+    N, d, a, b, c, area = _planes(Vn, check.F_outward)
+    cands = _cheap_candidates(a, b, c, area)
+    margins = (d[None, :] - cands @ N.T).min(axis=1)
+    r = _chebyshev(N, d, cands[int(np.argmax(margins))])[1]
+    return bool(r > min_inradius), float(r)
+
+
+# ---------------------------------------------------------------------------
+# public API
+
+
+def kernel(V, F, *, min_inradius=1e-6):
+    """Kernel of a closed mesh: the points that see every face from inside.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+        Vertex positions.
+    F : (m, 3) array_like of int
+        Triangles of a closed, manifold, genus-0 surface, wound consistently
+        (outward or inward: the winding is detected from the signed volume).
+    min_inradius : float, default: 1e-6
+        Smallest radius, relative to the bounding-box diagonal, of a ball
+        inside the kernel for the kernel to count as usable.
+
+    Returns
+    -------
+    kernel : Kernel
+        The kernel polyhedron (vertices, outward hull triangles), its volume
+        centroid ``center``, its Chebyshev centre and inradius, its volume.
+
+    Raises
+    ------
+    MeshError
+        The mesh is not a closed genus-0 surface (see
+        :func:`spherical.validate.validate_mesh`).
+    NotStarShaped
+        The kernel is empty (``inradius`` of the exception < 0 is how far the
+        best point lies outside some face plane) or its inradius is below
+        ``min_inradius``; both relative to the bounding-box diagonal.
+    MethodError
+        Qhull or the linear program failed on a numerically degenerate kernel.
+
+    Notes
+    -----
+    The kernel is the intersection of the inner halfspaces of the face planes,
+    computed with Qhull's halfspace intersection [1]_ around an interior
+    point: the best of the vertex, area and volume centroids when it is at
+    least 1e-3 of the diagonal inside every plane, else the Chebyshev centre
+    from a linear program (HiGHS) solved by cutting planes.  Planes that
+    cannot touch the kernel are discarded first (Akl-Toussaint throw-away
+    against a coarse kernel of a few planes [2]_), so that Qhull sees only
+    the planes near the kernel; the result is exact.  The centre is the
+    volume centroid of the kernel polyhedron, by tetrahedral decomposition of
+    its convex hull.
+
+    References
+    ----------
+    .. [1] C. B. Barber, D. P. Dobkin, H. Huhdanpaa, "The Quickhull algorithm
+       for convex hulls", ACM TOMS 22(4), 1996.
+    .. [2] S. G. Akl, G. T. Toussaint, "A fast convex hull algorithm",
+       Information Processing Letters 7(5), 1978.
+
+    Examples
+    --------
+    >>> import numpy as np, trimesh
+    >>> from spherical.kernel import kernel
+    >>> m = trimesh.creation.icosphere(subdivisions=2)
+    >>> K = kernel(m.vertices, m.faces)   # a convex mesh is its own kernel
+    >>> bool(np.isclose(K.volume, m.volume))
+    True
+    """
+    return _kernel_checked(validate_mesh(V, F), min_inradius=min_inradius)
+
+
+def kernel_map(V, F, *, center=None, min_inradius=1e-6):
+    """Map a star-shaped mesh to the unit sphere by radial projection.
+
+    Every vertex is projected onto the unit sphere from the centre ``c`` of
+    the mesh's kernel: ``S = (V - c) / |V - c|``.  The map is bijective when
+    ``c`` is strictly inside the kernel; the result is checked (no face may
+    flip) before it is returned.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+        Vertex positions.
+    F : (m, 3) array_like of int
+        Triangles of a closed, manifold, genus-0 surface, wound consistently.
+    center : (3,) array_like of float, optional
+        Project from this point instead of the kernel's volume centroid; it
+        must lie at least ``min_inradius`` (relative to the bounding-box
+        diagonal) inside every face plane.  The kernel is then not computed.
+    min_inradius : float, default: 1e-6
+        Safe margin, relative to the bounding-box diagonal: the smallest
+        inradius of the kernel (or distance of ``center`` to a face plane).
+
+    Returns
+    -------
+    S : (n, 3) numpy float64 array
+        Unit vectors, one per vertex; the faces ``F`` on ``S`` have the same
+        winding as on ``V`` (zero flipped faces).
+
+    Raises
+    ------
+    MeshError
+        The mesh is not a closed genus-0 surface (see
+        :func:`spherical.validate.validate_mesh`), or ``center`` is not 3
+        finite numbers (``ArrayShapeError``, ``NonFiniteError``).
+    NotStarShaped
+        The kernel is empty or thinner than ``min_inradius``, or ``center``
+        is not inside every face plane by that margin.
+    MethodError
+        A numerical step failed, or the projection flipped a face.
+
+    Notes
+    -----
+    See :func:`kernel` for how the kernel and its centre are computed.  A
+    point strictly inside every face plane sees each face with positive
+    orientation, so the radial projection from it preserves the orientation
+    of every face.
+
+    Examples
+    --------
+    >>> import numpy as np, trimesh
+    >>> from spherical.kernel import kernel_map
+    >>> m = trimesh.creation.icosphere(subdivisions=2)
+    >>> S = kernel_map(m.vertices * [1.0, 2.0, 0.5], m.faces)
+    >>> bool(np.allclose(np.linalg.norm(S, axis=1), 1.0))
+    True
+    """
+    return _kernel_map_checked(
+        validate_mesh(V, F), center=center, min_inradius=min_inradius
+    )
+
+
+def is_star_shaped(V, F, *, min_inradius=1e-6):
+    """Whether a closed mesh is star-shaped, and by how much.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+    F : (m, 3) array_like of int
+        A closed, manifold, genus-0 surface, wound consistently.
+    min_inradius : float, default: 1e-6
+        The answer is True when the kernel's inradius exceeds this fraction
+        of the bounding-box diagonal (then :func:`kernel_map` succeeds); pass
+        0 for the strict geometric test.
+
+    Returns
+    -------
+    star_shaped : bool
+    relative_margin : float
+        Radius of the largest ball inside the kernel relative to the
+        bounding-box diagonal; negative when the kernel is empty: then minus
+        the smallest worst distance by which a point lies outside a face plane.
+
+    Raises
+    ------
+    MeshError
+        The mesh is not a closed genus-0 surface.
+
+    Examples
+    --------
+    >>> import trimesh
+    >>> from spherical.kernel import is_star_shaped
+    >>> m = trimesh.creation.icosphere(subdivisions=2)
+    >>> ok, margin = is_star_shaped(m.vertices, m.faces)
+    >>> ok, round(margin, 3)
+    (True, 0.288)
+    """
+    return _is_star_shaped_checked(validate_mesh(V, F), min_inradius=min_inradius)
