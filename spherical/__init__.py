@@ -2,9 +2,13 @@
 
 from . import errors
 from .errors import *  # noqa: F401,F403
+from .icosphere import icosphere
+from .uv_sphere import uv_sphere
 from .validate import MeshCheck, check_arrays, mesh_info, validate_mesh
 
 __all__ = list(errors.__all__) + [
+    "icosphere",
+    "uv_sphere",
     "MeshCheck",
     "check_arrays",
     "mesh_info",

@@ -111,8 +111,8 @@ def test_subdivision_nests_previous_level():
 
 
 def test_edge_lengths_are_uniform():
-    # the per-level renormalisation keeps edges within a factor 1.3 for an
-    # icosphere (a single projection at the end would still be < 2)
+    # the per-level renormalisation keeps the edges of an icosphere within a
+    # factor 1.3 of each other (1.19 at level 4)
     V, F = icosphere(4)
     L = np.linalg.norm(V[F] - V[np.roll(F, 1, axis=1)], axis=2)
     assert L.max() / L.min() < 1.3

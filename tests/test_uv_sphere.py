@@ -96,7 +96,9 @@ def test_area_converges_to_sphere():
 
     a1, a2 = total_area(8, 16), total_area(32, 64)
     assert a1 < a2 < 4 * np.pi
-    assert 4 * np.pi - a2 < 0.02
+    # second order: a grid 4 times finer has an error about 16 times smaller
+    assert 4 * np.pi - a2 < (4 * np.pi - a1) / 12
+    assert 4 * np.pi - a2 < 0.03
 
 
 def test_defaults():

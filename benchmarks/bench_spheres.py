@@ -1,0 +1,91 @@
+"""Time spherical.icosphere against trimesh.creation.icosphere.
+
+Both run in the same process, interleaved, at subdivisions 5..8; the best of a
+few repeats is kept.  Prints a table with seconds and the ratio ours / trimesh
+and exits with status 1 if any ratio exceeds ``1 + tolerance``.  uv_sphere is
+timed against trimesh.creation.uv_sphere for information only (trimesh's UV
+sphere has duplicate seam and pole vertices, so it is not the same mesh).
+
+Usage::
+
+    python benchmarks/bench_spheres.py [--repeats 5] [--tolerance 0.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+import numpy as np
+import trimesh
+
+from spherical.icosphere import icosphere
+from spherical.uv_sphere import uv_sphere
+
+LEVELS = (5, 6, 7, 8)
+
+
+def seconds(fn):
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def best_time(fn, repeats):
+    return min(seconds(fn) for _ in range(repeats))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="repeats per level and implementation (best kept)")
+    parser.add_argument("--tolerance", type=float, default=0.0,
+                        help="allowed slowdown: fail if ours/trimesh > 1 + this")
+    args = parser.parse_args(argv)
+
+    # warm up both (imports, first allocations)
+    icosphere(3)
+    trimesh.creation.icosphere(subdivisions=3)
+
+    print(f"icosphere, best of {args.repeats} (seconds)")
+    print(f"{'k':>2} {'faces':>9} {'ours':>10} {'trimesh':>10} {'ratio':>7}")
+    worst = 0.0
+    for k in LEVELS:
+        # level 8 takes ~0.3 s per trimesh call: fewer repeats keep the run short
+        reps = args.repeats if k < 8 else max(1, min(args.repeats, 3))
+        ours = theirs = np.inf
+        for _ in range(reps):  # interleave so load changes hit both alike
+            ours = min(ours, seconds(lambda: icosphere(k)))
+            theirs = min(theirs, seconds(
+                lambda: trimesh.creation.icosphere(subdivisions=k)))
+        V, F = icosphere(k)
+        T = trimesh.creation.icosphere(subdivisions=k)
+        if (len(V), len(F)) != (len(T.vertices), len(T.faces)):
+            print(f"count mismatch at k={k}: ours {len(V)}/{len(F)}, "
+                  f"trimesh {len(T.vertices)}/{len(T.faces)}")
+            return 2
+        ratio = ours / theirs
+        worst = max(worst, ratio)
+        print(f"{k:>2} {len(F):>9} {ours:>10.4f} {theirs:>10.4f} {ratio:>7.3f}")
+
+    print("\nuv_sphere (information only; trimesh duplicates seam vertices)")
+    print(f"{'rows x cols':>12} {'ours':>10} {'trimesh':>10} {'ratio':>7}")
+    for rows, cols in ((64, 128), (256, 512), (512, 1024)):
+        ours = best_time(lambda: uv_sphere(rows, cols), args.repeats)
+        theirs = best_time(
+            lambda: trimesh.creation.uv_sphere(count=[rows, cols]), args.repeats)
+        print(f"{f'{rows} x {cols}':>12} {ours:>10.4f} {theirs:>10.4f} "
+              f"{ours / theirs:>7.3f}")
+
+    limit = 1.0 + args.tolerance
+    if worst > limit:
+        print(f"\nFAIL: icosphere is slower than trimesh (worst ratio "
+              f"{worst:.3f} > {limit:.3f})")
+        return 1
+    print(f"\nOK: worst icosphere ratio {worst:.3f} <= {limit:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
