@@ -16,13 +16,14 @@ to the bounding-box diagonal.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import chain
 
 import numpy as np
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from . import errors
-from .validate import MeshCheck, check_arrays, validate_mesh
+from .validate import validate_mesh
 
 __all__ = ["Kernel", "kernel", "kernel_map", "is_star_shaped"]
 
@@ -40,10 +41,14 @@ _LP_ADD = 512
 _LP_MAX_ROUNDS = 200
 # Tolerance of the LP and of the plane tests, normalised units.
 _TOL = 1e-9
+_HIGHS_OPTIONS = {
+    "primal_feasibility_tolerance": 1e-10,
+    "dual_feasibility_tolerance": 1e-10,
+}
 # Directions used to pick the planes of the first, coarse kernel.
 _N_DIRECTIONS = 128
 # Candidate-plane block size of the redundancy test (bounds memory).
-_BLOCK = 1 << 22
+_BLOCK = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -143,7 +148,10 @@ def _chebyshev(N, d, x0):
     cost = np.array([0.0, 0.0, 0.0, -1.0])
     for _ in range(_LP_MAX_ROUNDS):
         A = np.concatenate([N[active], np.ones((len(active), 1))], axis=1)
-        res = linprog(cost, A_ub=A, b_ub=d[active], bounds=bounds, method="highs")
+        res = linprog(
+            cost, A_ub=A, b_ub=d[active], bounds=bounds, method="highs",
+            options=_HIGHS_OPTIONS,
+        )
         if res.status != 0:
             raise errors.MethodError(
                 "kernel: the Chebyshev-centre linear program failed "
@@ -151,7 +159,9 @@ def _chebyshev(N, d, x0):
             )
         x, r = res.x[:3], float(res.x[3])
         margin = d - N @ x
-        viol = np.flatnonzero(margin < r - _TOL)
+        outside = margin < r - _TOL
+        outside[active] = False  # within the solver's tolerance there
+        viol = np.flatnonzero(outside)
         if not len(viol):
             near = np.flatnonzero(margin <= r + 10 * _TOL)
             return x, r, near[np.argsort(margin[near])]
@@ -172,6 +182,21 @@ def _fibonacci_directions(k):
     return np.stack([s * np.cos(t), s * np.sin(t), z], axis=1)
 
 
+def _extreme_planes(Q, U):
+    """Indices of the points of Q farthest along each direction of U."""
+    block = max(1, _BLOCK // len(U))
+    best_val = np.full(len(U), -np.inf)
+    best_idx = np.zeros(len(U), dtype=np.int64)
+    for s in range(0, len(Q), block):
+        score = Q[s : s + block] @ U.T
+        i = np.argmax(score, axis=0)
+        v = score[i, np.arange(len(U))]
+        better = v > best_val
+        best_val[better] = v[better]
+        best_idx[better] = i[better] + s
+    return np.unique(best_idx)
+
+
 def _halfspace_vertices(N, dist, step):
     """Intersection points of ``{y : N @ y <= dist}`` (all ``dist`` > 0)."""
     H = np.concatenate([N, -dist[:, None]], axis=1)
@@ -187,7 +212,11 @@ def _halfspace_vertices(N, dist, step):
         raise errors.MethodError(
             f"kernel: halfspace intersection at the {step} step is unbounded"
         )
-    return P, hs.dual_vertices
+    # the non-redundant planes are the vertices of the dual hull's facets
+    # (``hs.dual_vertices`` fails on non-simplicial dual facets in scipy 1.17)
+    facets = hs.dual_facets
+    flat = np.fromiter(chain.from_iterable(facets), dtype=np.int64)
+    return P, np.unique(flat)
 
 
 def _kernel_points(N, d, c, lo, hi):
@@ -213,9 +242,7 @@ def _kernel_points(N, d, c, lo, hi):
     if m <= 4 * _N_DIRECTIONS:
         keep = np.arange(m)
     else:
-        U = _fibonacci_directions(_N_DIRECTIONS)
-        score = (N @ U.T) / dist[:, None]
-        first = np.unique(np.argmax(score, axis=0))
+        first = _extreme_planes(N / dist[:, None], _fibonacci_directions(_N_DIRECTIONS))
         P0, _ = _halfspace_vertices(
             np.concatenate([N[first], Nb]), np.concatenate([dist[first], db]), "coarse"
         )
@@ -298,16 +325,6 @@ def _check_min_inradius(min_inradius):
 
 # ---------------------------------------------------------------------------
 # the steps on a validated mesh
-
-
-def _star_margin(check):
-    """Chebyshev centre and radius of the face planes (normalised frame)."""
-    mid, diag, Vn = _frame(check.V)
-    N, d, a, b, c, area = _planes(Vn, check.F_outward)
-    cands = _cheap_candidates(a, b, c, area)
-    margins = (d[None, :] - cands @ N.T).min(axis=1)
-    x0 = cands[int(np.argmax(margins))]
-    return (mid, diag, Vn, N, d, a, b, c, area, cands, margins) + _chebyshev(N, d, x0)
 
 
 def _kernel_checked(check, *, min_inradius=1e-6):
@@ -584,6 +601,6 @@ def is_star_shaped(V, F, *, min_inradius=1e-6):
     >>> m = trimesh.creation.icosphere(subdivisions=2)
     >>> ok, margin = is_star_shaped(m.vertices, m.faces)
     >>> ok, round(margin, 3)
-    (True, 0.288)
+    (True, 0.284)
     """
     return _is_star_shaped_checked(validate_mesh(V, F), min_inradius=min_inradius)

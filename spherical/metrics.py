@@ -435,12 +435,13 @@ def solid_angles(S, F):
     return _solid_angles(S, F)
 
 
-def _solid_angles(S, F):
+def _solid_angles(S, F, num=None):
     a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
     la = np.linalg.norm(a, axis=1)
     lb = np.linalg.norm(b, axis=1)
     lc = np.linalg.norm(c, axis=1)
-    num = _triple(S, F)[0]
+    if num is None:
+        num = _triple(S, F)[0]
     den = (
         la * lb * lc
         + np.einsum("ij,ij->i", a, b) * lc
@@ -566,11 +567,11 @@ def distortion(V, F, S, *, orientation=1, tol=1e-12):
     orientation = _check_orientation(orientation)
     tol = _check_tol(tol)
     V, F, S = _check_VFS(V, F, S)
-    return _distortion(V, F, S, orientation, tol)
+    return _distortion(V, F, S, orientation, tol)[0]
 
 
 def _distortion(V, F, S, orientation, tol):
-    """:func:`distortion` on checked arrays."""
+    """:func:`distortion` on checked arrays; also returns orientation * det[a, b, c]."""
     m = len(F)
     j11, j12, j22, A3, As, t = _upper_jacobians(V, F, S, orientation)
     s1, s2, det = _svd_upper(j11, j12, j22)
@@ -610,7 +611,7 @@ def _distortion(V, F, S, orientation, tol):
         collapsed=collapsed,
         degenerate=degenerate,
         scale=scale,
-    )
+    ), t
 
 
 def _stats(x, w):
@@ -678,8 +679,8 @@ def distortion_summary(V, F, S, *, orientation=1, tol=1e-12):
     orientation = _check_orientation(orientation)
     tol = _check_tol(tol)
     V, F, S = _check_VFS(V, F, S)
-    d = _distortion(V, F, S, orientation, tol)
-    omega = _solid_angles(S, F)
+    d, t = _distortion(V, F, S, orientation, tol)
+    omega = _solid_angles(S, F, num=orientation * t)
     ok = d.valid
     w = d.area3d[ok]
     out = {

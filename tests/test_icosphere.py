@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-import spherical.icosphere as icosphere_module
+import importlib
+
+icosphere_module = importlib.import_module("spherical.icosphere")
 from spherical.icosphere import BASES, MAX_SUBDIVISIONS, icosphere
 from spherical.validate import mesh_info, validate_mesh
 

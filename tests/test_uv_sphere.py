@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-import spherical.uv_sphere as uv_sphere_module
+import importlib
+
+uv_sphere_module = importlib.import_module("spherical.uv_sphere")
 from spherical.uv_sphere import uv_sphere
 from spherical.validate import mesh_info, validate_mesh
 
