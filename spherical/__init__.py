@@ -3,6 +3,7 @@
 from . import errors
 from .errors import *  # noqa: F401,F403
 from .icosphere import icosphere
+from .kernel import Kernel, is_star_shaped, kernel, kernel_map
 from .metrics import (
     Distortion,
     collapsed_faces,
@@ -14,10 +15,15 @@ from .metrics import (
     solid_angles,
 )
 from .uv_sphere import uv_sphere
+from .parameterize import SphericalMap, available_methods, bundled_mesh, parameterize
 from .validate import MeshCheck, check_arrays, mesh_info, validate_mesh
 
 __all__ = list(errors.__all__) + [
     "icosphere",
+    "Kernel",
+    "is_star_shaped",
+    "kernel",
+    "kernel_map",
     "Distortion",
     "collapsed_faces",
     "distortion",
@@ -27,6 +33,10 @@ __all__ = list(errors.__all__) + [
     "singular_values",
     "solid_angles",
     "uv_sphere",
+    "SphericalMap",
+    "available_methods",
+    "bundled_mesh",
+    "parameterize",
     "MeshCheck",
     "check_arrays",
     "mesh_info",

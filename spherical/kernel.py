@@ -20,7 +20,7 @@ from itertools import chain
 
 import numpy as np
 from scipy.optimize import linprog
-from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+from scipy.spatial import HalfspaceIntersection, QhullError
 
 from . import errors
 from .validate import validate_mesh
@@ -41,14 +41,15 @@ _LP_ADD = 512
 _LP_MAX_ROUNDS = 200
 # Tolerance of the LP and of the plane tests, normalised units.
 _TOL = 1e-9
+# Qhull: skip the final outer-plane check (Q5) and the bookkeeping of
+# near-inside points (Q8); neither changes the intersection (and the centre
+# and the map are checked against every face afterwards); ~15% faster on
+# large kernels.
+_QHULL_OPTIONS = "Q5 Q8"
 _HIGHS_OPTIONS = {
     "primal_feasibility_tolerance": 1e-10,
     "dual_feasibility_tolerance": 1e-10,
 }
-# Directions used to pick the planes of the first, coarse kernel.
-_N_DIRECTIONS = 128
-# Candidate-plane block size of the redundancy test (bounds memory).
-_BLOCK = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -108,10 +109,9 @@ def _planes(Vn, Fo):
     return N, d, a, b, c, 0.5 * length
 
 
-def _cheap_candidates(a, b, c, area):
+def _cheap_candidates(Vn, a, b, c, area):
     """Vertex, area-weighted and volume centroid of the surface (normalised)."""
-    verts = np.concatenate([a, b, c])
-    vertex_centroid = verts.mean(axis=0)
+    vertex_centroid = Vn.mean(axis=0)
     fc = (a + b + c) / 3.0
     area_centroid = (area[:, None] * fc).sum(axis=0) / area.sum()
     # signed volumes of the tetrahedra (origin, a, b, c)
@@ -174,117 +174,107 @@ def _chebyshev(N, d, x0):
     )
 
 
-def _fibonacci_directions(k):
-    i = np.arange(k) + 0.5
-    z = 1.0 - 2.0 * i / k
-    t = np.pi * (1.0 + 5.0**0.5) * i
-    s = np.sqrt(1.0 - z * z)
-    return np.stack([s * np.cos(t), s * np.sin(t), z], axis=1)
-
-
-def _extreme_planes(Q, U):
-    """Indices of the points of Q farthest along each direction of U."""
-    block = max(1, _BLOCK // len(U))
-    best_val = np.full(len(U), -np.inf)
-    best_idx = np.zeros(len(U), dtype=np.int64)
-    for s in range(0, len(Q), block):
-        score = Q[s : s + block] @ U.T
-        i = np.argmax(score, axis=0)
-        v = score[i, np.arange(len(U))]
-        better = v > best_val
-        best_val[better] = v[better]
-        best_idx[better] = i[better] + s
-    return np.unique(best_idx)
-
-
-def _halfspace_vertices(N, dist, step):
-    """Intersection points of ``{y : N @ y <= dist}`` (all ``dist`` > 0)."""
+def _halfspace_intersection(N, dist, step):
+    """Qhull's intersection of ``{y : N @ y <= dist}`` (all ``dist`` > 0)."""
     H = np.concatenate([N, -dist[:, None]], axis=1)
     try:
-        hs = HalfspaceIntersection(H, np.zeros(3))
+        hs = HalfspaceIntersection(H, np.zeros(3), qhull_options=_QHULL_OPTIONS)
     except QhullError as exc:
         raise errors.MethodError(
             f"kernel: halfspace intersection failed at the {step} step on "
             f"{len(N)} planes ({str(exc).splitlines()[0]})"
         ) from exc
-    P = hs.intersections
-    if not np.isfinite(P).all():
+    if not np.isfinite(hs.intersections).all():
         raise errors.MethodError(
             f"kernel: halfspace intersection at the {step} step is unbounded"
         )
-    # the non-redundant planes are the vertices of the dual hull's facets
-    # (``hs.dual_vertices`` fails on non-simplicial dual facets in scipy 1.17)
-    facets = hs.dual_facets
-    flat = np.fromiter(chain.from_iterable(facets), dtype=np.int64)
-    return P, np.unique(flat)
+    return hs
 
 
-def _kernel_points(N, d, c, lo, hi):
-    """Vertices of the kernel ``{x : N @ x <= d}`` around an interior point c.
+def _incidence(facets):
+    """(plane, vertex) pairs of the polytope from Qhull's dual facets.
 
-    A plane is redundant (does not touch the kernel) unless it cuts every
-    polyhedron that contains the kernel.  First intersect a few planes only
-    (those farthest out in the dual, in a spread of directions, plus a box
-    around the mesh) to get a coarse polyhedron containing the kernel; every
-    plane that does not cut it is redundant and is dropped; the exact kernel
-    is the intersection of the remaining planes.  This is the primal form of
-    the Akl-Toussaint throw-away step of convex-hull algorithms.
-
-    Returns the kernel vertices (normalised frame, with possible repeats
-    where more than three planes meet) and the indices of its planes.
+    Dual facet ``i`` is the vertex ``hs.intersections[i]`` and lists the
+    planes through it.  (``hs.dual_vertices`` fails on non-simplicial dual
+    facets in scipy 1.17, so the lists are read directly.)
     """
-    m = len(N)
-    dist = d - N @ c
-    # box planes around the mesh (redundant for the kernel, bound the subsets)
-    pad = 0.05
-    Nb = np.concatenate([np.eye(3), -np.eye(3)])
-    db = np.concatenate([hi + pad - c, c - lo + pad])
-    if m <= 4 * _N_DIRECTIONS:
-        keep = np.arange(m)
-    else:
-        first = _extreme_planes(N / dist[:, None], _fibonacci_directions(_N_DIRECTIONS))
-        P0, _ = _halfspace_vertices(
-            np.concatenate([N[first], Nb]), np.concatenate([dist[first], db]), "coarse"
-        )
-        R0 = float(np.sqrt((P0 * P0).sum(axis=1).max()))
-        cand = np.flatnonzero(dist < R0 * (1.0 + 1e-9) + _TOL)
-        block = max(1, _BLOCK // max(1, len(P0)))
-        cut = []
-        for s in range(0, len(cand), block):
-            idx = cand[s : s + block]
-            support = (N[idx] @ P0.T).max(axis=1)
-            cut.append(idx[support > dist[idx] - _TOL])
-        keep = np.union1d(first, np.concatenate(cut))
-    P, dual = _halfspace_vertices(
-        np.concatenate([N[keep], Nb]), np.concatenate([dist[keep], db]), "final"
+    lens = np.fromiter(map(len, facets), dtype=np.int64, count=len(facets))
+    plane = np.fromiter(chain.from_iterable(facets), dtype=np.int64, count=lens.sum())
+    vertex = np.repeat(np.arange(len(facets), dtype=np.int64), lens)
+    return plane, vertex
+
+
+def _polytope_faces(P, N, plane, vertex):
+    """Outward fan triangles of the convex polygons of a polytope's planes.
+
+    The vertices on each plane are sorted by angle around their mean in a
+    right-handed basis of the plane (counter-clockwise seen from outside)
+    and fanned from the first one.  Planes with fewer than three vertices
+    (touching the polytope in an edge or a vertex) give no triangle.
+    """
+    n_planes = int(plane.max()) + 1
+    count = np.bincount(plane, minlength=n_planes)
+    sums = [np.bincount(plane, weights=P[vertex, k], minlength=n_planes)
+            for k in range(3)]
+    mean = np.stack(sums, axis=1) / np.maximum(count, 1)[:, None]
+    n = N[plane]
+    # e1: the unit axis least aligned with n, made orthogonal to n
+    axis = np.eye(3)[np.argmin(np.abs(n), axis=1)]
+    e1 = axis - np.einsum("ij,ij->i", axis, n)[:, None] * n
+    e1 /= np.linalg.norm(e1, axis=1)[:, None]
+    e2 = np.cross(n, e1)
+    rel = P[vertex] - mean[plane]
+    angle = np.arctan2(np.einsum("ij,ij->i", rel, e2), np.einsum("ij,ij->i", rel, e1))
+    order = np.lexsort((angle, plane))
+    plane, vertex = plane[order], vertex[order]
+    start = np.concatenate([[0], np.cumsum(count)[:-1]])
+    pos = np.arange(len(plane)) - start[plane]
+    inner = np.flatnonzero((pos >= 1) & (pos <= count[plane] - 2))
+    return np.stack(
+        [vertex[start[plane[inner]]], vertex[inner], vertex[inner + 1]], axis=1
     )
-    planes = keep[dual[dual < len(keep)]]
-    return P + c, planes
 
 
-def _hull(P):
-    """Convex hull of points: unique vertices, outward triangles, volume, centroid."""
-    try:
-        hull = ConvexHull(P)
-    except QhullError as exc:
-        raise errors.MethodError(
-            "kernel: convex hull of the kernel's vertices failed "
-            f"({str(exc).splitlines()[0]})"
-        ) from exc
-    used = hull.vertices
-    remap = np.full(len(P), -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    T = remap[hull.simplices].astype(np.int64)
-    Q = P[used]
-    a, b, c = Q[T[:, 0]], Q[T[:, 1]], Q[T[:, 2]]
-    wrong = np.einsum("ij,ij->i", np.cross(b - a, c - a), hull.equations[:, :3]) < 0
-    T[wrong] = T[wrong][:, ::-1]
-    o = Q.mean(axis=0)
-    a, b, c = Q[T[:, 0]] - o, Q[T[:, 1]] - o, Q[T[:, 2]] - o
+def _kernel_polytope(N, d, c):
+    """The kernel ``{x : N @ x <= d}`` around an interior point ``c``.
+
+    Returns
+    -------
+    P : (k, 3) float64
+        Kernel vertices (normalised frame).
+    T : (h, 3) int64
+        Outward triangles of the kernel's boundary, indices into ``P``.
+    planes : (p,) int64
+        The face planes that bound the kernel (its non-redundant planes).
+
+    Notes
+    -----
+    All planes go to Qhull at once.  Qhull's cost is driven by the size of
+    the output (the kernel's complexity): a redundant plane is a dual point
+    inside the hull and is dropped as soon as it is found inside, so
+    throwing planes away beforehand (Akl-Toussaint against a coarse kernel)
+    was measured to cost more than it saves (see benchmarks/bench_kernel.py).
+    """
+    dist = d - N @ c
+    hs = _halfspace_intersection(N, dist, "kernel")
+    plane, vertex = _incidence(hs.dual_facets)
+    T = _polytope_faces(hs.intersections, N, plane, vertex)
+    return hs.intersections + c, T, np.unique(plane)
+
+
+def _volume_centroid(P, T):
+    """Volume and centroid of a closed outward triangulated polytope."""
+    o = P.mean(axis=0)
+    a, b, c = P[T[:, 0]] - o, P[T[:, 1]] - o, P[T[:, 2]] - o
     vol = np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
     volume = float(vol.sum())
+    if not volume > 0:
+        raise errors.MethodError(
+            f"kernel: the kernel polyhedron has volume {volume:.3g} "
+            "(numerically degenerate)"
+        )
     centroid = o + (vol[:, None] * (a + b + c)).sum(axis=0) / (4.0 * volume)
-    return Q, T, volume, centroid
+    return volume, centroid
 
 
 # ---------------------------------------------------------------------------
@@ -332,7 +322,7 @@ def _kernel_checked(check, *, min_inradius=1e-6):
     min_inradius = _check_min_inradius(min_inradius)
     mid, diag, Vn = _frame(check.V)
     N, d, a, b, c, area = _planes(Vn, check.F_outward)
-    cands = _cheap_candidates(a, b, c, area)
+    cands = _cheap_candidates(Vn, a, b, c, area)
     margins = (d[None, :] - cands @ N.T).min(axis=1)
     best = int(np.argmax(margins))
     if margins[best] >= max(_SAFE_INTERIOR, min_inradius):
@@ -344,9 +334,8 @@ def _kernel_checked(check, *, min_inradius=1e-6):
         if r < min_inradius:
             raise _thin_error(r, min_inradius, worst)
         interior = x
-    lo, hi = Vn.min(axis=0), Vn.max(axis=0)
-    P, planes = _kernel_points(N, d, interior, lo, hi)
-    Q, T, volume, centroid = _hull(P)
+    Q, T, planes = _kernel_polytope(N, d, interior)
+    volume, centroid = _volume_centroid(Q, T)
     # Chebyshev ball of the kernel: only its own planes matter
     xc, rc, worst = _chebyshev(N[planes], d[planes], centroid)
     if rc < min_inradius:
@@ -397,10 +386,21 @@ def _project_checked(check, center):
 
 
 def _kernel_map_checked(check, *, center=None, min_inradius=1e-6):
-    """:func:`kernel_map` on a mesh already validated (a :class:`MeshCheck`)."""
+    """:func:`kernel_map` on a mesh already validated (a :class:`MeshCheck`).
+
+    Returns
+    -------
+    S : (n, 3) numpy float64 array
+        The map, checked for flips.
+    kern : Kernel or None
+        The kernel it was projected from (``kern.center``), or None when
+        ``center`` was given (the kernel is then not computed).
+    """
     min_inradius = _check_min_inradius(min_inradius)
+    kern = None
     if center is None:
-        c = _kernel_checked(check, min_inradius=min_inradius).center
+        kern = _kernel_checked(check, min_inradius=min_inradius)
+        c = kern.center
     else:
         c = _check_center(center)
         mid, diag, Vn = _frame(check.V)
@@ -409,23 +409,26 @@ def _kernel_map_checked(check, *, center=None, min_inradius=1e-6):
         worst = int(np.argmin(margin))
         if margin[worst] <= min_inradius:
             bad = np.flatnonzero(margin <= min_inradius)
+            m0 = float(margin[worst])
+            where = (f"{-m0:.3g} of the bounding-box diagonal outside" if m0 <= 0
+                     else f"only {m0:.3g} of the bounding-box diagonal inside")
             raise errors.NotStarShaped(
-                f"center {c.tolist()} is not inside the kernel: it is "
-                f"{-margin[worst]:.3g} of the bounding-box diagonal outside the "
-                f"plane of face {worst} ({len(bad)} face planes closer than "
-                f"min_inradius={min_inradius:g}); omit center= to use the "
-                "kernel's centroid, or pass a point of spherical.kernel(V, F)",
+                f"center {c.tolist()} is not inside the kernel by the safe margin "
+                f"min_inradius={min_inradius:g}: it is {where} the plane of face "
+                f"{worst} ({len(bad)} face planes closer than that); omit "
+                "center= to use the kernel's centroid, or pass a point of "
+                "spherical.kernel(V, F) such as its center",
                 indices=bad[np.argsort(margin[bad])][:5],
             )
     S, flipped = _project_checked(check, c)
     if len(flipped):
         raise errors.MethodError(
             f"kernel_map: radial projection flipped {len(flipped)} faces, first "
-            f"at faces {', '.join(str(int(i)) for i in flipped[:5])}; the kernel "
-            "is numerically too thin: use a bijective method such as "
-            "--method tutte"
+            f"at faces {', '.join(str(int(i)) for i in flipped[:5])}: the centre "
+            "is numerically too close to some face planes; use a bijective "
+            "method such as --method tutte"
         )
-    return S
+    return S, kern
 
 
 def _is_star_shaped_checked(check, *, min_inradius=1e-6):
@@ -433,7 +436,7 @@ def _is_star_shaped_checked(check, *, min_inradius=1e-6):
     min_inradius = _check_min_inradius(min_inradius)
     mid, diag, Vn = _frame(check.V)
     N, d, a, b, c, area = _planes(Vn, check.F_outward)
-    cands = _cheap_candidates(a, b, c, area)
+    cands = _cheap_candidates(Vn, a, b, c, area)
     margins = (d[None, :] - cands @ N.T).min(axis=1)
     r = _chebyshev(N, d, cands[int(np.argmax(margins))])[1]
     return bool(r > min_inradius), float(r)
@@ -477,23 +480,25 @@ def kernel(V, F, *, min_inradius=1e-6):
 
     Notes
     -----
-    The kernel is the intersection of the inner halfspaces of the face planes,
-    computed with Qhull's halfspace intersection [1]_ around an interior
-    point: the best of the vertex, area and volume centroids when it is at
-    least 1e-3 of the diagonal inside every plane, else the Chebyshev centre
-    from a linear program (HiGHS) solved by cutting planes.  Planes that
-    cannot touch the kernel are discarded first (Akl-Toussaint throw-away
-    against a coarse kernel of a few planes [2]_), so that Qhull sees only
-    the planes near the kernel; the result is exact.  The centre is the
-    volume centroid of the kernel polyhedron, by tetrahedral decomposition of
-    its convex hull.
+    The kernel is the intersection of the inner halfspaces of the face planes
+    (unit normals from the outward winding), computed with Qhull's halfspace
+    intersection [1]_ around an interior point: the best of the vertex, area
+    and volume centroids when it is at least 1e-3 of the diagonal inside
+    every plane, else the Chebyshev centre [2]_ from a linear program (HiGHS)
+    solved by cutting planes [3]_ (only a few planes are active at the
+    optimum).  The kernel's boundary is triangulated from Qhull's dual facets
+    (each kernel face polygon is sorted by angle and fanned), and the centre
+    is the kernel's volume centroid, by tetrahedral decomposition.  The
+    Chebyshev ball of the kernel is then found from the kernel's own planes.
 
     References
     ----------
     .. [1] C. B. Barber, D. P. Dobkin, H. Huhdanpaa, "The Quickhull algorithm
        for convex hulls", ACM TOMS 22(4), 1996.
-    .. [2] S. G. Akl, G. T. Toussaint, "A fast convex hull algorithm",
-       Information Processing Letters 7(5), 1978.
+    .. [2] S. Boyd, L. Vandenberghe, "Convex Optimization", Cambridge
+       University Press, 2004, section 8.5.1 (Chebyshev centre).
+    .. [3] J. E. Kelley, "The cutting-plane method for solving convex
+       programs", J. SIAM 8(4), 1960.
 
     Examples
     --------
@@ -565,7 +570,7 @@ def kernel_map(V, F, *, center=None, min_inradius=1e-6):
     """
     return _kernel_map_checked(
         validate_mesh(V, F), center=center, min_inradius=min_inradius
-    )
+    )[0]
 
 
 def is_star_shaped(V, F, *, min_inradius=1e-6):

@@ -94,6 +94,8 @@ def _run_kernel(check, *, progress=False, **options):
     from .kernel import _kernel_map_checked
 
     S, kern = _kernel_map_checked(check, **options)
+    if kern is None:  # a centre was given: no kernel was computed
+        return S, {"kernel_center": [float(x) for x in options["center"]]}
     info = {
         "kernel_center": [float(x) for x in kern.center],
         "kernel_relative_inradius": float(kern.relative_inradius),
