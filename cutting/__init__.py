@@ -1,1 +1,31 @@
 """Seams: cutting closed meshes open, seam layout, (u, v) atlases."""
+
+from .atlas import Atlas, boundary_crossings, uv_distortion, uv_signed_area
+from .cut import Cut, CutError, cut, weld
+from .cut_to_disk import angle_defect, cut_to_disk, seam_length
+from .disk_atlas import disk_atlas
+from .latlong_atlas import latlong_atlas
+from .obj_uv import read_obj_with_uv, write_obj_with_uv
+from .texture import checkerboard, corner_colors, sample_image, write_glb
+
+__all__ = [
+    "Atlas",
+    "Cut",
+    "CutError",
+    "angle_defect",
+    "boundary_crossings",
+    "checkerboard",
+    "corner_colors",
+    "cut",
+    "cut_to_disk",
+    "disk_atlas",
+    "latlong_atlas",
+    "read_obj_with_uv",
+    "sample_image",
+    "seam_length",
+    "uv_distortion",
+    "uv_signed_area",
+    "weld",
+    "write_glb",
+    "write_obj_with_uv",
+]

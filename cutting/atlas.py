@@ -1,0 +1,174 @@
+"""The (u, v) atlas result type and the checks every atlas passes.
+
+Data across a seam lives on corners: ``Atlas.uv`` holds one (u, v) per face
+corner.  The vertex-duplicated mesh (``V_cut``, ``F_cut``, ``UV_cut``,
+``parent``) is there for tools that need one (u, v) per vertex.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Atlas", "uv_signed_area", "uv_distortion", "boundary_crossings"]
+
+
+@dataclass
+class Atlas:
+    """A (u, v) chart of a mesh cut open along a seam.
+
+    Attributes
+    ----------
+    uv : (m, 3, 2) numpy float64 array
+        (u, v) of each face corner, in ``[0, 1]^2``; ``uv[f, c]`` belongs to
+        vertex ``F[f, c]`` of the original mesh.
+    V_cut : (n_cut, 3) numpy float64 array
+        Vertices of the cut mesh (copies of the original positions).
+    F_cut : (m, 3) numpy int64 array
+        Faces of the cut mesh (same order as the original faces).
+    UV_cut : (n_cut, 2) numpy float64 array
+        (u, v) per cut vertex: ``UV_cut[F_cut] == uv``.
+    parent : (n_cut,) numpy int64 array
+        Original vertex of each cut vertex; ``weld(V_cut, F_cut, parent)``
+        gives back the original ``(V, F)``.
+    seam : (k, 2) numpy int64 array
+        The cut edges, in original vertex indices.
+    layout : str
+        ``"latlong"`` or ``"disk"``.
+    report : dict
+        What the method did and found: ``flipped`` (faces with signed (u, v)
+        area <= 0), ``seam_length``, ``relative_seam_length``, distortion and
+        method-specific entries (see each function).
+    """
+
+    uv: np.ndarray
+    V_cut: np.ndarray
+    F_cut: np.ndarray
+    UV_cut: np.ndarray
+    parent: np.ndarray
+    seam: np.ndarray
+    layout: str
+    report: dict = field(default_factory=dict)
+
+
+def uv_signed_area(uv, F=None):
+    """Twice the signed area of each (u, v) triangle (> 0: counter-clockwise).
+
+    Parameters
+    ----------
+    uv : (m, 3, 2) array_like of float, or (n, 2) with ``F``
+        Per-corner (u, v), or per-vertex (u, v) and faces.
+    F : (m, 3) array_like of int, optional
+
+    Returns
+    -------
+    a : (m,) numpy float64 array
+    """
+    uv = np.asarray(uv, dtype=np.float64)
+    if F is not None:
+        uv = uv[np.asarray(F, dtype=np.int64)]
+    p, q, r = uv[:, 0], uv[:, 1], uv[:, 2]
+    return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (r[:, 0] - p[:, 0]) * (
+        q[:, 1] - p[:, 1]
+    )
+
+
+def uv_distortion(V, F, uv):
+    """Area-weighted distortion of a chart (3D triangle -> (u, v) triangle).
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+    F : (m, 3) array_like of int
+    uv : (m, 3, 2) array_like of float
+        Per-corner (u, v).
+
+    Returns
+    -------
+    d : dict
+        ``conformal``: mean of ``0.5 (s1/s2 + s2/s1)``; ``area``: mean of
+        ``0.5 (det + 1/det)`` after scaling the chart to the mesh's total area;
+        ``max_conformal``.  Means are weighted by 3D area; flipped or collapsed
+        faces are left out (count them with :func:`uv_signed_area`).
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    uv = np.asarray(uv, dtype=np.float64)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    e1, e2 = b - a, c - a
+    l1 = np.linalg.norm(e1, axis=1)
+    x = e1 / l1[:, None]
+    nrm = np.cross(e1, e2)
+    A3 = 0.5 * np.linalg.norm(nrm, axis=1)
+    y = np.cross(nrm / (2 * A3)[:, None], x)
+    # 3D triangle in its own frame: (0,0), (l1,0), (e2.x, e2.y)
+    P = np.zeros((len(F), 2, 2))
+    P[:, 0, 0] = l1
+    P[:, 0, 1] = np.einsum("ij,ij->i", e2, x)
+    P[:, 1, 1] = np.einsum("ij,ij->i", e2, y)
+    Q = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], axis=2)  # (m,2,2)
+    A2 = 0.5 * uv_signed_area(uv)
+    ok = (A2 > 0) & (A3 > 0)
+    scale = np.sqrt(A3[ok].sum() / A2[ok].sum()) if ok.any() else 1.0
+    J = scale * Q[ok] @ np.linalg.inv(P[ok])
+    s = np.linalg.svd(J, compute_uv=False)
+    s1, s2 = s[:, 0], np.maximum(s[:, 1], 1e-300)
+    w = A3[ok] / A3[ok].sum()
+    conf = 0.5 * (s1 / s2 + s2 / s1)
+    det = s1 * s2
+    return {
+        "conformal": float((w * conf).sum()),
+        "area": float((w * 0.5 * (det + 1.0 / det)).sum()),
+        "max_conformal": float(conf.max()) if len(conf) else float("nan"),
+    }
+
+
+def boundary_crossings(UV, F):
+    """How many pairs of boundary edges of a chart cross each other.
+
+    A chart with no flipped face and no crossing boundary edges is globally
+    injective (it covers its image once); a crossing means the chart overlaps
+    itself, which a free-boundary flattening such as SLIM can produce.
+
+    Parameters
+    ----------
+    UV : (n, 2) array_like of float
+        (u, v) per vertex of a cut mesh.
+    F : (m, 3) array_like of int
+        Faces of the cut mesh (a disc, or any mesh with boundary).
+
+    Returns
+    -------
+    count : int
+        Pairs of non-adjacent boundary edges that properly intersect.
+    """
+    from spherical.topology import boundary_edges
+
+    UV = np.asarray(UV, dtype=np.float64)
+    B = boundary_edges(np.asarray(F, dtype=np.int64), n_vertices=len(UV))
+    P, Q = UV[B[:, 0]], UV[B[:, 1]]
+    k = len(B)
+
+    def orient(p, q, r):
+        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (
+            q[..., 1] - p[..., 1]
+        ) * (r[..., 0] - p[..., 0])
+
+    count = 0
+    block = 256
+    for s in range(0, k, block):  # blocks of edges against all edges
+        a, b = P[s : s + block, None], Q[s : s + block, None]
+        c, d = P[None], Q[None]
+        hit = (orient(a, b, c) * orient(a, b, d) < 0) & (
+            orient(c, d, a) * orient(c, d, b) < 0
+        )
+        share = (
+            (B[s : s + block, None, 0] == B[None, :, 0])
+            | (B[s : s + block, None, 0] == B[None, :, 1])
+            | (B[s : s + block, None, 1] == B[None, :, 0])
+            | (B[s : s + block, None, 1] == B[None, :, 1])
+        )
+        i = np.arange(s, min(s + block, k))[:, None]
+        count += int((hit & ~share & (np.arange(k)[None] > i)).sum())
+    return count

@@ -1,0 +1,151 @@
+"""The ``spherical uv`` subcommand: a (u, v) atlas of a mesh, written to a file.
+
+Registered through the ``spherical.commands`` entry-point group (see
+:mod:`spherical.cli`): ``register(sub)`` adds the sub-parser.
+
+``spherical uv MESH [--layout latlong|disk] [--method NAME] -o OUT
+[--texture IMAGE] [--picture PNG] [--report JSON]``
+
+- ``OUT.obj``: positions shared, faces ``v/vt``, (u, v) per corner.
+- ``OUT.glb``: the vertex-duplicated mesh with a texture image (``--texture``,
+  default a checkerboard).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["register", "run_uv", "uv_picture"]
+
+
+def uv_picture(atlas, path, *, size=1024):
+    """Draw the (u, v) triangles of an atlas into a PNG (white background).
+
+    Parameters
+    ----------
+    atlas : Atlas
+    path : str or os.PathLike
+        Output ``.png``.
+    size : int, default: 1024
+        Width and height in pixels; ``v = 1`` is the top row.
+    """
+    from PIL import Image, ImageDraw
+
+    img = Image.new("RGB", (size, size), (255, 255, 255))
+    draw = ImageDraw.Draw(img)
+    P = np.empty_like(atlas.uv)
+    P[..., 0] = atlas.uv[..., 0] * (size - 1)
+    P[..., 1] = (1.0 - atlas.uv[..., 1]) * (size - 1)
+    for tri in P.reshape(-1, 6).tolist():  # one polygon per face (drawing)
+        draw.polygon(tri, outline=(40, 90, 200))
+    img.save(os.fspath(path))
+
+
+def _read_image(path):
+    from PIL import Image
+
+    with Image.open(os.fspath(path)) as im:
+        return np.asarray(im.convert("RGB"))
+
+
+def run_uv(args):
+    """Run ``spherical uv`` on parsed arguments; returns the exit status."""
+    from spherical import errors
+    from spherical.io import read_mesh
+
+    from . import checkerboard, disk_atlas, latlong_atlas, write_glb, write_obj_with_uv
+
+    mesh = Path(args.mesh)
+    out = Path(args.output)
+    suffix = out.suffix.lower()
+    if suffix not in (".obj", ".glb"):
+        raise errors.MeshError(f"output {out} must end in .obj or .glb")
+    if out.exists() and out.resolve() == mesh.resolve():
+        raise errors.MeshError(f"output {out} is the input file; name another output")
+    for extra in (args.picture, args.report):
+        if extra is not None and not Path(extra).resolve().parent.exists():
+            raise errors.MeshError(f"cannot write {extra}: its folder does not exist")
+    if not out.resolve().parent.exists():
+        raise errors.MeshError(f"cannot write {out}: its folder does not exist")
+    image = _read_image(args.texture) if args.texture else None
+
+    V, F = read_mesh(mesh)
+    if args.layout == "latlong":
+        from spherical.parameterize import parameterize
+
+        smap = parameterize(V, F, method=args.method)
+        if not smap.bijective:
+            raise errors.MeshError(
+                f"the {smap.method} map of {mesh.name} is not bijective "
+                f"({smap.flips} flipped faces); a latlong atlas needs a "
+                "bijective map: try another "
+                "--method or --layout disk"
+            )
+        atlas = latlong_atlas(V, F, smap.S, rotate=args.rotate)
+        method = smap.method
+    else:
+        atlas = disk_atlas(V, F)
+        method = atlas.report["init"]
+    if suffix == ".obj":
+        write_obj_with_uv(out, V, F, atlas.uv)
+    else:
+        write_glb(out, atlas, image if image is not None else checkerboard())
+    if args.picture:
+        uv_picture(atlas, args.picture)
+    r = atlas.report
+    summary = {
+        "input": str(mesh),
+        "output": str(out),
+        "layout": atlas.layout,
+        "method": method,
+        "vertices": int(len(V)),
+        "faces": int(len(F)),
+        "cut_vertices": int(len(atlas.V_cut)),
+        "flipped": int(r["flipped"]),
+        "relative_seam_length": float(r["relative_seam_length"]),
+        "distortion": r["distortion"],
+        "seconds": float(r["seconds"]),
+    }
+    if args.report:
+        Path(args.report).write_text(json.dumps(summary, indent=2) + "\n")
+    if not args.quiet:
+        print(
+            f"{mesh.name}: {atlas.layout} atlas ({method}) -> {out}: "
+            f"{len(atlas.V_cut)} cut vertices, {r['flipped']} flipped faces, "
+            f"seam {100 * r['relative_seam_length']:.2f}% of the edge length, "
+            f"conformal {r['distortion']['conformal']:.3f}"
+        )
+    if r["flipped"]:
+        print(f"warning: {r['flipped']} flipped (u, v) faces", file=sys.stderr)
+    return 0
+
+
+def register(sub):
+    """Add the ``uv`` sub-parser to ``spherical``'s sub-parsers."""
+    p = sub.add_parser(
+        "uv",
+        help="cut a mesh open and write a (u, v) atlas (OBJ with vt, or GLB)",
+        description="Cut a closed genus-0 mesh open along a seam and write a "
+        "(u, v) atlas: 'latlong' maps it to the sphere first (--method) and "
+        "uses longitude / latitude with a seam along a meridian; 'disk' cuts "
+        "it along a tree through its curvature peaks and flattens the disc.",
+    )
+    p.add_argument("mesh", help="mesh file (OBJ, PLY, OFF, STL, GLB)")
+    p.add_argument("--layout", choices=("latlong", "disk"), default="latlong")
+    p.add_argument("--method", default="auto",
+                   help="spherical method for --layout latlong (default: auto)")
+    p.add_argument("--rotate", action="store_true",
+                   help="latlong: put the seam where the mesh has the least area")
+    p.add_argument("-o", "--output", required=True,
+                   help="output .obj (v, vt, f v/vt) or .glb (textured)")
+    p.add_argument("--texture", default=None,
+                   help="image for the .glb texture (default: a checkerboard)")
+    p.add_argument("--picture", default=None, help="write a PNG of the (u, v) layout")
+    p.add_argument("--report", default=None, help="write a JSON summary")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=run_uv)
