@@ -1,1 +1,34 @@
-"""Remeshing by pull-back from the sphere or a (u, v) chart."""
+"""Remeshing by pull-back from the sphere.
+
+Points on the unit sphere are located in a bijective spherical map and pulled
+back to the surface with their barycentric coordinates; a triangulation of
+the sphere (an icosphere, a UV sphere, the Delaunay triangulation of samples)
+becomes a new mesh of the surface, closed and genus 0 by construction.
+"""
+
+from ._common import Remesh
+from .delaunay_remesh import delaunay_remesh
+from .grid_remesh import grid_remesh, normal_flips, sphere_triangulation_remesh
+from .pull_back import PullBack, interpolate, pull_back
+from .quality import remesh_quality, surface_distances, triangle_angles
+from .sample_sphere import SAMPLINGS, area_samples, fibonacci_sphere, random_sphere
+from .spherical_delaunay import spherical_delaunay
+
+__all__ = [
+    "Remesh",
+    "PullBack",
+    "pull_back",
+    "interpolate",
+    "grid_remesh",
+    "sphere_triangulation_remesh",
+    "delaunay_remesh",
+    "normal_flips",
+    "remesh_quality",
+    "surface_distances",
+    "triangle_angles",
+    "spherical_delaunay",
+    "fibonacci_sphere",
+    "random_sphere",
+    "area_samples",
+    "SAMPLINGS",
+]

@@ -1,0 +1,61 @@
+"""Remeshing by pull-back: icosphere, UV and Delaunay connectivity.
+
+A bijective spherical map lets us triangulate the sphere however we like and
+pull the triangulation back to the surface: each new vertex is located in the
+map's spherical triangles and placed on the surface with the same barycentric
+coordinates.  This example remeshes a mesh with icosphere connectivity
+(semi-regular), UV-sphere connectivity and the Delaunay triangulation of
+Fibonacci and area-weighted samples, prints the quality report of each, and
+writes a picture with wireframes (``output/06_remesh.png``).
+
+It uses the corpus mesh ``bumpy.off`` when the corpus is beside the project
+(``../shared/meshes``), else the mesh bundled with the package.
+"""
+
+# %%
+from pathlib import Path
+
+import pyvista as pv
+
+import spherical
+from remesh import delaunay_remesh, grid_remesh
+from spherical.io import read_mesh
+from spherical.picture import _polydata
+
+out = Path("output")
+out.mkdir(exist_ok=True)
+
+corpus = Path(__file__).resolve().parents[2] / "shared" / "meshes" / "good" / "bumpy.off"
+path = corpus if corpus.exists() else spherical.bundled_mesh()
+V, F = read_mesh(path)
+result = spherical.parameterize((V, F))
+print(f"{path.name}: {len(V)} vertices, mapped by {result.method}, "
+      f"{result.flips} flipped faces")
+
+# %% Four schemes
+schemes = {
+    "icosphere:4": grid_remesh(V, F, result.S, grid="icosphere", level=4),
+    "uv:24x48": grid_remesh(V, F, result.S, grid="uv", rows=24, cols=48),
+    "delaunay 3000 fibonacci": delaunay_remesh(V, F, result.S, 3000),
+    "delaunay 3000 area": delaunay_remesh(V, F, result.S, 3000, sampling="area"),
+}
+for name, r in schemes.items():
+    q = r.report
+    print(f"{name:24s} {q['vertices']:6d} vertices  Hausdorff {q['hausdorff']:.4f}  "
+          f"mean {q['mean_distance']:.5f}  min angle {q['min_angle']:5.1f}  "
+          f"genus {q['genus']}  normal flips {q['normal_flips']}")
+
+# %% Pictures with wireframes, one fixed camera
+p = pv.Plotter(off_screen=True, shape=(1, 5), window_size=(2000, 420))
+p.set_background("white")
+panels = [("original", V, F)] + [(k, r.V, r.F) for k, r in schemes.items()]
+for col, (name, P, G) in enumerate(panels):
+    p.subplot(0, col)
+    p.add_mesh(_polydata(P, G), color="#d9c7a0", show_edges=True,
+               edge_color="#333333", line_width=0.4)
+    p.add_text(name, font_size=9, color="black")
+    p.view_isometric()
+    p.reset_camera()
+p.screenshot(str(out / "06_remesh.png"))
+p.close()
+print("wrote", out / "06_remesh.png")

@@ -1,0 +1,64 @@
+"""Shared pieces of the remeshing functions: input checks and the result type."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from spherical.errors import ArrayShapeError, NonFiniteError
+from spherical.validate import validate_mesh
+
+
+@dataclass
+class Remesh:
+    """A new triangulation of a surface, pulled back from the sphere.
+
+    Attributes
+    ----------
+    V : (n', 3) numpy float64 array
+        New vertices, on the original surface.
+    F : (m', 3) numpy int64 array
+        New faces, wound like the original mesh.
+    sphere : (n', 3) numpy float64 array
+        The new vertices on the unit sphere (a spherical map of the new mesh).
+    face : (n',) numpy int64 array
+        Face of the original mesh that holds each new vertex.
+    bary : (n', 3) numpy float64 array
+        Barycentric coordinates of each new vertex in that face.
+    report : dict
+        Quality report (:func:`remesh.quality.remesh_quality`).
+    """
+
+    V: np.ndarray
+    F: np.ndarray
+    sphere: np.ndarray
+    face: np.ndarray
+    bary: np.ndarray
+    report: dict = field(default_factory=dict)
+
+
+def check_map(V, F, S):
+    """Validate a closed genus-0 mesh and its spherical map; return (check, S)."""
+    check = validate_mesh(V, F)
+    S = np.asarray(S, dtype=np.float64)
+    if S.shape != check.V.shape:
+        raise ArrayShapeError(
+            f"the spherical map S must have the shape of V {check.V.shape}, "
+            f"found {S.shape}"
+        )
+    if not np.isfinite(S).all():
+        bad = np.flatnonzero(~np.isfinite(S).all(axis=1))
+        raise NonFiniteError(
+            f"the spherical map has {len(bad)} non-finite points, first at "
+            f"vertex {int(bad[0])}"
+        )
+    norms = np.linalg.norm(S, axis=1)
+    off = np.flatnonzero(np.abs(norms - 1.0) > 1e-6)
+    if len(off):
+        raise ArrayShapeError(
+            f"the spherical map is not made of unit vectors: {len(off)} points "
+            f"off the sphere, first at vertex {int(off[0])} (|s| = "
+            f"{norms[off[0]]:.6g}); normalise it or recompute it"
+        )
+    return check, S / norms[:, None]

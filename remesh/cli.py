@@ -1,0 +1,125 @@
+"""The ``spherical remesh`` subcommand, added through the ``spherical.commands``
+entry-point group (see :mod:`spherical.cli`)."""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+__all__ = ["register"]
+
+
+def _parse_grid(text):
+    m = re.fullmatch(r"icosphere:(\d+)", text)
+    if m:
+        return {"grid": "icosphere", "level": int(m.group(1))}
+    m = re.fullmatch(r"uv:(\d+)x(\d+)", text)
+    if m:
+        return {"grid": "uv", "rows": int(m.group(1)), "cols": int(m.group(2))}
+    from spherical.cli import CommandError
+
+    raise CommandError(
+        f"--grid {text!r} is not icosphere:K or uv:ROWSxCOLS (e.g. icosphere:5, "
+        "uv:32x64)"
+    )
+
+
+def _run(args):
+    from spherical.cli import CommandError, _check_output, _write_json
+    from spherical.io import write_mesh
+    from spherical.parameterize import parameterize
+
+    from .delaunay_remesh import delaunay_remesh
+    from .grid_remesh import grid_remesh
+
+    mesh = Path(args.mesh)
+    out = _check_output(args.output, [mesh])
+    if out.suffix.lower() not in (".ply", ".obj", ".npz"):
+        raise CommandError(f"output {out} must end in .ply, .obj or .npz")
+    if (args.grid is None) == (args.delaunay is None):
+        raise CommandError("give exactly one of --grid and --delaunay")
+    grid = _parse_grid(args.grid) if args.grid is not None else None
+    result = parameterize(mesh, method=args.method, progress=not args.quiet)
+    if not result.bijective:
+        raise CommandError(
+            f"the {result.method} map of {mesh.name} is not bijective "
+            f"({result.flips} flipped faces); pull-back needs a bijective map: "
+            "choose another --method"
+        )
+    if grid is not None:
+        r = grid_remesh(result.V, result.F, result.S, **grid)
+    else:
+        r = delaunay_remesh(result.V, result.F, result.S, args.delaunay,
+                            sampling=args.sampling, seed=args.seed)
+    write_mesh(out, r.V, r.F, r.sphere if out.suffix.lower() == ".npz" else None)
+    report = {"input": str(mesh), "output": str(out), "map": result.report,
+              "scheme": args.grid or f"delaunay:{args.delaunay}:{args.sampling}",
+              **r.report}
+    if args.picture is not None:
+        _picture(result, r, args.picture)
+        report["picture"] = str(args.picture)
+    if args.report is not None:
+        _write_json(args.report, report)
+    if not args.quiet:
+        print(
+            f"{mesh.name} -> {out}: {r.report['vertices']} vertices, "
+            f"{r.report['faces']} faces, Hausdorff {r.report['hausdorff']:.4f} "
+            f"and mean distance {r.report['mean_distance']:.5f} of the diagonal, "
+            f"min angle {r.report['min_angle']:.1f} deg, "
+            f"genus {r.report['genus']}"
+        )
+    return 0
+
+
+def _picture(result, r, path):
+    import pyvista as pv
+
+    from spherical.picture import _polydata
+
+    p = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1200, 600))
+    p.set_background("white")
+    for col, (V, F, label) in enumerate(((result.V, result.F, "original"),
+                                         (r.V, r.F, "remeshed"))):
+        p.subplot(0, col)
+        p.add_mesh(_polydata(V, F), color="#d9c7a0", show_edges=True,
+                   edge_color="#333333", line_width=0.5)
+        p.add_text(f"{label}: {len(V)} vertices", font_size=10, color="black")
+        p.view_isometric()
+        p.reset_camera()
+    p.screenshot(str(path))
+    p.close()
+
+
+def register(sub):
+    """Add the ``remesh`` sub-parser to the ``spherical`` command."""
+    from spherical.parameterize import available_methods
+
+    from .sample_sphere import SAMPLINGS
+
+    p = sub.add_parser(
+        "remesh", help="remesh a surface by pull-back from its spherical map",
+        description="Map MESH to the sphere, triangulate the sphere (an "
+        "icosphere or UV grid, or the Delaunay triangulation of N samples) "
+        "and pull the triangulation back to the surface.",
+    )
+    p.add_argument("mesh", help="closed genus-0 mesh file")
+    p.add_argument("--grid", default=None,
+                   help="icosphere:K or uv:ROWSxCOLS connectivity")
+    p.add_argument("--delaunay", type=int, default=None, metavar="N",
+                   help="Delaunay triangulation of N points on the sphere")
+    p.add_argument("--sampling", choices=SAMPLINGS, default="fibonacci",
+                   help="how the Delaunay points are chosen (default: fibonacci)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--method", default="auto", choices=list(available_methods()),
+                   help="spherical map method (default: auto)")
+    p.add_argument("-o", "--output", required=True, help="output .ply/.obj/.npz")
+    p.add_argument("--report", default=None, help="write the quality report as JSON")
+    p.add_argument("--picture", default=None, help="write a PNG, with wireframes")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=_run)
+    return p
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit("use: spherical remesh ...")

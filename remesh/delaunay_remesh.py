@@ -1,0 +1,81 @@
+"""Delaunay remeshing: sample the sphere, triangulate by the hull, pull back."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._common import check_map
+from .grid_remesh import sphere_triangulation_remesh
+from .sample_sphere import SAMPLINGS, area_samples, fibonacci_sphere, random_sphere
+from .spherical_delaunay import spherical_delaunay
+
+__all__ = ["delaunay_remesh"]
+
+
+def _curvature_density(V, F, strength):
+    """Per-face weight 1 + strength * |angle defect| / mean |angle defect|."""
+    import igl
+
+    k = np.abs(igl.gaussian_curvature(V, F))
+    kf = k[F].mean(axis=1)
+    scale = kf.mean() if kf.mean() > 0 else 1.0
+    return 1.0 + strength * kf / scale
+
+
+def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
+                    curvature_strength=4.0, quality=True, samples=20000):
+    """Remesh a surface by a Delaunay triangulation of points on the sphere.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+    F : (m, 3) array_like of int
+        A closed genus-0 mesh.
+    S : (n, 3) array_like of float
+        A bijective spherical map of it.
+    n : int, default: 10000
+        Number of new vertices.
+    sampling : {"fibonacci", "random", "area", "curvature"}, default: "fibonacci"
+        ``fibonacci``: a Fibonacci spiral, uniform on the sphere;
+        ``random``: uniform random on the sphere; ``area``: uniform by area on
+        the original surface, pushed to the sphere (compensates the map's
+        area distortion); ``curvature``: by area times
+        ``1 + curvature_strength * |K| / mean |K|``.
+    seed : int, default: 0
+        Seed of the random samplings.
+    curvature_strength : float, default: 4.0
+    quality : bool, default: True
+    samples : int, default: 20000
+
+    Returns
+    -------
+    Remesh
+
+    Notes
+    -----
+    The convex hull of points on the sphere is their spherical Delaunay
+    triangulation; pulled back through a bijective map it is a closed,
+    manifold, genus-0 mesh.  Random samples may leave two points very close,
+    which gives small angles; ``fibonacci`` and ``area`` are the usual choices.
+    """
+    if sampling not in SAMPLINGS:
+        raise ValueError(
+            f"unknown sampling {sampling!r}; use one of {', '.join(SAMPLINGS)}"
+        )
+    check, S = check_map(V, F, S)
+    if sampling == "fibonacci":
+        P = fibonacci_sphere(n)
+    elif sampling == "random":
+        P = random_sphere(n, seed=seed)
+    elif sampling == "area":
+        P = area_samples(check.V, check.F, S, n, seed=seed)
+    else:
+        dens = _curvature_density(check.V, check.F, curvature_strength)
+        P = area_samples(check.V, check.F, S, n, density=dens, seed=seed)
+    # drop coincident samples (random draws can repeat a point)
+    _, keep = np.unique(np.round(P, 12), axis=0, return_index=True)
+    P = P[np.sort(keep)]
+    G = spherical_delaunay(P)
+    return sphere_triangulation_remesh(check.V, check.F, S, P, G,
+                                       quality=quality, samples=samples,
+                                       _check=(check, S))

@@ -1,0 +1,112 @@
+"""Quality report of a remeshed surface against the original."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from spherical.validate import mesh_info
+
+__all__ = ["remesh_quality", "triangle_angles", "surface_distances"]
+
+
+def triangle_angles(V, F):
+    """Interior angles of every triangle, in degrees, shape (m, 3)."""
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+
+    def angle(p, q, r):  # angle at p
+        u, w = q - p, r - p
+        cosang = np.einsum("ij,ij->i", u, w) / (
+            np.linalg.norm(u, axis=1) * np.linalg.norm(w, axis=1) + 1e-300
+        )
+        return np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)))
+
+    return np.stack([angle(a, b, c), angle(b, c, a), angle(c, a, b)], axis=1)
+
+
+def _surface_samples(V, F, n, rng):
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    w = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    cdf = np.cumsum(w)
+    faces = np.minimum(np.searchsorted(cdf, rng.random(n) * cdf[-1]), len(F) - 1)
+    r1, r2 = np.sqrt(rng.random(n)), rng.random(n)
+    return (
+        (1 - r1)[:, None] * a[faces]
+        + (r1 * (1 - r2))[:, None] * b[faces]
+        + (r1 * r2)[:, None] * c[faces]
+    )
+
+
+def surface_distances(VA, FA, VB, FB, *, samples=20000, seed=0):
+    """Sampled distances between two surfaces, both ways.
+
+    Points are the vertices of each mesh plus ``samples`` points spread by
+    area; distances are to the other mesh's triangles
+    (``igl.point_mesh_squared_distance``, an AABB tree).
+
+    Returns
+    -------
+    hausdorff : float
+        The symmetric Hausdorff distance (largest of both directions).
+    mean : float
+        Mean of all sampled distances, both directions.
+    """
+    import igl
+
+    rng = np.random.default_rng(seed)
+    dists = []
+    for (Vs, Fs, Vt, Ft) in ((VA, FA, VB, FB), (VB, FB, VA, FA)):
+        pts = np.vstack([Vs, _surface_samples(Vs, Fs, samples, rng)])
+        d2, _, _ = igl.point_mesh_squared_distance(
+            np.ascontiguousarray(pts, dtype=np.float64),
+            np.ascontiguousarray(Vt, dtype=np.float64),
+            np.ascontiguousarray(Ft, dtype=np.int64))
+        dists.append(np.sqrt(np.maximum(d2, 0.0)))
+    allv = np.concatenate(dists)
+    return float(max(d.max() for d in dists)), float(allv.mean())
+
+
+def remesh_quality(V0, F0, V1, F1, *, normal_flips=None, samples=20000, seed=0):
+    """Measure a remeshed surface ``(V1, F1)`` against the original ``(V0, F0)``.
+
+    Parameters
+    ----------
+    V0, F0 : numpy arrays
+        The original mesh.
+    V1, F1 : numpy arrays
+        The new mesh.
+    normal_flips : int, optional
+        Faces of the new mesh whose normal opposes the original surface's
+        normal where they lie, when the caller computed it.
+    samples : int, default: 20000
+        Area samples per surface for the distances.
+    seed : int, default: 0
+
+    Returns
+    -------
+    dict
+        ``vertices``, ``faces``, ``hausdorff`` and ``mean_distance`` (both
+        relative to the original's bounding-box diagonal), ``min_angle`` (smallest
+        angle of any triangle) and ``mean_min_angle`` (mean over triangles of
+        their smallest angle; 60 for equilateral triangles), in degrees, ``closed``, ``manifold``, ``genus``,
+        ``components`` and, when given, ``normal_flips``.
+    """
+    diag = float(np.linalg.norm(V0.max(axis=0) - V0.min(axis=0)))
+    haus, mean = surface_distances(V0, F0, V1, F1, samples=samples, seed=seed)
+    ang = triangle_angles(V1, F1)
+    info = mesh_info(V1, F1)
+    out = {
+        "vertices": int(len(V1)),
+        "faces": int(len(F1)),
+        "hausdorff": haus / diag,
+        "mean_distance": mean / diag,
+        "min_angle": float(ang.min()),
+        "mean_min_angle": float(ang.min(axis=1).mean()),
+        "closed": bool(info["closed"]),
+        "manifold": bool(info["manifold"]),
+        "genus": info["genus"],
+        "components": int(info["components"]),
+        "problems": [p["message"] for p in info["problems"]],
+    }
+    if normal_flips is not None:
+        out["normal_flips"] = int(normal_flips)
+    return out

@@ -1,0 +1,96 @@
+"""Sample points on the unit sphere for Delaunay remeshing."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["fibonacci_sphere", "random_sphere", "area_samples", "SAMPLINGS"]
+
+SAMPLINGS = ("fibonacci", "random", "area", "curvature")
+
+
+def fibonacci_sphere(n):
+    """``n`` nearly uniform points on the unit sphere (a Fibonacci spiral).
+
+    Parameters
+    ----------
+    n : int
+        Number of points (at least 4).
+
+    Returns
+    -------
+    P : (n, 3) numpy float64 array
+        Unit vectors, with equal-area spacing in z and golden-angle steps in
+        longitude.
+
+    Examples
+    --------
+    >>> P = fibonacci_sphere(100)
+    >>> P.shape, bool(abs(np.linalg.norm(P, axis=1) - 1).max() < 1e-12)
+    ((100, 3), True)
+    """
+    n = int(n)
+    if n < 4:
+        raise ValueError(f"need at least 4 points on the sphere, got {n}")
+    k = np.arange(n, dtype=np.float64) + 0.5
+    z = 1.0 - 2.0 * k / n
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    phi = np.pi * (3.0 - np.sqrt(5.0)) * k
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def random_sphere(n, *, seed=0):
+    """``n`` points uniformly distributed on the unit sphere (fixed ``seed``)."""
+    n = int(n)
+    if n < 4:
+        raise ValueError(f"need at least 4 points on the sphere, got {n}")
+    rng = np.random.default_rng(seed)
+    P = rng.normal(size=(n, 3))
+    return P / np.linalg.norm(P, axis=1)[:, None]
+
+
+def area_samples(V, F, S, n, *, density=None, seed=0):
+    """Points spread by area on the surface, pushed to the sphere by the map.
+
+    Faces are chosen with probability proportional to their 3D area (times
+    ``density`` when given, e.g. ``1 + |curvature|``), a uniform point is drawn
+    in each chosen face, and its barycentric coordinates are applied to the
+    face's sphere triangle.  The result follows the surface's area, not the
+    sphere's, so regions that the map shrinks still get their share.
+
+    Parameters
+    ----------
+    V : (n, 3) numpy float64 array
+    F : (m, 3) numpy int64 array
+    S : (n, 3) numpy float64 array
+        The spherical map.
+    n : int
+        Number of samples.
+    density : (m,) array_like of float, optional
+        Non-negative per-face weights multiplying the areas.
+    seed : int, default: 0
+
+    Returns
+    -------
+    P : (n, 3) numpy float64 array
+        Unit vectors.
+    """
+    n = int(n)
+    if n < 4:
+        raise ValueError(f"need at least 4 points on the sphere, got {n}")
+    rng = np.random.default_rng(seed)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    w = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    if density is not None:
+        density = np.asarray(density, dtype=np.float64)
+        if density.shape != w.shape or (density < 0).any():
+            raise ValueError("density must be one non-negative value per face")
+        w = w * density
+    cdf = np.cumsum(w)
+    faces = np.searchsorted(cdf, rng.random(n) * cdf[-1], side="right")
+    faces = np.minimum(faces, len(F) - 1)
+    r1, r2 = rng.random(n), rng.random(n)
+    s = np.sqrt(r1)
+    bary = np.stack([1.0 - s, s * (1.0 - r2), s * r2], axis=1)
+    P = np.einsum("qc,qcj->qj", bary, S[F[faces]])
+    return P / np.linalg.norm(P, axis=1)[:, None]

@@ -1,0 +1,133 @@
+"""Remeshing by pull-back: exact reproduction, closed genus-0 results, quality."""
+
+import numpy as np
+import pytest
+
+from remesh import (delaunay_remesh, fibonacci_sphere, grid_remesh, pull_back,
+                    remesh_quality, spherical_delaunay)
+from spherical import errors, icosphere
+from spherical.io import read_mesh
+from spherical.parameterize import bundled_mesh
+from spherical.validate import mesh_info, validate_mesh
+
+
+@pytest.fixture(scope="module")
+def blob():
+    # the bundled blob is star-shaped about the origin (every face plane is
+    # at least 0.6 from it), so the radial map from the origin is bijective
+    V, F = read_mesh(bundled_mesh())
+    S = V / np.linalg.norm(V, axis=1)[:, None]
+    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
+    assert (np.einsum("ij,ij->i", a, np.cross(b, c)) > 0).all()
+    return V, F, S
+
+
+def diag(V):
+    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
+
+
+def test_pull_back_of_the_vertices_reproduces_them(blob):
+    V, F, S = blob
+    pb = pull_back(V, F, S, S)
+    assert np.abs(pb.points - V).max() < 1e-9 * diag(V)
+    assert (pb.bary >= 0).all() and np.allclose(pb.bary.sum(axis=1), 1.0)
+
+
+def test_linear_attribute_is_reproduced_exactly(blob):
+    V, F, S = blob
+    A = np.array([[1.0, -2.0, 0.5], [0.3, 0.0, 4.0]])
+    f = V @ A.T + np.array([7.0, -1.0])
+    P = fibonacci_sphere(3000)
+    pb = pull_back(V, F, S, P, attributes={"f": f, "x": V[:, 0]})
+    assert np.allclose(pb.attributes["f"], pb.points @ A.T + [7.0, -1.0],
+                       rtol=0, atol=1e-12)
+    assert np.allclose(pb.attributes["x"], pb.points[:, 0], atol=1e-13)
+    # every pulled-back point lies on its face's 3D triangle
+    assert np.allclose(np.einsum("qc,qcj->qj", pb.bary, V[F[pb.face]]), pb.points)
+
+
+def test_pull_back_does_not_modify_inputs(blob):
+    V, F, S = blob
+    copies = [x.copy() for x in (V, F, S)]
+    P = fibonacci_sphere(100)
+    Pc = P.copy()
+    pull_back(V, F, S, P)
+    for a, b in zip((V, F, S, P), copies + [Pc]):
+        assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("grid, kw", [("icosphere", {"level": 3}),
+                                      ("uv", {"rows": 20, "cols": 40})])
+def test_grid_remesh_is_closed_genus0_and_close(blob, grid, kw):
+    V, F, S = blob
+    r = grid_remesh(V, F, S, grid=grid, **kw, samples=5000)
+    validate_mesh(r.V, r.F)  # closed, manifold, genus 0
+    rep = r.report
+    assert rep["closed"] and rep["manifold"] and rep["genus"] == 0
+    assert rep["normal_flips"] == 0
+    assert rep["hausdorff"] < 0.02
+    assert rep["mean_distance"] < 0.002
+    assert 0 < rep["min_angle"] <= rep["mean_min_angle"] <= 60
+
+
+@pytest.mark.parametrize("sampling", ["fibonacci", "area", "curvature", "random"])
+def test_delaunay_remesh(blob, sampling):
+    V, F, S = blob
+    r = delaunay_remesh(V, F, S, 1500, sampling=sampling, samples=5000)
+    validate_mesh(r.V, r.F)
+    assert len(r.F) == 2 * len(r.V) - 4
+    assert r.report["normal_flips"] == 0
+    assert r.report["hausdorff"] < 0.05
+
+
+def test_inward_mesh_remesh_keeps_winding(blob):
+    V, F, S = blob
+    r = grid_remesh(V, F[:, ::-1], S, level=2, samples=2000)
+    assert validate_mesh(r.V, r.F).orientation == -1
+    assert r.report["normal_flips"] == 0
+
+
+def test_spherical_delaunay_closed_and_hemisphere():
+    P = fibonacci_sphere(200)
+    G = spherical_delaunay(P)
+    info = mesh_info(P, G)
+    assert info["closed"] and info["genus"] == 0
+    a, b, c = P[G[:, 0]], P[G[:, 1]], P[G[:, 2]]
+    assert (np.einsum("ij,ij->i", a, np.cross(b, c)) > 0).all()
+    # points in one hemisphere: an open disc, no lid, outward
+    H = P[P[:, 2] > 0.2]
+    G = spherical_delaunay(H)
+    info = mesh_info(H, G)
+    assert info["boundary_loops"] == 1 and info["euler"] == 1
+    a, b, c = H[G[:, 0]], H[G[:, 1]], H[G[:, 2]]
+    assert (np.einsum("ij,ij->i", a, np.cross(b, c)) > 0).all()
+
+
+def test_spherical_delaunay_errors():
+    with pytest.raises(errors.MeshError, match="at least 4 points"):
+        spherical_delaunay(np.eye(3))
+    t = np.linspace(0, 2 * np.pi, 10, endpoint=False)
+    circle = np.stack([np.cos(t), np.sin(t), 0 * t], axis=1)
+    with pytest.raises(errors.MeshError, match="great circle"):
+        spherical_delaunay(circle)
+
+
+def test_map_errors(blob):
+    V, F, S = blob
+    with pytest.raises(errors.ArrayShapeError, match="shape of V"):
+        grid_remesh(V, F, S[:-1])
+    with pytest.raises(errors.ArrayShapeError, match="not made of unit vectors"):
+        grid_remesh(V, F, 2 * S)
+    with pytest.raises(errors.OpenBoundaryError):
+        grid_remesh(V, F[1:], S)
+    with pytest.raises(ValueError, match="unknown grid"):
+        grid_remesh(V, F, S, grid="hex")
+    with pytest.raises(ValueError, match="unknown sampling"):
+        delaunay_remesh(V, F, S, 100, sampling="poisson")
+
+
+def test_quality_of_identical_meshes_is_zero_distance():
+    V, F = icosphere(2)
+    q = remesh_quality(V, F, V, F, samples=1000)
+    assert q["hausdorff"] < 1e-12 and q["mean_distance"] < 1e-12
+    assert q["closed"] and q["genus"] == 0
