@@ -2,8 +2,10 @@
 
 from . import errors
 from .errors import *  # noqa: F401,F403
+from .batch import batch
 from .icosphere import icosphere
 from .kernel import Kernel, is_star_shaped, kernel, kernel_map
+from .locate import SphereLocator, locate
 from .metrics import (
     Distortion,
     collapsed_faces,
@@ -19,11 +21,14 @@ from .parameterize import SphericalMap, available_methods, bundled_mesh, paramet
 from .validate import MeshCheck, check_arrays, mesh_info, validate_mesh
 
 __all__ = list(errors.__all__) + [
+    "batch",
     "icosphere",
     "Kernel",
     "is_star_shaped",
     "kernel",
     "kernel_map",
+    "SphereLocator",
+    "locate",
     "Distortion",
     "collapsed_faces",
     "distortion",

@@ -1,7 +1,7 @@
 """The ``spherical`` command.
 
 Subcommands that need only this package live here (``info``, ``map``,
-``sphere``); other packages add theirs through the entry-point group
+``sphere``, and ``batch`` from :mod:`spherical.batch`); other packages add theirs through the entry-point group
 ``spherical.commands``: each entry point names a function ``register(sub)``
 that receives the argparse sub-parsers object and adds one sub-parser whose
 ``func`` default runs it.  The core knows those commands by name, never by
@@ -9,7 +9,8 @@ import, so ``spherical`` never depends on ``cutting`` or ``remesh``.
 
 Exit status: 0 on success, 2 on invalid input (one line ``error: ...`` on
 stderr, no output written), 3 when a map was required to be bijective and is
-not, 1 on an internal failure.
+not, 4 when ``batch`` ran but some meshes failed, 130 when interrupted, 1 on an
+internal failure.
 """
 
 from __future__ import annotations
@@ -252,6 +253,10 @@ def build_parser():
                    help="UV sphere longitude segments (default: 32)")
     p.add_argument("-o", "--output", required=True, help="output .ply/.obj/.npz")
     p.set_defaults(func=_cmd_sphere)
+
+    from .batch import register_batch
+
+    register_batch(sub)
 
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         register = ep.load()

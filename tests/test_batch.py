@@ -1,0 +1,357 @@
+"""Batch mapping: every good mesh mapped, every bad one named, faults survived.
+
+The runs use real worker processes (spawned), small meshes and two workers;
+worker deaths are simulated inside the workers through the testing hook
+``SPHERICAL_BATCH_TEST_FAULT`` of :mod:`spherical.batch`.
+"""
+
+import importlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spherical.batch import (
+    ClusterUnavailable,
+    NoInputMatched,
+    batch,
+    default_workers,
+    find_meshes,
+    output_names,
+)
+from spherical.icosphere import icosphere
+from spherical.io import read_map, read_mesh, write_mesh
+
+# the package exports the function batch under the module's name
+batch_mod = importlib.import_module("spherical.batch")
+main = batch_mod.main
+
+
+def blob(path, seed, subdivisions=2):
+    """A star-shaped perturbed icosphere: smooth radial bumps, fixed seed."""
+    V, F = icosphere(subdivisions)
+    rng = np.random.default_rng(seed)
+    k = rng.normal(size=(2, 3))
+    r = 1.0 + 0.12 * np.sin(V @ k[0] * 2.0) + 0.08 * np.cos(V @ k[1] * 3.0)
+    write_mesh(path, V * r[:, None], F)
+    return path
+
+
+def independent_flips(S, F):
+    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
+    return int(np.sum(np.einsum("ij,ij->i", a, np.cross(b, c)) <= 0))
+
+
+@pytest.fixture
+def mixed(tmp_path, corpus):
+    """A folder of good and bad meshes; returns (folder, good names, bad)."""
+    d = tmp_path / "meshes"
+    (d / "sub").mkdir(parents=True)
+    blob(d / "blob_a.ply", 1)
+    blob(d / "sub" / "blob_b.obj", 2)
+    blob(d / "sub" / "blob_a.ply", 3)  # same file name as ../blob_a.ply
+    shutil.copy(corpus("good/bumpy.off"), d / "bumpy.off")
+    shutil.copy(corpus("bad/torus_genus1.obj"), d / "torus.obj")
+    text = Path(corpus("good/bumpy.off")).read_bytes()
+    (d / "truncated.off").write_bytes(text[: len(text) // 2])
+    (d / "notes.ply").write_text("these are my notes, not a mesh\n")
+    (d / "readme.txt").write_text("not a mesh suffix: never taken\n")
+    good = {"meshes__blob_a": d / "blob_a.ply", "sub__blob_a": d / "sub" / "blob_a.ply",
+            "blob_b": d / "sub" / "blob_b.obj", "bumpy": d / "bumpy.off"}
+    # a file cut short is unreadable, or reads as a mesh with holes
+    bad = {"torus": {"GenusError"},
+           "truncated": {"MeshReadError", "OpenBoundaryError", "ComponentsError",
+                         "UnreferencedVertexError", "FaceIndexError"},
+           "notes": {"MeshReadError"}}
+    return d, good, bad
+
+
+def by_name(rows):
+    return {r["name"]: r for r in rows}
+
+
+def check_good(out, good, rows):
+    for name, src in good.items():
+        r = rows[name]
+        assert r["status"] in ("ok", "skipped"), r
+        S, F = read_mesh(out / f"{name}_sphere.ply")
+        V0, F0 = read_mesh(src)
+        assert np.array_equal(F, F0) and S.shape == V0.shape
+        assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-12)
+        assert independent_flips(S, F) == 0 == r["flips"]
+        assert r["vertices"] == len(V0) and r["faces"] == len(F0)
+        report = json.loads((out / f"{name}_report.json").read_text())
+        assert report["status"] == "ok" and report["input"] == str(src.resolve())
+        assert report["distortion"]["conformal"]["mean"] == pytest.approx(
+            r["conformal_mean"])
+
+
+def check_bad(out, bad, rows):
+    for name, error in bad.items():
+        r = rows[name]
+        assert r["status"] == "failed" and r["error"] in error, r
+        assert r["message"]
+        assert not (out / f"{name}_sphere.ply").exists()
+        assert not (out / f"{name}_report.json").exists()
+    assert "genus" in rows["torus"]["message"]
+    assert "notes.ply" in rows["notes"]["message"]
+
+
+def mtimes(out):
+    return {p.name: p.stat().st_mtime_ns for p in out.iterdir()
+            if p.name.endswith(("_sphere.ply", "_report.json"))}
+
+
+def test_mixed_folder_pool_summary_and_resume(mixed, tmp_path, capsys):
+    d, good, bad = mixed
+    out = tmp_path / "out"
+    assert main([str(d), "-o", str(out), "--workers", "2", "-q"]) == 4
+    err = capsys.readouterr().err
+    for name in ("torus.obj", "truncated.off", "notes.ply"):
+        assert name in err
+    summary = json.loads((out / "summary.json").read_text())
+    rows = by_name(summary["rows"])
+    assert set(rows) == set(good) | set(bad)  # readme.txt is not taken
+    assert summary["counts"] == {"total": 7, "ok": 4, "failed": 3}
+    check_good(out, good, rows)
+    check_bad(out, bad, rows)
+    # the CSV holds the same rows
+    import csv
+
+    with open(out / "summary.csv") as fh:
+        csv_rows = by_name(list(csv.DictReader(fh)))
+    assert set(csv_rows) == set(rows)
+    assert csv_rows["torus"]["error"] == "GenusError"
+    assert int(csv_rows["bumpy"]["faces"]) == rows["bumpy"]["faces"] == 2496
+    assert not list(out.glob("*.part"))
+
+    # a rerun does no work twice: finished outputs are kept untouched
+    before = mtimes(out)
+    rows2 = by_name(batch([d], out, workers=2))
+    assert mtimes(out) == before
+    assert {rows2[n]["status"] for n in good} == {"skipped"}
+    assert rows2["bumpy"]["conformal_mean"] == rows["bumpy"]["conformal_mean"]
+    check_bad(out, bad, rows2)  # failures are retried, and fail again
+
+    # an input newer than its outputs is redone, the others are not
+    later = time.time() + 5
+    os.utime(good["blob_b"], (later, later))
+    rows3 = by_name(batch([d], out, workers=1))
+    after = mtimes(out)
+    assert rows3["blob_b"]["status"] == "ok"
+    assert rows3["bumpy"]["status"] == rows3["sub__blob_a"]["status"] == "skipped"
+    assert after["blob_b_sphere.ply"] > before["blob_b_sphere.ply"]
+    assert after["bumpy_sphere.ply"] == before["bumpy_sphere.ply"]
+
+    # --force redoes them all
+    assert main([str(d / "bumpy.off"), str(d / "blob_a.ply"), "-o", str(out),
+                 "--force", "--workers", "2", "-q"]) == 0
+    forced = mtimes(out)
+    assert forced["bumpy_report.json"] > before["bumpy_report.json"]
+    assert forced["blob_a_sphere.ply"]  # named by its stem when alone
+
+
+def test_outputs_inside_an_input_folder_are_never_taken_as_inputs(tmp_path):
+    d = tmp_path / "m"
+    d.mkdir()
+    blob(d / "one.ply", 5, subdivisions=1)
+    rows = batch(d, d / "spheres", workers=1, map_format="npz")
+    assert [r["status"] for r in rows] == ["ok"]
+    V, F, S = read_map(d / "spheres" / "one_sphere.npz")
+    assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-12)
+    rows = batch(d, d / "spheres", workers=1, map_format="npz")
+    assert [(r["name"], r["status"]) for r in rows] == [("one", "skipped")]
+
+
+def test_killed_worker_is_retried_once_then_recorded(tmp_path, monkeypatch):
+    d = tmp_path / "m"
+    d.mkdir()
+    for i, name in enumerate(("a.ply", "dies_once.ply", "dies_always.ply",
+                              "b.ply", "c.ply")):
+        blob(d / name, 10 + i, subdivisions=1)
+    monkeypatch.setenv(batch_mod.TEST_FAULT_ENV,
+                       "kill:dies_once.ply:1,kill:dies_always.ply")
+    rows = by_name(batch(d, tmp_path / "out", workers=2))
+    assert rows["dies_always"]["status"] == "failed"
+    assert rows["dies_always"]["error"] == "WorkerDied"
+    assert rows["dies_always"]["attempts"] == 2
+    assert "retried" in rows["dies_always"]["message"]
+    assert rows["dies_once"]["status"] == "ok" and rows["dies_once"]["attempts"] == 2
+    for name in ("a", "b", "c"):  # bystanders of a death are not blamed
+        assert rows[name]["status"] == "ok"
+    S, F = read_mesh(tmp_path / "out" / "dies_once_sphere.ply")
+    assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-12)
+    assert not (tmp_path / "out" / "dies_always_sphere.ply").exists()
+
+
+def test_ctrl_c_keeps_finished_results_and_resumes(tmp_path):
+    d = tmp_path / "m"
+    d.mkdir()
+    names = ["a", "b", "c"]
+    for i, n in enumerate(names):
+        blob(d / f"{n}.ply", 20 + i, subdivisions=1)
+    blob(d / "zz_hang.ply", 30, subdivisions=1)  # sorted last: mapped last
+    out = tmp_path / "out"
+    env = dict(os.environ, **{batch_mod.TEST_FAULT_ENV: "hang:zz_hang.ply"})
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "spherical.batch", str(d), "-o", str(out),
+         "--workers", "1", "-q"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not all((out / f"{n}_report.json").exists() for n in names):
+            assert proc.poll() is None and time.monotonic() < deadline
+            time.sleep(0.2)
+        time.sleep(0.5)  # let the hanging mesh start
+        proc.send_signal(signal.SIGINT)
+        # the hanging worker is stopped, not waited for (it sleeps 600 s)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130
+    assert "interrupted" in err and "resume" in err
+    summary = json.loads((out / "summary.json").read_text())
+    status = {r["name"]: r["status"] for r in summary["rows"]}
+    assert status == {"a": "ok", "b": "ok", "c": "ok", "zz_hang": "interrupted"}
+    assert summary["interrupted"] is True
+    before = mtimes(out)
+    rows = by_name(batch(d, out, workers=1))  # the same command, resumed
+    assert [rows[n]["status"] for n in names] == ["skipped"] * 3
+    assert rows["zz_hang"]["status"] == "ok"
+    after = mtimes(out)
+    assert all(after[k] == v for k, v in before.items())
+    assert "zz_hang_sphere.ply" in after
+
+
+def test_local_dask_cluster(mixed, tmp_path, capsys):
+    pytest.importorskip("distributed")
+    d, good, bad = mixed
+    out = tmp_path / "out"
+    assert main([str(d), "-o", str(out), "--cluster", "local:2", "-q"]) == 4
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["cluster"] == "local:2"
+    rows = by_name(summary["rows"])
+    check_good(out, good, rows)
+    check_bad(out, bad, rows)
+
+
+def test_no_input_matched_exit_2(tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "empty" / "a.txt").write_text("x")
+    out = tmp_path / "out"
+    assert main([str(tmp_path / "empty"), str(tmp_path / "*.obj"),
+                 str(tmp_path / "missing.ply"), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "error: no mesh file matched" in err and "missing.ply" in err
+    assert not out.exists()
+    with pytest.raises(NoInputMatched, match="no mesh file matched"):
+        with pytest.warns(UserWarning, match="matched no mesh"):
+            batch(tmp_path / "empty", out)
+
+
+def test_glob_patterns_and_folders(tmp_path):
+    (tmp_path / "x" / "deep").mkdir(parents=True)
+    for rel in ("x/a.ply", "x/b.OBJ", "x/deep/c.off", "x/d.txt", "y.ply"):
+        (tmp_path / rel).write_text("v")
+    hidden = tmp_path / "x" / ".cache"
+    hidden.mkdir()
+    (hidden / "h.ply").write_text("v")
+    meshes, unmatched = find_meshes([str(tmp_path / "x" / "*.ply")])
+    assert [m.name for m in meshes] == ["a.ply"] and unmatched == []
+    meshes, _ = find_meshes([str(tmp_path / "**" / "*.off"),
+                             str(tmp_path / "x" / "deep" / "c.off")])
+    assert [m.name for m in meshes] == ["c.off"]  # each mesh once
+    meshes, _ = find_meshes([tmp_path / "x"])
+    assert sorted(m.name for m in meshes) == ["a.ply", "b.OBJ", "c.off"]
+    meshes, unmatched = find_meshes([tmp_path], exclude=tmp_path / "x")
+    assert [m.name for m in meshes] == ["y.ply"]
+    meshes, unmatched = find_meshes([str(tmp_path / "x" / "*.stl"),
+                                     tmp_path / "y.ply"])
+    assert unmatched == [str(tmp_path / "x" / "*.stl")]
+
+
+def test_output_names_are_unique_and_stable():
+    P = Path
+    paths = [P("/d/a/bumpy.off"), P("/d/b/bumpy.off"), P("/d/a/bumpy.obj"),
+             P("/d/knot.obj"), P("/e/a/bumpy.off"), P("/d/a b/Knot?.ply")]
+    names = output_names(paths)
+    assert len({n.lower() for n in names}) == len(names)
+    assert names[3] == "knot" and names[5] == "Knot_"
+    assert names[1] == "b__bumpy"
+    assert names[2] == "bumpy_obj"
+    assert names[0] == "d__a__bumpy" and names[4] == "e__a__bumpy"
+    assert all("/" not in n and "?" not in n and " " not in n for n in names)
+    # a name depends on the paths it collides with, not on their order
+    assert output_names(paths[::-1]) == names[::-1]
+    assert output_names([P("/only/one.ply")]) == ["one"]
+
+
+def test_default_workers_memory_rule(tmp_path):
+    f = tmp_path / "big.ply"
+    f.write_bytes(b"\0" * 2**20)  # 1 MiB file: 200 MiB + 200 MiB per worker
+    per = batch_mod.WORKER_BASE_BYTES + batch_mod.WORKER_BYTES_PER_FILE_BYTE * 2**20
+    assert default_workers([f] * 8, available=3 * per + 1, cpus=16) == 3
+    assert default_workers([f] * 8, available=10, cpus=16) == 1
+    assert default_workers([f] * 2, available=2**40, cpus=16) == 2
+    assert default_workers([f] * 8, available=2**40, cpus=4) == 4
+    assert 1 <= default_workers([f]) <= os.cpu_count()
+    assert batch_mod._available_memory() > 0
+
+
+def test_option_errors(tmp_path, monkeypatch, capsys):
+    m = blob(tmp_path / "m.ply", 1, subdivisions=1)
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match="unknown method 'nope'"):
+        batch(m, out, method="nope")
+    with pytest.raises(ValueError, match="workers must be at least 1"):
+        batch(m, out, workers=0)
+    with pytest.raises(ValueError, match="map format"):
+        batch(m, out, map_format="stl")
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        batch(m, tmp_path / "no" / "out")
+    (tmp_path / "file.txt").write_text("x")
+    with pytest.raises(NotADirectoryError, match="is a file"):
+        batch(m, tmp_path / "file.txt")
+    with pytest.raises(SystemExit):
+        main([str(m), "-o", str(out), "--workers", "0"])
+    monkeypatch.setitem(sys.modules, "distributed", None)  # not installed
+    with pytest.raises(ClusterUnavailable, match=r"pip install 'spherical\[cluster\]'"):
+        batch(m, out, cluster="local:2")
+    capsys.readouterr()
+    assert main([str(m), "-o", str(out), "--cluster", "local"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+    assert "pip install 'spherical[cluster]'" in err[0]
+
+
+def test_cluster_specs():
+    assert batch_mod._parse_cluster("local") == ("local", None)
+    assert batch_mod._parse_cluster("local:3") == ("local", 3)
+    assert batch_mod._parse_cluster("tcp://10.0.0.1:8786") == (
+        "address", "tcp://10.0.0.1:8786")
+    with pytest.raises(ValueError, match="worker count"):
+        batch_mod._parse_cluster("local:0")
+    with pytest.raises(ValueError, match="neither local"):
+        batch_mod._parse_cluster("mycluster")
+
+
+def test_spherical_command_has_batch(tmp_path):
+    from spherical import cli
+
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if hasattr(a, "choices")
+               and isinstance(a.choices, dict))
+    if "batch" not in sub.choices:
+        pytest.skip("spherical.cli does not register the batch command yet")
+    m = blob(tmp_path / "m.ply", 1, subdivisions=1)
+    assert cli.main(["batch", str(m), "-o", str(tmp_path / "o"), "-q",
+                     "--workers", "1"]) == 0
+    assert (tmp_path / "o" / "m_sphere.ply").exists()
