@@ -16,6 +16,7 @@ from .metrics import (
     singular_values,
     solid_angles,
 )
+from .progressive import progressive_map
 from .uv_sphere import uv_sphere
 from .parameterize import SphericalMap, available_methods, bundled_mesh, parameterize
 from .validate import MeshCheck, check_arrays, mesh_info, validate_mesh
@@ -37,6 +38,7 @@ __all__ = list(errors.__all__) + [
     "flipped_faces",
     "singular_values",
     "solid_angles",
+    "progressive_map",
     "uv_sphere",
     "SphericalMap",
     "available_methods",

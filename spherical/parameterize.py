@@ -103,13 +103,40 @@ def _run_kernel(check, *, progress=False, **options):
     return S, info
 
 
+def _run_progressive(check, *, progress=False, smooth=3):
+    from .progressive import _progressive_map_checked
+
+    S, info = _progressive_map_checked(check, smooth=smooth, progress=progress,
+                                       return_info=True)
+    keep = {k: info[k] for k in ("levels", "attempt", "failed_attempts")
+            if k in info}
+    return S, {"progressive": _jsonable(keep)}
+
+
+def _jsonable(x):
+    """Plain Python values for the JSON report."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    return x
+
+
 _METHODS = {
     "kernel": _run_kernel,
+    "progressive": _run_progressive,
 }
 
 _DESCRIPTIONS = {
     "kernel": "radial projection from the centroid of the star-shaped kernel "
     "(bijective iff the kernel has interior)",
+    "progressive": "coarse to fine: collapse to a tetrahedron, re-insert "
+    "vertices inside their one-ring kernels with flip-safe smoothing "
+    "(bijective by construction, verified)",
 }
 
 

@@ -1,0 +1,103 @@
+"""parameterize(): every input form, method choice, and a report checked by hand."""
+
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from spherical import (MeshError, available_methods, bundled_mesh, errors,
+                       icosphere, parameterize)
+from spherical.io import read_mesh
+
+
+def independent_flips(S, F, orientation=1):
+    det = np.linalg.det(S[F])  # rows a, b, c
+    return int(np.sum(det * orientation <= 0))
+
+
+def test_input_forms_give_the_same_map():
+    V, F = read_mesh(bundled_mesh())
+    a = parameterize(bundled_mesh(), method="kernel")
+    b = parameterize((V, F), method="kernel")
+    c = parameterize(V, F, method="kernel")
+    d = parameterize(trimesh.Trimesh(V, F, process=False), method="kernel")
+    for r in (b, c, d):
+        assert np.array_equal(r.S, a.S)
+    assert a.method == "kernel" and a.bijective
+
+
+def test_auto_star_shaped_uses_kernel_with_reason():
+    r = parameterize(bundled_mesh())
+    assert r.method == "kernel" and r.report["requested_method"] == "auto"
+    assert "star-shaped" in r.report["reason"]
+    json.dumps(r.report, allow_nan=False)
+
+
+def test_auto_non_star_shaped_is_bijective(corpus):
+    V, F = read_mesh(corpus("good/decimated-knight.off"))
+    r = parameterize((V, F))
+    assert r.method != "kernel" and "not star-shaped" in r.report["reason"]
+    assert np.allclose(np.linalg.norm(r.S, axis=1), 1.0, atol=1e-12)
+    assert r.report["flips"] == independent_flips(r.S, F) == 0
+    assert r.report["collapsed"] == 0
+    json.dumps(r.report, allow_nan=False)
+
+
+def test_inward_non_star_shaped_maps_relative_to_own_winding(corpus):
+    V, F = read_mesh(corpus("good/decimated-knight.off"))
+    r = parameterize((V, F[:, ::-1]))
+    assert r.report["orientation"] == "inward"
+    assert independent_flips(r.S, F[:, ::-1], orientation=-1) == 0 == r.flips
+
+
+def test_report_flip_count_is_independent(monkeypatch):
+    import importlib
+
+    mod = importlib.import_module("spherical.parameterize")
+
+    def folding(check, *, progress=False):
+        S = check.V / np.linalg.norm(check.V, axis=1)[:, None]
+        S[3] = -S[3]
+        return S, {}
+
+    monkeypatch.setitem(mod._METHODS, "kernel", folding)
+    V, F = icosphere(2)
+    r = parameterize(V * 2.0, F, method="kernel")
+    assert r.report["flips"] == independent_flips(r.S, F) > 0
+    assert not r.bijective
+    assert any("not bijective" in w for w in r.report["warnings"])
+
+
+def test_method_returning_non_unit_vectors_is_an_internal_error(monkeypatch):
+    import importlib
+
+    mod = importlib.import_module("spherical.parameterize")
+    monkeypatch.setitem(mod._METHODS, "kernel",
+                        lambda check, progress=False: (2 * check.V, {}))
+    V, F = icosphere(1)
+    with pytest.raises(errors.MethodError, match="not unit vectors"):
+        parameterize(V, F, method="kernel")
+
+
+def test_errors():
+    V, F = icosphere(1)
+    with pytest.raises(ValueError, match="unknown method"):
+        parameterize(V, F, method="nope")
+    with pytest.raises(ValueError, match="takes no options"):
+        parameterize(V, F, smooth=2)
+    with pytest.raises(errors.ArrayShapeError, match="file path, a trimesh"):
+        parameterize(42)
+    with pytest.raises(MeshError, match="not closed"):
+        parameterize(V, F[1:])
+    assert "auto" in available_methods() and "kernel" in available_methods()
+
+
+def test_save_formats(tmp_path):
+    r = parameterize(bundled_mesh(), method="kernel")
+    r.save(tmp_path / "m.npz")
+    with np.load(tmp_path / "m.npz") as d:
+        assert np.array_equal(d["S"], r.S) and np.array_equal(d["V"], r.V)
+    r.save(tmp_path / "m.ply")
+    S, F = read_mesh(tmp_path / "m.ply")
+    assert np.array_equal(S, r.S) and np.array_equal(F, r.F)
