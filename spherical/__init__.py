@@ -3,6 +3,8 @@
 from . import errors
 from .errors import *  # noqa: F401,F403
 from .batch import batch
+from .boundary import boundary_loop, map_to_circle, map_to_polygon
+from .hemispheres import hemispheres_map, split_hemispheres
 from .icosphere import icosphere
 from .kernel import Kernel, is_star_shaped, kernel, kernel_map
 from .locate import SphereLocator, locate
@@ -16,13 +18,36 @@ from .metrics import (
     singular_values,
     solid_angles,
 )
+from .mobius import (
+    inverse_stereographic,
+    mobius_normalize,
+    mobius_transform,
+    stereographic,
+)
 from .progressive import progressive_map
+from .tutte import choose_face, tutte_map
 from .uv_sphere import uv_sphere
+from .weights import cotangent_weights, laplacian, mean_value_weights, uniform_weights
 from .parameterize import SphericalMap, available_methods, bundled_mesh, parameterize
 from .validate import MeshCheck, check_arrays, mesh_info, validate_mesh
 
 __all__ = list(errors.__all__) + [
     "batch",
+    "boundary_loop",
+    "map_to_circle",
+    "map_to_polygon",
+    "hemispheres_map",
+    "split_hemispheres",
+    "inverse_stereographic",
+    "mobius_normalize",
+    "mobius_transform",
+    "stereographic",
+    "choose_face",
+    "tutte_map",
+    "cotangent_weights",
+    "laplacian",
+    "mean_value_weights",
+    "uniform_weights",
     "icosphere",
     "Kernel",
     "is_star_shaped",

@@ -113,6 +113,24 @@ def _run_progressive(check, *, progress=False, smooth=3):
     return S, {"progressive": _jsonable(keep)}
 
 
+def _run_tutte(check, *, progress=False, **options):
+    from .tutte import _tutte_map_checked
+
+    r = _tutte_map_checked(check, **options)
+    info = {"tutte": _jsonable({
+        "removed_face": r.face, "weights": r.weights, "repaired": r.repaired,
+        "reweighted": r.reweighted, "residual": r.residual,
+    }), "method_warnings": list(r.warnings)}
+    return r.S, info
+
+
+def _run_hemispheres(check, *, progress=False, **options):
+    from .hemispheres import _hemispheres_map_checked
+
+    r = _hemispheres_map_checked(check, **options)
+    return r.S, {"method_warnings": list(getattr(r, "warnings", []))}
+
+
 def _jsonable(x):
     """Plain Python values for the JSON report."""
     if isinstance(x, dict):
@@ -128,12 +146,21 @@ def _jsonable(x):
 
 _METHODS = {
     "kernel": _run_kernel,
+    "tutte": _run_tutte,
+    "hemispheres": _run_hemispheres,
     "progressive": _run_progressive,
 }
 
 _DESCRIPTIONS = {
     "kernel": "radial projection from the centroid of the star-shaped kernel "
     "(bijective iff the kernel has interior)",
+    "tutte": "remove one face, map the rest onto that triangle with mean-value "
+    "(convex) weights, lift by inverse stereographic projection, Moebius-centre "
+    "(bijective by Tutte's theorem in exact arithmetic; checked, with repair "
+    "and reweighting against float64 collapse)",
+    "hemispheres": "split by an edge loop into two discs of equal area, map both "
+    "to the unit disc with the same loop positions, lift to the two "
+    "hemispheres (bijective in exact arithmetic; checked)",
     "progressive": "coarse to fine: collapse to a tetrahedron, re-insert "
     "vertices inside their one-ring kernels with flip-safe smoothing "
     "(bijective by construction, verified)",
@@ -154,32 +181,42 @@ def available_methods():
 
 
 def _run_auto(check, *, progress=False):
-    """Pick a method: the kernel map if it applies, else a bijective method."""
+    """Pick a method: the kernel map if it applies, else a bijective method.
+
+    Order: the kernel map when the mesh is star-shaped with a safe margin;
+    otherwise the single-triangle Tutte map with mean-value weights (one
+    sparse solve, nearly conformal) when it comes out with no flipped and no
+    collapsed face; otherwise the coarse-to-fine progressive map, which is
+    bijective by construction on meshes where float64 Tutte maps collapse.
+    """
     from .kernel import _kernel_map_checked
+    from .metrics import collapsed_faces, flipped_faces
 
     try:
         S, kern = _kernel_map_checked(check)
     except errors.NotStarShaped as exc:
-        fallback = [m for m in ("progressive", "tutte") if m in _METHODS]
-        if not fallback:
-            raise errors.NotStarShaped(
-                f"{exc}; no bijective method for non-star-shaped meshes is "
-                "available in this version",
-                inradius=exc.inradius,
-            ) from exc
-        name = fallback[0]
-        S, info = _METHODS[name](check, progress=progress)
-        info = dict(info)
-        info["chosen"] = name
-        info["reason"] = f"not star-shaped ({exc}); used {name}"
+        why = f"not star-shaped ({exc})"
+    else:
+        return S, {
+            "chosen": "kernel",
+            "reason": "star-shaped: kernel inradius "
+            f"{kern.relative_inradius:.3g} of the bounding-box diagonal",
+            "kernel_center": [float(x) for x in kern.center],
+            "kernel_relative_inradius": float(kern.relative_inradius),
+        }
+    S, info = _run_tutte(check, reweight=0, fallback=False)
+    flips = len(flipped_faces(S, check.F, orientation=check.orientation))
+    collapsed = len(collapsed_faces(S, check.F))
+    if flips == 0 and collapsed == 0:
+        info["chosen"] = "tutte"
+        info["reason"] = f"{why}; the Tutte map is bijective"
         return S, info
-    return S, {
-        "chosen": "kernel",
-        "reason": "star-shaped: kernel inradius "
-        f"{kern.relative_inradius:.3g} of the bounding-box diagonal",
-        "kernel_center": [float(x) for x in kern.center],
-        "kernel_relative_inradius": float(kern.relative_inradius),
-    }
+    S, info = _run_progressive(check, progress=progress)
+    info["chosen"] = "progressive"
+    info["reason"] = (f"{why}; the Tutte map had {flips} flipped and {collapsed} "
+                      "collapsed faces in float64, so the coarse-to-fine map "
+                      "was used")
+    return S, info
 
 
 def _as_arrays(mesh):
