@@ -23,7 +23,8 @@ def _curvature_density(V, F, strength):
 
 
 def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
-                    curvature_strength=4.0, quality=True, samples=20000):
+                    curvature_strength=4.0, uniform_fraction=0.05, quality=True,
+                    samples=20000):
     """Remesh a surface by a Delaunay triangulation of points on the sphere.
 
     Parameters
@@ -44,6 +45,11 @@ def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
     seed : int, default: 0
         Seed of the random samplings.
     curvature_strength : float, default: 4.0
+    uniform_fraction : float, default: 0.05
+        For ``area`` and ``curvature``: this fraction of the points is a
+        Fibonacci spiral, uniform on the sphere, so that regions the map
+        expands (little surface, much sphere) still get points and the
+        samples surround the origin (otherwise their hull is not closed).
     quality : bool, default: True
     samples : int, default: 20000
 
@@ -67,11 +73,18 @@ def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
         P = fibonacci_sphere(n)
     elif sampling == "random":
         P = random_sphere(n, seed=seed)
-    elif sampling == "area":
-        P = area_samples(check.V, check.F, S, n, seed=seed)
     else:
-        dens = _curvature_density(check.V, check.F, curvature_strength)
-        P = area_samples(check.V, check.F, S, n, density=dens, seed=seed)
+        if not 0.0 <= uniform_fraction < 1.0:
+            raise ValueError(
+                f"uniform_fraction must be in [0, 1), got {uniform_fraction}"
+            )
+        k = int(round(uniform_fraction * n))
+        dens = None
+        if sampling == "curvature":
+            dens = _curvature_density(check.V, check.F, curvature_strength)
+        P = area_samples(check.V, check.F, S, n - k, density=dens, seed=seed)
+        if k >= 4:
+            P = np.vstack([P, fibonacci_sphere(k)])
     # drop coincident samples (random draws can repeat a point)
     _, keep = np.unique(np.round(P, 12), axis=0, return_index=True)
     P = P[np.sort(keep)]

@@ -131,3 +131,20 @@ def test_quality_of_identical_meshes_is_zero_distance():
     q = remesh_quality(V, F, V, F, samples=1000)
     assert q["hausdorff"] < 1e-12 and q["mean_distance"] < 1e-12
     assert q["closed"] and q["genus"] == 0
+
+
+def test_area_sampling_of_an_unbalanced_map_still_closes(blob):
+    # a map that crowds the surface into a small cap leaves most of the
+    # sphere without area samples; the uniform share keeps the hull closed
+    from spherical import flipped_faces, mobius_transform
+
+    V, F, S = blob
+    T = mobius_transform(S, [0.0, 0.0, 0.95])
+    assert len(flipped_faces(T, F)) == 0
+    pure = delaunay_remesh(V, F, T, 800, sampling="area", uniform_fraction=0.0,
+                           quality=False)
+    assert not mesh_info(pure.V, pure.F)["closed"]  # the failure mode
+    r = delaunay_remesh(V, F, T, 800, sampling="area", samples=2000)
+    assert r.report["closed"] and r.report["genus"] == 0
+    with pytest.raises(ValueError, match="uniform_fraction"):
+        delaunay_remesh(V, F, T, 100, sampling="area", uniform_fraction=1.0)
