@@ -2,9 +2,20 @@
 
 from . import errors
 from .errors import *  # noqa: F401,F403
+from .align import (
+    Alignment,
+    MobiusMap,
+    Warp,
+    align_maps,
+    align_mobius,
+    align_rotation,
+    align_warp,
+    landmark_residuals,
+)
 from .batch import batch
 from .boundary import boundary_loop, map_to_circle, map_to_polygon
 from .hemispheres import hemispheres_map, split_hemispheres
+from .correspond import Correspondence, correspond, read_landmarks
 from .icosphere import icosphere
 from .kernel import Kernel, is_star_shaped, kernel, kernel_map
 from .locate import SphereLocator, locate
@@ -18,6 +29,7 @@ from .metrics import (
     singular_values,
     solid_angles,
 )
+from .morph import Morph, morph_frames, pull_back
 from .mobius import (
     inverse_stereographic,
     mobius_normalize,
@@ -32,6 +44,20 @@ from .parameterize import SphericalMap, available_methods, bundled_mesh, paramet
 from .validate import MeshCheck, check_arrays, mesh_info, validate_mesh
 
 __all__ = list(errors.__all__) + [
+    "Alignment",
+    "MobiusMap",
+    "Warp",
+    "align_maps",
+    "align_mobius",
+    "align_rotation",
+    "align_warp",
+    "landmark_residuals",
+    "Correspondence",
+    "correspond",
+    "read_landmarks",
+    "Morph",
+    "morph_frames",
+    "pull_back",
     "batch",
     "boundary_loop",
     "map_to_circle",

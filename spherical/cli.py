@@ -1,7 +1,7 @@
 """The ``spherical`` command.
 
 Subcommands that need only this package live here (``info``, ``map``,
-``sphere``, and ``batch`` from :mod:`spherical.batch`); other packages add theirs through the entry-point group
+``sphere``, and ``batch``, ``correspond`` and ``morph`` from their modules); other packages add theirs through the entry-point group
 ``spherical.commands``: each entry point names a function ``register(sub)``
 that receives the argparse sub-parsers object and adds one sub-parser whose
 ``func`` default runs it.  The core knows those commands by name, never by
@@ -255,8 +255,12 @@ def build_parser():
     p.set_defaults(func=_cmd_sphere)
 
     from .batch import register_batch
+    from .correspond import register_correspond
+    from .morph import register_morph
 
     register_batch(sub)
+    register_correspond(sub)
+    register_morph(sub)
 
     for ep in entry_points(group=ENTRY_POINT_GROUP):
         register = ep.load()

@@ -1,0 +1,130 @@
+"""Morph frames along a correspondence, PLY frames and the GIF, the command."""
+
+import json
+
+import numpy as np
+import pytest
+
+from spherical import errors
+from spherical.correspond import correspond
+from spherical.icosphere import icosphere
+from spherical.io import read_mesh, write_mesh
+from spherical.morph import morph_frames, pull_back
+
+
+@pytest.fixture(scope="module")
+def pair():
+    V, F = icosphere(3)
+    # B: an ellipsoid with the icosphere as its map; A: a bumpy sphere
+    VA = V * (1.0 + 0.1 * np.sin(4 * V[:, :1]))
+    VB = V * np.array([2.0, 1.0, 0.5])
+    c = correspond((VA, F, V), (VB, F, V), align="none")
+    return (VA, F), (VB, F), c
+
+
+def test_source_connectivity_ends_and_midpoint(pair):
+    A, B, c = pair
+    m = morph_frames(A, B, c, 5)
+    assert m.frames.shape == (5, len(A[0]), 3) and np.array_equal(m.F, A[1])
+    assert np.allclose(m.frames[0], A[0])
+    assert np.allclose(m.frames[-1], c.points)
+    assert np.allclose(m.frames[-1], B[0])  # same sphere map: exact
+    assert np.allclose(m.frames[2], 0.5 * (A[0] + B[0]))
+    assert np.allclose(m.t, [0, 0.25, 0.5, 0.75, 1])
+    # every path is a straight line at constant speed
+    steps = np.diff(m.frames, axis=0)
+    assert np.allclose(steps, steps[:1])
+
+
+def test_common_connectivity_ends_on_both_surfaces(corpus):
+    from spherical.parameterize import parameterize
+
+    A = parameterize(read_mesh(corpus("good/bumpy.off")))
+    V, F = icosphere(2)
+    B = (V * np.array([1.5, 1.0, 1.0]), F)
+    c = correspond(A, (B[0], B[1], V), align="none")
+    m = morph_frames(A, B, c, 4, connectivity="common", level=3)
+    Q, G = icosphere(3)
+    assert m.connectivity == "common" and np.array_equal(m.F, G)
+    assert np.allclose(m.frames[0], pull_back(A.V, A.F, c.S_a, Q))
+    assert np.allclose(m.frames[-1], pull_back(B[0], B[1], V, Q))
+    # the last frame lies on B's surface: the ellipsoid's equation, up to chords
+    X = m.frames[-1] / np.array([1.5, 1.0, 1.0])
+    r = np.linalg.norm(X, axis=1)
+    assert r.max() <= 1.0 + 1e-9 and r.min() > 0.95
+
+
+def test_pull_back_identity():
+    S, F = icosphere(2)
+    V = S * 2.0 + 1.0
+    assert np.allclose(pull_back(V, F, S, S), V)
+
+
+def test_save_ply_and_gif(pair, tmp_path):
+    A, B, c = pair
+    m = morph_frames(A, B, c, 3)
+    paths = m.save_ply(tmp_path / "frames")
+    assert [p.name for p in paths] == ["frame_000.ply", "frame_001.ply",
+                                       "frame_002.ply"]
+    V1, F1 = read_mesh(paths[1])
+    assert np.allclose(V1, m.frames[1]) and np.array_equal(F1, m.F)
+    gif = m.save_gif(tmp_path / "m.gif", window_size=(160, 160),
+                     scalars=np.abs(A[0]))
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.format == "GIF" and im.n_frames == 4  # 3 forward, 1 back
+        assert im.size == (160, 160)
+    with pytest.raises(errors.MeshError, match=".gif"):
+        m.save_gif(tmp_path / "m.png")
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"n_frames": 1}, "n_frames"),
+        ({"n_frames": 2.5}, "n_frames"),
+        ({"n_frames": 3, "connectivity": "mixed"}, "connectivity"),
+    ],
+)
+def test_morph_errors(pair, kwargs, match):
+    A, B, c = pair
+    with pytest.raises(errors.MeshError, match=match):
+        morph_frames(A, B, c, **kwargs)
+
+
+def test_morph_mismatched_meshes(pair):
+    A, B, c = pair
+    V, F = icosphere(2)
+    with pytest.raises(errors.ArrayShapeError, match="do not match"):
+        morph_frames((V, F), B, c, 3)
+    with pytest.raises(errors.ArrayShapeError, match="SphericalMap"):
+        morph_frames("a.ply", B, c, 3)
+
+
+def test_cli_morph(tmp_path, monkeypatch, capsys):
+    from test_correspond import _run
+
+    V, F = icosphere(3)
+    write_mesh(tmp_path / "a.ply", V * (1 + 0.05 * V[:, :1]), F)
+    write_mesh(tmp_path / "b.ply", V * np.array([1.5, 1.0, 0.8]), F)
+    (tmp_path / "l.txt").write_text("0\n5\n11\n40\n")
+    out = tmp_path / "morph"
+    rc = _run(["morph", str(tmp_path / "a.ply"), str(tmp_path / "b.ply"),
+               "--landmarks", str(tmp_path / "l.txt"), str(tmp_path / "l.txt"),
+               "--frames", "3", "-o", str(out), "--gif", str(tmp_path / "m.gif")],
+              monkeypatch)
+    assert rc == 0, capsys.readouterr().err
+    assert sorted(p.name for p in out.glob("*.ply")) == [
+        "frame_000.ply", "frame_001.ply", "frame_002.ply"]
+    rep = json.loads((out / "morph.json").read_text())
+    assert rep["frames"] == 3 and len(rep["residuals"]) == 4
+    assert (tmp_path / "m.gif").stat().st_size > 1000
+    with pytest.raises(SystemExit) as exc:  # argparse rejects it: status 2
+        _run(["morph", str(tmp_path / "a.ply"), str(tmp_path / "b.ply"),
+              "--frames", "1", "-o", str(out)], monkeypatch)
+    assert exc.value.code == 2
+    assert "at least 2 frames" in capsys.readouterr().err
+    rc = _run(["morph", str(tmp_path / "a.ply"), str(tmp_path / "b.ply"),
+               "-o", str(out), "--gif", str(tmp_path / "m.mp4")], monkeypatch)
+    assert rc == 2 and "must end in .gif" in capsys.readouterr().err
