@@ -29,7 +29,7 @@ from .metrics import (
     singular_values,
     solid_angles,
 )
-from .morph import Morph, morph_frames, pull_back
+from .morph import Morph, morph_frames
 from .mobius import (
     inverse_stereographic,
     mobius_normalize,
@@ -57,7 +57,6 @@ __all__ = list(errors.__all__) + [
     "read_landmarks",
     "Morph",
     "morph_frames",
-    "pull_back",
     "batch",
     "boundary_loop",
     "map_to_circle",
