@@ -38,6 +38,8 @@ from .mobius import (
 )
 from .progressive import progressive_map
 from .tutte import choose_face, tutte_map
+from .refine_area import RefineResult, refine_area
+from .relax import RelaxResult, relax_map
 from .uv_sphere import uv_sphere
 from .weights import cotangent_weights, laplacian, mean_value_weights, uniform_weights
 from .parameterize import SphericalMap, available_methods, bundled_mesh, parameterize
@@ -89,6 +91,10 @@ __all__ = list(errors.__all__) + [
     "singular_values",
     "solid_angles",
     "progressive_map",
+    "RefineResult",
+    "refine_area",
+    "RelaxResult",
+    "relax_map",
     "uv_sphere",
     "SphericalMap",
     "available_methods",

@@ -139,7 +139,8 @@ def _cmd_map(args):
     for extra in (args.report, args.picture):
         if extra is not None:
             _check_output(extra, [mesh])
-    result = parameterize(mesh, method=args.method, progress=not args.quiet)
+    result = parameterize(mesh, method=args.method, progress=not args.quiet,
+                          refine=None if args.refine == "none" else args.refine)
     report = dict(result.report)
     report["input"] = str(mesh)
     if args.require_bijective and not result.bijective:
@@ -230,6 +231,9 @@ def build_parser():
     p.add_argument("-o", "--output", default=None,
                    help="output .ply, .obj or .npz (default: MESH_sphere.ply "
                    "in the current folder, never overwriting a file)")
+    p.add_argument("--refine", choices=("none", "area"), default="none",
+                   help="'area': then move vertices towards equal areas with "
+                   "flip-safe steps (needs a bijective map)")
     p.add_argument("--report", default=None, help="write the report as JSON")
     p.add_argument("--picture", default=None,
                    help="write a PNG of the mesh and its sphere")

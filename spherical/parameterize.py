@@ -131,6 +131,13 @@ def _run_hemispheres(check, *, progress=False, **options):
     return r.S, {"method_warnings": list(getattr(r, "warnings", []))}
 
 
+def _run_relax(check, *, progress=False, **options):
+    from .relax import _relax_checked
+
+    r = _relax_checked(check, progress=progress, **options)
+    return r.S, {"relax": _jsonable(r.report())}
+
+
 def _jsonable(x):
     """Plain Python values for the JSON report."""
     if isinstance(x, dict):
@@ -149,6 +156,7 @@ _METHODS = {
     "tutte": _run_tutte,
     "hemispheres": _run_hemispheres,
     "progressive": _run_progressive,
+    "relax": _run_relax,
 }
 
 _DESCRIPTIONS = {
@@ -161,6 +169,8 @@ _DESCRIPTIONS = {
     "hemispheres": "split by an edge loop into two discs of equal area, map both "
     "to the unit disc with the same loop positions, lift to the two "
     "hemispheres (bijective in exact arithmetic; checked)",
+    "relax": "centroid projection, then Laplacian relaxation sweeps with "
+    "Moebius re-centring (no guarantee: the report counts the flipped faces)",
     "progressive": "coarse to fine: collapse to a tetrahedron, re-insert "
     "vertices inside their one-ring kernels with flip-safe smoothing "
     "(bijective by construction, verified)",
@@ -239,7 +249,8 @@ def _as_arrays(mesh):
     )
 
 
-def parameterize(mesh, F=None, *, method="auto", progress=False, **options):
+def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
+                 **options):
     """Map a closed genus-0 mesh onto the unit sphere.
 
     Parameters
@@ -251,6 +262,10 @@ def parameterize(mesh, F=None, *, method="auto", progress=False, **options):
         Faces, when ``mesh`` is the vertex array.
     method : str, default: "auto"
         One of :func:`available_methods`.
+    refine : {None, "area"}, default: None
+        ``"area"``: after the method, move vertices towards equal area
+        (:func:`spherical.refine_area.refine_area`) with steps that keep every
+        face's orientation; needs a bijective map (raises otherwise).
     progress : bool, default: False
         Show a progress bar for methods that iterate.
     **options
@@ -282,6 +297,8 @@ def parameterize(mesh, F=None, *, method="auto", progress=False, **options):
         V_in, F_in = mesh, F
     else:
         V_in, F_in = _as_arrays(mesh)
+    if refine not in (None, "area"):
+        raise ValueError(f"unknown refinement {refine!r}; use None or 'area'")
     if method != "auto" and method not in _METHODS:
         raise ValueError(
             f"unknown method {method!r}; choose one of "
@@ -301,9 +318,19 @@ def parameterize(mesh, F=None, *, method="auto", progress=False, **options):
     else:
         S, info = _METHODS[method](check, progress=progress, **options)
         chosen = method
+    if refine == "area":
+        from .refine_area import _refine_area_checked
+
+        ref = _refine_area_checked(check, np.asarray(S, dtype=np.float64),
+                                   progress=progress)
+        S = ref.S
+        info = dict(info)
+        info["refine_report"] = _jsonable(ref.report())
     seconds = time.perf_counter() - t0
     S = np.asarray(S, dtype=np.float64)
-    return _finish(check, S, chosen, method, options, info, seconds, t_valid)
+    result = _finish(check, S, chosen, method, options, info, seconds, t_valid)
+    result.report["refine"] = refine
+    return result
 
 
 def _finish(check: MeshCheck, S, chosen, requested, options, info, seconds, t_valid):

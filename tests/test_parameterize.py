@@ -101,3 +101,23 @@ def test_save_formats(tmp_path):
     r.save(tmp_path / "m.ply")
     S, F = read_mesh(tmp_path / "m.ply")
     assert np.array_equal(S, r.S) and np.array_equal(F, r.F)
+
+
+def test_refine_area_halves_area_distortion_and_stays_bijective(corpus):
+    V, F = read_mesh(corpus("good/spot.obj"))
+    base = parameterize((V, F), method="tutte")
+    ref = parameterize((V, F), method="tutte", refine="area")
+    d0 = base.report["distortion"]["mean_abs_log_area_ratio"]
+    d1 = ref.report["distortion"]["mean_abs_log_area_ratio"]
+    assert ref.report["refine"] == "area" and base.report["refine"] is None
+    assert d1 <= 0.5 * d0
+    assert ref.report["flips"] == independent_flips(ref.S, F) == 0
+    with pytest.raises(ValueError, match="unknown refinement"):
+        parameterize((V, F), refine="angle")
+
+
+def test_relax_method_reports_its_sweeps():
+    V, F = icosphere(2)
+    r = parameterize(V * [1.4, 1.0, 0.8], F, method="relax")
+    assert r.report["relax"]["sweeps"] >= 1
+    assert r.report["flips"] == independent_flips(r.S, F)
