@@ -15,6 +15,7 @@ from .align import (
 from .batch import batch
 from .boundary import boundary_loop, map_to_circle, map_to_polygon
 from .hemispheres import hemispheres_map, split_hemispheres
+from .conformal import ConformalResult, conformal_map
 from .correspond import Correspondence, correspond, read_landmarks
 from .icosphere import icosphere
 from .kernel import Kernel, is_star_shaped, kernel, kernel_map
@@ -54,6 +55,8 @@ __all__ = list(errors.__all__) + [
     "align_rotation",
     "align_warp",
     "landmark_residuals",
+    "ConformalResult",
+    "conformal_map",
     "Correspondence",
     "correspond",
     "read_landmarks",

@@ -124,6 +124,19 @@ def _run_tutte(check, *, progress=False, **options):
     return r.S, info
 
 
+def _run_conformal(check, *, progress=False, **options):
+    from .conformal import _conformal_map_checked
+
+    r = _conformal_map_checked(check, **options)
+    info = {"conformal": _jsonable({
+        "used": r.method, "removed_face": r.face, "cap_angle": r.cap_angle,
+        "south_pass": r.south_pass, "first_flipped": r.first_flipped,
+        "repaired": r.repaired, "conformal_flipped": r.conformal_flipped,
+        "conformal_collapsed": r.conformal_collapsed, "residual": r.residual,
+    }), "method_warnings": list(r.warnings)}
+    return r.S, info
+
+
 def _run_hemispheres(check, *, progress=False, **options):
     from .hemispheres import _hemispheres_map_checked
 
@@ -155,6 +168,7 @@ _METHODS = {
     "kernel": _run_kernel,
     "tutte": _run_tutte,
     "hemispheres": _run_hemispheres,
+    "conformal": _run_conformal,
     "progressive": _run_progressive,
     "relax": _run_relax,
 }
@@ -166,6 +180,10 @@ _DESCRIPTIONS = {
     "(convex) weights, lift by inverse stereographic projection, Moebius-centre "
     "(bijective by Tutte's theorem in exact arithmetic; checked, with repair "
     "and reweighting against float64 collapse)",
+    "conformal": "harmonic (cotangent) map through one triangle, then the caps "
+    "around the removed face and its antipode re-solved in stereographic charts "
+    "(after FLASH); checked, falls back to the Tutte then the progressive map "
+    "if not bijective",
     "hemispheres": "split by an edge loop into two discs of equal area, map both "
     "to the unit disc with the same loop positions, lift to the two "
     "hemispheres (bijective in exact arithmetic; checked)",
