@@ -49,7 +49,9 @@ def test_rigid_permuted_copy_kernel_maps(bumpy):
     VB, FB, inv, truth, _ = _rigid_copy(V, F, 11)
     la = np.array([np.argmax(V[:, 0]), np.argmin(V[:, 0]), np.argmax(V[:, 1]),
                    np.argmax(V[:, 2])])
-    c = correspond((V, F), (VB, FB), landmarks=(la, inv[la]), align="rotation")
+    c = correspond((V, F), (VB, FB), landmarks=(la, inv[la]), align="rotation",
+                   method="auto")
+    assert c.report["method_a"] == c.report["method_b"] == "kernel"
     err = np.linalg.norm(c.points - truth, axis=1).mean() / _diag(V)
     assert err < 1e-3
     assert c.residuals.shape == (4,) and c.residuals.max() < 1e-6
@@ -262,3 +264,24 @@ def test_cli_correspond_uses_saved_maps(two_meshes, monkeypatch, capsys):
     assert rc == 0
     last, _ = read_mesh(d / "frames" / "frame_001.ply")
     assert np.linalg.norm(last - truth, axis=1).mean() / _diag(V) < 1e-3
+
+
+def test_conformal_maps_correspond_a_retriangulated_non_star_mesh(corpus):
+    # spot is not star-shaped; its conformal maps on two triangulations differ
+    # by a Moebius map only, which the landmarks take out
+    import trimesh
+
+    from spherical import correspond as correspond_fn
+    from spherical.io import read_mesh
+
+    V, F = read_mesh(corpus("good/spot.obj"))
+    Vs, Fs = trimesh.remesh.subdivide(V, F)
+    perm = np.random.default_rng(3).permutation(len(Vs))
+    inv = np.argsort(perm)
+    Vb, Fb = np.asarray(Vs)[perm], inv[np.asarray(Fs)]
+    ext = [int(np.argmax(V[:, k] * s)) for k in range(3) for s in (1, -1)]
+    lb = [int(inv[i]) for i in ext]  # subdivision keeps the old vertices first
+    c = correspond_fn((V, F), (Vb, Fb), landmarks=(ext, lb), align="mobius")
+    diag = np.linalg.norm(V.max(axis=0) - V.min(axis=0))
+    assert np.linalg.norm(c.points - V, axis=1).mean() < 0.01 * diag
+    assert c.report["method_a"] == "conformal"
