@@ -509,10 +509,36 @@ def _run_task(task):
 # --- running on a process pool ------------------------------------------------
 
 
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
 def _new_pool(workers):
+    """A spawn pool whose workers share the CPUs instead of fighting over them.
+
+    Each worker's BLAS / OpenMP thread count is capped at ``cpus // workers``
+    (unless the user set it): two workers that each start one thread per core
+    slow each other down.  The variables must be in the environment before a
+    worker imports numpy, so they are set around the pool's creation.
+    """
     ctx = multiprocessing.get_context("spawn")
-    return ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                               initializer=_init_worker)
+    threads = str(max(1, (os.cpu_count() or 1) // max(1, workers)))
+    saved = {k: os.environ.get(k) for k in _THREAD_VARS}
+    for k in _THREAD_VARS:
+        os.environ.setdefault(k, threads)
+    try:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                   initializer=_init_worker)
+        # spawn starts the workers lazily: start them now, while the
+        # variables are set
+        for f in [pool.submit(os.getpid) for _ in range(workers)]:
+            f.result()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return pool
 
 
 def _stop_pool(executor, *, now=True):
