@@ -303,7 +303,8 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
             problems.append((
                 errors.GenusError,
                 f"genus is not 0: Euler characteristic {chi} gives genus "
-                f"{info['genus']} ({int(info['genus'])} handles); a sphere map "
+                f"{info['genus']} ({int(info['genus'])} handle"
+                f"{'' if int(info['genus']) == 1 else 's'}); a sphere map "
                 "needs a topological sphere: cut the handles or use a "
                 "method for higher genus",
                 None,
