@@ -61,11 +61,11 @@ def _orient(U, F):
     return U
 
 
-def _slim(V, F, U0, iterations):
-    """``iterations`` SLIM steps (symmetric Dirichlet, free boundary)."""
+def _slim_data(V, F, U0):
+    """SLIM's precomputation: symmetric Dirichlet, free boundary, start ``U0``."""
     import igl
 
-    data = igl.slim_precompute(
+    return igl.slim_precompute(
         np.asfortranarray(V),
         np.asfortranarray(F.astype(np.int32)),
         np.asfortranarray(U0),
@@ -74,6 +74,13 @@ def _slim(V, F, U0, iterations):
         np.zeros((0, 2), order="F"),
         0.0,
     )
+
+
+def _slim(V, F, U0, iterations):
+    """``iterations`` SLIM steps (symmetric Dirichlet, free boundary)."""
+    import igl
+
+    data = _slim_data(V, F, U0)
     return np.ascontiguousarray(igl.slim_solve(data, int(iterations)))
 
 
@@ -85,15 +92,7 @@ def _slim_injective(V, F, U0, iterations, *, chunk=5):
     """
     import igl
 
-    data = igl.slim_precompute(
-        np.asfortranarray(V),
-        np.asfortranarray(F.astype(np.int32)),
-        np.asfortranarray(U0),
-        igl.SYMMETRIC_DIRICHLET,
-        np.zeros(0, dtype=np.int32),
-        np.zeros((0, 2), order="F"),
-        0.0,
-    )
+    data = _slim_data(V, F, U0)
     U, done = U0, 0
     while done < iterations:  # iterations / chunk rounds
         step = min(chunk, iterations - done)
