@@ -317,18 +317,29 @@ def _check_min_inradius(min_inradius):
 # the steps on a validated mesh
 
 
-def _kernel_checked(check, *, min_inradius=1e-6):
-    """:func:`kernel` on a mesh already validated (a :class:`MeshCheck`)."""
-    min_inradius = _check_min_inradius(min_inradius)
+def _candidates(check):
+    """The face planes in the normalised frame and the cheap interior candidate
+    with the largest margin (smallest distance inside the planes).
+
+    Returns ``(mid, diag, N, d, candidate, margin)``: the frame is
+    ``(V - mid) / diag``, plane ``k`` is ``N[k] . x <= d[k]``.
+    """
     mid, diag, Vn = _frame(check.V)
     N, d, a, b, c, area = _planes(Vn, check.F_outward)
     cands = _cheap_candidates(Vn, a, b, c, area)
     margins = (d[None, :] - cands @ N.T).min(axis=1)
     best = int(np.argmax(margins))
-    if margins[best] >= max(_SAFE_INTERIOR, min_inradius):
-        interior = cands[best]
+    return mid, diag, N, d, cands[best], float(margins[best])
+
+
+def _kernel_checked(check, *, min_inradius=1e-6):
+    """:func:`kernel` on a mesh already validated (a :class:`MeshCheck`)."""
+    min_inradius = _check_min_inradius(min_inradius)
+    mid, diag, N, d, cand, margin = _candidates(check)
+    if margin >= max(_SAFE_INTERIOR, min_inradius):
+        interior = cand
     else:
-        x, r, worst = _chebyshev(N, d, cands[best])
+        x, r, worst = _chebyshev(N, d, cand)
         if r <= 0:
             raise _not_star_error(r, worst)
         if r < min_inradius:
@@ -434,11 +445,8 @@ def _kernel_map_checked(check, *, center=None, min_inradius=1e-6):
 def _is_star_shaped_checked(check, *, min_inradius=1e-6):
     """:func:`is_star_shaped` on a mesh already validated (a :class:`MeshCheck`)."""
     min_inradius = _check_min_inradius(min_inradius)
-    mid, diag, Vn = _frame(check.V)
-    N, d, a, b, c, area = _planes(Vn, check.F_outward)
-    cands = _cheap_candidates(Vn, a, b, c, area)
-    margins = (d[None, :] - cands @ N.T).min(axis=1)
-    r = _chebyshev(N, d, cands[int(np.argmax(margins))])[1]
+    _, _, N, d, cand, _ = _candidates(check)
+    r = _chebyshev(N, d, cand)[1]
     return bool(r > min_inradius), float(r)
 
 
