@@ -6,6 +6,8 @@ import numpy as np
 
 from spherical.validate import mesh_info
 
+from .sample_sphere import sample_faces
+
 __all__ = ["remesh_quality", "triangle_angles", "surface_distances"]
 
 
@@ -21,19 +23,6 @@ def triangle_angles(V, F):
         return np.degrees(np.arccos(np.clip(cosang, -1.0, 1.0)))
 
     return np.stack([angle(a, b, c), angle(b, c, a), angle(c, a, b)], axis=1)
-
-
-def _surface_samples(V, F, n, rng):
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    w = np.linalg.norm(np.cross(b - a, c - a), axis=1)
-    cdf = np.cumsum(w)
-    faces = np.minimum(np.searchsorted(cdf, rng.random(n) * cdf[-1]), len(F) - 1)
-    r1, r2 = np.sqrt(rng.random(n)), rng.random(n)
-    return (
-        (1 - r1)[:, None] * a[faces]
-        + (r1 * (1 - r2))[:, None] * b[faces]
-        + (r1 * r2)[:, None] * c[faces]
-    )
 
 
 def surface_distances(VA, FA, VB, FB, *, samples=20000, seed=0):
@@ -55,7 +44,8 @@ def surface_distances(VA, FA, VB, FB, *, samples=20000, seed=0):
     rng = np.random.default_rng(seed)
     dists = []
     for (Vs, Fs, Vt, Ft) in ((VA, FA, VB, FB), (VB, FB, VA, FA)):
-        pts = np.vstack([Vs, _surface_samples(Vs, Fs, samples, rng)])
+        faces, bary = sample_faces(Vs, Fs, samples, rng)
+        pts = np.vstack([Vs, np.einsum("qc,qcj->qj", bary, Vs[Fs[faces]])])
         d2, _, _ = igl.point_mesh_squared_distance(
             np.ascontiguousarray(pts, dtype=np.float64),
             np.ascontiguousarray(Vt, dtype=np.float64),

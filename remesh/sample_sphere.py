@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["fibonacci_sphere", "random_sphere", "area_samples", "SAMPLINGS"]
+__all__ = ["fibonacci_sphere", "random_sphere", "area_samples", "sample_faces",
+           "SAMPLINGS"]
 
 SAMPLINGS = ("fibonacci", "random", "area", "curvature")
 
@@ -78,7 +79,33 @@ def area_samples(V, F, S, n, *, density=None, seed=0):
     n = int(n)
     if n < 4:
         raise ValueError(f"need at least 4 points on the sphere, got {n}")
-    rng = np.random.default_rng(seed)
+    faces, bary = sample_faces(V, F, n, np.random.default_rng(seed),
+                               density=density)
+    P = np.einsum("qc,qcj->qj", bary, S[F[faces]])
+    return P / np.linalg.norm(P, axis=1)[:, None]
+
+
+def sample_faces(V, F, n, rng, *, density=None):
+    """``n`` points uniformly distributed by area on a surface.
+
+    Parameters
+    ----------
+    V : (n, 3) numpy float64 array
+    F : (m, 3) numpy int64 array
+    n : int
+        Number of points.
+    rng : numpy.random.Generator
+    density : (m,) array_like of float, optional
+        Non-negative per-face weights multiplying the areas.
+
+    Returns
+    -------
+    faces : (n,) numpy int64 array
+        The face of each point, chosen with probability proportional to its
+        (weighted) area.
+    bary : (n, 3) numpy float64 array
+        Its barycentric coordinates, uniform in the triangle.
+    """
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     w = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
     if density is not None:
@@ -92,5 +119,4 @@ def area_samples(V, F, S, n, *, density=None, seed=0):
     r1, r2 = rng.random(n), rng.random(n)
     s = np.sqrt(r1)
     bary = np.stack([1.0 - s, s * (1.0 - r2), s * r2], axis=1)
-    P = np.einsum("qc,qcj->qj", bary, S[F[faces]])
-    return P / np.linalg.norm(P, axis=1)[:, None]
+    return faces, bary
