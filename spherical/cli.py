@@ -77,19 +77,21 @@ def _write_json(path, data):
 
 def _cmd_info(args):
     from .io import read_mesh
-    from .validate import mesh_info
+    from .validate import _analyse, _check_from, _public_info, check_arrays
 
-    V, F = read_mesh(args.mesh)
-    info = mesh_info(V, F)
+    V, F = check_arrays(*read_mesh(args.mesh))
+    info = _analyse(V, F)
     info["path"] = str(args.mesh)
     info["star_shaped"] = None
     info["star_margin"] = None
     if not info["problems"]:
-        from .kernel import is_star_shaped
+        # a valid mesh: reuse the analysis instead of validating again
+        from .kernel import _is_star_shaped_checked
 
-        star, margin = is_star_shaped(V, F)
+        star, margin = _is_star_shaped_checked(_check_from(V, F, info))
         info["star_shaped"] = bool(star)
         info["star_margin"] = float(margin)
+    info = _public_info(info)
     if args.json:
         print(json.dumps(info, indent=2))
         return EXIT_OK

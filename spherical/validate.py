@@ -372,7 +372,11 @@ def mesh_info(V, F):
         Only for problems of the arrays themselves (see :func:`check_arrays`).
     """
     V, F = check_arrays(V, F)
-    info = _analyse(V, F)
+    return _public_info(_analyse(V, F))
+
+
+def _public_info(info):
+    """The analysis with its problems as ``{"error", "message"}`` dicts."""
     info["problems"] = [
         {"error": cls.__name__, "message": msg} for cls, msg, _ in info["problems"]
     ]
@@ -416,7 +420,12 @@ def validate_mesh(V, F):
     -1
     """
     V, F = check_arrays(V, F)
-    info = _analyse(V, F)
+    return _check_from(V, F, _analyse(V, F))
+
+
+def _check_from(V, F, info):
+    """The MeshCheck of arrays already analysed by :func:`_analyse`, or the
+    first problem raised."""
     problems = info["problems"]
     if problems:
         cls, msg, idx = problems[0]
