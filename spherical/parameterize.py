@@ -120,6 +120,7 @@ def _run_tutte(check, *, progress=False, **options):
     info = {"tutte": _jsonable({
         "removed_face": r.face, "weights": r.weights, "repaired": r.repaired,
         "reweighted": r.reweighted, "residual": r.residual,
+        "flipped": r.flipped, "collapsed": r.collapsed,
     }), "method_warnings": list(r.warnings)}
     return r.S, info
 
@@ -218,7 +219,6 @@ def _run_auto(check, *, progress=False):
     bijective by construction on meshes where float64 Tutte maps collapse.
     """
     from .kernel import _kernel_map_checked
-    from .metrics import collapsed_faces, flipped_faces
 
     try:
         S, kern = _kernel_map_checked(check)
@@ -233,8 +233,9 @@ def _run_auto(check, *, progress=False):
             "kernel_relative_inradius": float(kern.relative_inradius),
         }
     S, info = _run_tutte(check, reweight=0, fallback=False)
-    flips = len(flipped_faces(S, check.F, orientation=check.orientation))
-    collapsed = len(collapsed_faces(S, check.F))
+    # the Tutte map counts its own flipped and collapsed faces with the
+    # metrics functions; _finish counts them again, independently, for the report
+    flips, collapsed = info["tutte"]["flipped"], info["tutte"]["collapsed"]
     if flips == 0 and collapsed == 0:
         info["chosen"] = "tutte"
         info["reason"] = f"{why}; the Tutte map is bijective"
