@@ -6,8 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from spherical.errors import ArrayShapeError, NonFiniteError
-from spherical.validate import validate_mesh
+from spherical.validate import check_sphere_points, validate_mesh
 
 
 @dataclass
@@ -41,24 +40,4 @@ class Remesh:
 def check_map(V, F, S):
     """Validate a closed genus-0 mesh and its spherical map; return (check, S)."""
     check = validate_mesh(V, F)
-    S = np.asarray(S, dtype=np.float64)
-    if S.shape != check.V.shape:
-        raise ArrayShapeError(
-            f"the spherical map S must have the shape of V {check.V.shape}, "
-            f"found {S.shape}"
-        )
-    if not np.isfinite(S).all():
-        bad = np.flatnonzero(~np.isfinite(S).all(axis=1))
-        raise NonFiniteError(
-            f"the spherical map has {len(bad)} non-finite points, first at "
-            f"vertex {int(bad[0])}"
-        )
-    norms = np.linalg.norm(S, axis=1)
-    off = np.flatnonzero(np.abs(norms - 1.0) > 1e-6)
-    if len(off):
-        raise ArrayShapeError(
-            f"the spherical map is not made of unit vectors: {len(off)} points "
-            f"off the sphere, first at vertex {int(off[0])} (|s| = "
-            f"{norms[off[0]]:.6g}); normalise it or recompute it"
-        )
-    return check, S / norms[:, None]
+    return check, check_sphere_points(S, n=len(check.V))

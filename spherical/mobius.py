@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import errors
+from .validate import check_sphere_points
 
 __all__ = [
     "stereographic",
@@ -23,32 +24,6 @@ __all__ = [
     "mobius_normalize",
     "MobiusInfo",
 ]
-
-
-def _points(S, name="S"):
-    Sa = np.asarray(S)
-    if Sa.dtype.kind not in "fiu" or Sa.ndim != 2 or Sa.shape[1] != 3:
-        raise errors.ArrayShapeError(
-            f"{name} must be an (n, 3) float array of points on the unit sphere, "
-            f"found shape {Sa.shape} dtype {Sa.dtype}"
-        )
-    S = np.array(Sa, dtype=np.float64)
-    if not np.isfinite(S).all():
-        bad = np.flatnonzero(~np.isfinite(S).all(axis=1))
-        raise errors.NonFiniteError(
-            f"{name} has {len(bad)} non-finite points, first at vertex {int(bad[0])}",
-            indices=bad[:5],
-        )
-    r = np.linalg.norm(S, axis=1)
-    bad = np.flatnonzero(np.abs(r - 1.0) > 1e-6)
-    if len(bad):
-        raise errors.MeshError(
-            f"{name} must hold unit vectors: {len(bad)} points have norm off 1 by "
-            f"more than 1e-6, first at vertex {int(bad[0])} (norm {r[bad[0]]:.6g}); "
-            "normalise them first",
-            indices=bad[:5],
-        )
-    return S / r[:, None]
 
 
 def stereographic(S):
@@ -81,7 +56,7 @@ def stereographic(S):
     >>> stereographic(np.array([[1.0, 0, 0], [0, 0, -1]])).tolist()
     [[1.0, 0.0], [0.0, 0.0]]
     """
-    S = _points(S)
+    S = check_sphere_points(S)
     x, y, s = S[:, 0], S[:, 1], S[:, 2]
     rho2 = x * x + y * y
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -181,7 +156,7 @@ def mobius_transform(S, a):
     >>> np.round(T, 12).tolist()
     [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]
     """
-    S = _points(S)
+    S = check_sphere_points(S)
     a = np.asarray(a, dtype=np.float64).ravel()
     if a.shape != (3,) or not np.isfinite(a).all():
         raise errors.ArrayShapeError(f"a must be a finite 3-vector, found {a}")
@@ -300,7 +275,7 @@ def mobius_normalize(S, F, *, weights=None, tol=1e-12, max_iter=100,
     >>> bool(np.linalg.norm(T.mean(axis=0)) < 1e-10)
     True
     """
-    S = _points(S)
+    S = check_sphere_points(S)
     Fa = np.asarray(F)
     if Fa.dtype.kind not in "iu" or Fa.ndim != 2 or Fa.shape[1] != 3:
         raise errors.ArrayShapeError(

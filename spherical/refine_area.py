@@ -44,7 +44,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import errors
-from .validate import MeshCheck, validate_mesh
+from .validate import MeshCheck, check_sphere_points, validate_mesh
 
 __all__ = ["RefineResult", "refine_area"]
 
@@ -250,30 +250,7 @@ def _factor(H):
 
 
 def _check_S(check: MeshCheck, S):
-    try:
-        Sa = np.asarray(S, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise errors.ArrayShapeError(
-            f"S must be an (n, 3) float array of unit vectors: could not convert "
-            f"it ({exc})") from exc
-    n = len(check.V)
-    if Sa.ndim != 2 or Sa.shape != (n, 3):
-        raise errors.ArrayShapeError(
-            f"S must have shape ({n}, 3), one unit vector per vertex of V, found "
-            f"{Sa.shape}")
-    bad = np.flatnonzero(~np.isfinite(Sa).all(axis=1))
-    if len(bad):
-        raise errors.NonFiniteError(
-            f"S has {len(bad)} non-finite rows, first at vertex {int(bad[0])}; "
-            "pass the output of a spherical method", indices=bad[:5])
-    r = np.linalg.norm(Sa, axis=1)
-    bad = np.flatnonzero(np.abs(r - 1.0) > 1e-6)
-    if len(bad):
-        raise errors.MeshError(
-            f"S must hold unit vectors: {len(bad)} rows have norm off 1 by more "
-            f"than 1e-6, first at vertex {int(bad[0])} (norm {r[bad[0]]:.6g}); "
-            "normalise them first", indices=bad[:5])
-    S = Sa / r[:, None]
+    S = check_sphere_points(S, n=len(check.V))
     _, det = _cross_det(S, check.F)
     flipped = np.flatnonzero(~(check.orientation * det > 0))
     if len(flipped):

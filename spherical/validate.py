@@ -21,7 +21,8 @@ from .topology import (
     vertex_fans,
 )
 
-__all__ = ["check_arrays", "mesh_info", "validate_mesh", "MeshCheck"]
+__all__ = ["check_arrays", "check_sphere_points", "mesh_info", "validate_mesh",
+           "MeshCheck"]
 
 _SHOW = 5  # how many offending indices a message lists
 
@@ -113,6 +114,72 @@ def check_arrays(V, F):
             indices=badv[:_SHOW],
         )
     return Vc, Fc
+
+
+def check_sphere_points(S, *, n=None, name="S", tol=1e-6):
+    """Check an array of points on the unit sphere and return a normalised copy.
+
+    Parameters
+    ----------
+    S : (k, 3) array_like of float
+        Unit vectors (a spherical map: one per vertex).
+    n : int, optional
+        The number of rows required (the vertices of the mesh it maps).
+    name : str, default: "S"
+        The name used in messages.
+    tol : float, default: 1e-6
+        Largest accepted | |s| - 1 |.
+
+    Returns
+    -------
+    S : (k, 3) numpy float64 array
+        A copy, each row divided by its norm.
+
+    Raises
+    ------
+    ArrayShapeError
+        Not numbers, not (k, 3) (or not ``n`` rows), or not unit vectors.
+    NonFiniteError
+        A row has NaN or infinite coordinates.
+    """
+    try:
+        Sa = np.asarray(S)
+    except Exception as exc:  # ragged lists and the like
+        raise errors.ArrayShapeError(
+            f"{name} must be an (n, 3) float array of unit vectors: could not "
+            f"convert it ({exc})"
+        ) from exc
+    if Sa.dtype.kind not in "fiu" or Sa.dtype == bool:
+        raise errors.ArrayShapeError(
+            f"{name} must be an (n, 3) float array of unit vectors: could not "
+            f"convert dtype {Sa.dtype} to numbers"
+        )
+    rows = "n" if n is None else str(int(n))
+    if Sa.ndim != 2 or Sa.shape[1] != 3 or (n is not None and len(Sa) != n):
+        raise errors.ArrayShapeError(
+            f"{name} must have shape ({rows}, 3)"
+            + ("" if n is None else ", the shape of V (one unit vector per vertex)")
+            + f", found {Sa.shape}"
+        )
+    Sc = np.array(Sa, dtype=np.float64)
+    bad = np.flatnonzero(~np.isfinite(Sc).all(axis=1))
+    if len(bad):
+        raise errors.NonFiniteError(
+            f"{name} has {len(bad)} non-finite rows, first at vertex "
+            f"{int(bad[0])}; pass the output of a spherical method",
+            indices=bad[:_SHOW],
+        )
+    r = np.linalg.norm(Sc, axis=1)
+    bad = np.flatnonzero(np.abs(r - 1.0) > tol)
+    if len(bad):
+        raise errors.ArrayShapeError(
+            f"{name} is not made of unit vectors: {len(bad)} rows have norm off 1 "
+            f"by more than {tol:g}, first at vertex {int(bad[0])} (norm "
+            f"{r[bad[0]]:.6g}); a spherical map must hold unit vectors: "
+            "normalise it or recompute it",
+            indices=bad[:_SHOW],
+        )
+    return Sc / r[:, None]
 
 
 @dataclass
