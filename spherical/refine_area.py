@@ -44,6 +44,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import errors
+from .metrics import _triple
 from .validate import MeshCheck, check_sphere_points, validate_mesh
 
 __all__ = ["RefineResult", "refine_area"]
@@ -115,10 +116,10 @@ class RefineResult:
 
 
 def _cross_det(X, F):
-    """Per face: the cross product ``(b - a) x (c - a)`` and ``a . that``."""
-    a = X[F[:, 0]]
-    N = np.cross(X[F[:, 1]] - a, X[F[:, 2]] - a)
-    return N, np.einsum("ij,ij->i", a, N)
+    """Per face: the cross product ``(b - a) x (c - a)`` and ``a . that``
+    (:func:`spherical.metrics._triple`, the flip test of the metrics)."""
+    det, N = _triple(X, F)
+    return N, det
 
 
 def _log_ratio(X, F, log_w):

@@ -22,6 +22,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import errors
+from .metrics import _triple
 from .validate import validate_mesh
 
 __all__ = ["RelaxResult", "relax_map", "WEIGHTS"]
@@ -111,9 +112,10 @@ def _weight_matrix(V, F, kind):
 
 
 def _flip_count(S, F, orientation):
-    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
-    det = np.einsum("ij,ij->i", a, np.cross(b - a, c - a))
-    return int(np.sum(~(det * orientation > 0)))
+    """Flipped faces, by the flip test of :func:`spherical.metrics.flipped_faces`
+    (NaN counts as flipped), without re-validating the arrays every sweep."""
+    with np.errstate(invalid="ignore"):
+        return int(np.sum(~(orientation * _triple(S, F)[0] > 0)))
 
 
 def _relax_checked(check, *, weights="uniform", max_sweeps=2000, tol=1e-6,
