@@ -218,20 +218,16 @@ def _run_auto(check, *, progress=False):
     collapsed face; otherwise the coarse-to-fine progressive map, which is
     bijective by construction on meshes where float64 Tutte maps collapse.
     """
-    from .kernel import _kernel_map_checked
-
     try:
-        S, kern = _kernel_map_checked(check)
+        S, info = _run_kernel(check)
     except errors.NotStarShaped as exc:
         why = f"not star-shaped ({exc})"
     else:
-        return S, {
-            "chosen": "kernel",
-            "reason": "star-shaped: kernel inradius "
-            f"{kern.relative_inradius:.3g} of the bounding-box diagonal",
-            "kernel_center": [float(x) for x in kern.center],
-            "kernel_relative_inradius": float(kern.relative_inradius),
-        }
+        info["chosen"] = "kernel"
+        info["reason"] = ("star-shaped: kernel inradius "
+                          f"{info['kernel_relative_inradius']:.3g} of the "
+                          "bounding-box diagonal")
+        return S, info
     S, info = _run_tutte(check, reweight=0, fallback=False)
     # the Tutte map counts its own flipped and collapsed faces with the
     # metrics functions; _finish counts them again, independently, for the report
@@ -310,8 +306,6 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
     >>> result.report["flips"], result.S.shape
     (0, (2562, 3))
     """
-    from .metrics import distortion_summary
-
     if F is not None:
         V_in, F_in = mesh, F
     else:
