@@ -88,8 +88,8 @@ p = pv.Plotter(off_screen=True, shape=(1, 4), window_size=(1800, 460))
 p.set_background("white")
 panels = [
     (f"A: {names[0]}", VA, FA, colA, VA[la]),
-    (f"A's aligned map", corr.S_a, FA, colA, corr.S_a[la]),
-    (f"B's map", B.S, FB, colB, B.S[lb]),
+    ("A's aligned map", corr.S_a, FA, colA, corr.S_a[la]),
+    ("B's map", B.S, FB, colB, B.S[lb]),
     (f"B: {names[1]}, colours from A", VB, FB, colB, VB[lb]),
 ]
 for col, (title, P, G, C, L) in enumerate(panels):

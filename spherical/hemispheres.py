@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from . import errors
 from .boundary import boundary_loop, map_to_circle
@@ -32,7 +31,7 @@ from .tutte import (
     face_orientation,
 )
 from .validate import validate_mesh
-from .weights import laplacian, uniform_weights
+from .weights import uniform_weights
 
 __all__ = ["hemispheres_map", "HemispheresResult", "split_hemispheres"]
 
