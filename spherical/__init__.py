@@ -42,7 +42,13 @@ from .tutte import choose_face, tutte_map
 from .refine_area import RefineResult, refine_area
 from .relax import RelaxResult, relax_map
 from .uv_sphere import uv_sphere
-from .weights import cotangent_weights, laplacian, mean_value_weights, uniform_weights
+from .weights import (
+    clamped_cotangent_weights,
+    cotangent_weights,
+    laplacian,
+    mean_value_weights,
+    uniform_weights,
+)
 from .parameterize import SphericalMap, available_methods, bundled_mesh, parameterize
 from .validate import MeshCheck, check_arrays, mesh_info, validate_mesh
 
@@ -74,6 +80,7 @@ __all__ = list(errors.__all__) + [
     "stereographic",
     "choose_face",
     "tutte_map",
+    "clamped_cotangent_weights",
     "cotangent_weights",
     "laplacian",
     "mean_value_weights",

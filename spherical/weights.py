@@ -13,7 +13,13 @@ import scipy.sparse as sp
 
 from . import errors
 
-__all__ = ["uniform_weights", "cotangent_weights", "mean_value_weights", "laplacian"]
+__all__ = [
+    "uniform_weights",
+    "cotangent_weights",
+    "clamped_cotangent_weights",
+    "mean_value_weights",
+    "laplacian",
+]
 
 
 def _faces(F, n=None):
@@ -54,10 +60,13 @@ def _vertices(V):
     return V
 
 
-def _assemble(I, J, w, n):
+def _assemble(I, J, w, n, *, keep_zeros=False):
+    off = I != J
+    if not off.all():
+        I, J, w = I[off], J[off], w[off]
     W = sp.csr_matrix((w, (I, J)), shape=(n, n))  # duplicates are summed
-    W.setdiag(0.0)
-    W.eliminate_zeros()
+    if not keep_zeros:
+        W.eliminate_zeros()
     return W
 
 
@@ -148,26 +157,83 @@ def cotangent_weights(V, F):
     >>> np.round(cotangent_weights(V, np.array([[0, 1, 2]])).toarray(), 6).tolist()
     [[0.0, 0.5, 0.5], [0.5, 0.0, 0.0], [0.5, 0.0, 0.0]]
     """
+    return _cotangent(V, F)
+
+
+def _cotangent(V, F, *, keep_zeros=False):
     V = _vertices(V)
     F = _faces(F, len(V))
     n = len(V)
     P, e_next, e_prev = _corner_geometry(V, F)
+    # twice the face area: the same |e_next x e_prev| at every corner
+    cr = np.linalg.norm(np.cross(e_next[0], e_prev[0]), axis=1)
+    bad = np.flatnonzero(cr <= 0.0)
+    if len(bad):
+        raise errors.DegenerateFaceError(
+            f"cotangent weights: {len(bad)} faces have zero area, first at face "
+            f"{int(bad[0])}; remove or collapse them",
+            indices=bad[:5],
+        )
+    half = 0.5 / cr
     I, J, w = [], [], []
     for c in range(3):
-        cr = np.linalg.norm(np.cross(e_next[c], e_prev[c]), axis=1)
-        bad = np.flatnonzero(cr <= 0.0)
-        if len(bad):
-            raise errors.DegenerateFaceError(
-                f"cotangent weights: {len(bad)} faces have zero area, first at face "
-                f"{int(bad[0])}; remove or collapse them",
-                indices=bad[:5],
-            )
-        cot = np.einsum("ij,ij->i", e_next[c], e_prev[c]) / cr
+        cot = np.einsum("ij,ij->i", e_next[c], e_prev[c]) * half
         a, b = F[:, (c + 1) % 3], F[:, (c + 2) % 3]  # edge opposite corner c
         I += [a, b]
         J += [b, a]
-        w += [0.5 * cot, 0.5 * cot]
-    return _assemble(np.concatenate(I), np.concatenate(J), np.concatenate(w), n)
+        w += [cot, cot]
+    return _assemble(np.concatenate(I), np.concatenate(J), np.concatenate(w), n,
+                     keep_zeros=keep_zeros)
+
+
+def clamped_cotangent_weights(V, F, *, floor=1e-2):
+    """Cotangent weights with the negative and tiny ones raised to a floor.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+        Vertex positions.
+    F : (m, 3) array_like of int
+        Faces.
+    floor : float, default: 1e-2
+        Every weight is at least ``floor`` times the median cotangent weight.
+
+    Returns
+    -------
+    W : (n, n) scipy.sparse.csr_matrix of float64
+        Symmetric and positive on every edge, so a convex-combination map
+        with these weights is an embedding (Tutte's theorem needs positive
+        weights only), and the interior system is symmetric positive
+        definite: one sparse Cholesky factorisation solves it.  Where the
+        cotangent weights are positive (no obtuse pair of opposite angles)
+        the map is the discrete harmonic one, so it is nearly conformal on
+        well-shaped meshes.
+
+    Raises
+    ------
+    ArrayShapeError, EmptyMeshError, FaceIndexError, NonFiniteError
+        Bad arrays.
+    DegenerateFaceError
+        A face has zero area.
+    MeshError
+        ``floor`` is not a positive number.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> V = np.array([[0., 0, 0], [1, 0, 0], [0, 1, 0], [3, 3, 0]])
+    >>> W = clamped_cotangent_weights(V, np.array([[0, 1, 2], [1, 3, 2]]))
+    >>> bool((W.data > 0).all())
+    True
+    """
+    if not isinstance(floor, (int, float, np.floating)) or not floor > 0:
+        raise errors.MeshError(f"floor must be a positive number, found {floor!r}")
+    # every edge keeps its entry, even where the cotangents cancel exactly
+    W = _cotangent(V, F, keep_zeros=True)
+    pos = W.data[W.data > 0]
+    ref = float(np.median(pos)) if len(pos) else 1.0
+    W.data = np.maximum(W.data, float(floor) * ref)
+    return W
 
 
 def mean_value_weights(V, F):
@@ -267,7 +333,10 @@ def laplacian(W):
             f"with shape {getattr(W, 'shape', None)}"
         )
     W = sp.csr_matrix(W, dtype=np.float64)
-    d = np.asarray(W.sum(axis=1)).ravel() - W.diagonal()
-    L = sp.diags(d) - W
-    L.setdiag(d)
-    return sp.csr_matrix(L)
+    w_ii = W.diagonal()
+    d = np.asarray(W.sum(axis=1)).ravel() - w_ii
+    if np.any(w_ii):
+        L = sp.diags(d) - W
+        L.setdiag(d)
+        return sp.csr_matrix(L)
+    return sp.csr_matrix(sp.diags(d) - W)

@@ -162,3 +162,20 @@ def test_errors():
         mean_value_weights(np.full((3, 3), np.nan), F)
     with pytest.raises(errors.ArrayShapeError, match="square"):
         laplacian(np.eye(3))
+
+
+def test_clamped_cotangent_weights_are_positive_symmetric_and_cotangent_elsewhere(corpus):
+    from spherical.weights import clamped_cotangent_weights
+
+    V, F = read_mesh(corpus("good/decimated-knight.off"))
+    C = cotangent_weights(V, F).tocsr()
+    W = clamped_cotangent_weights(V, F, floor=0.05).tocsr()
+    assert (C.data < 0).any()  # the premise: this mesh has negative weights
+    assert W.nnz == C.nnz and (W.data > 0).all()
+    assert abs(W - W.T).max() == 0
+    floor = 0.05 * np.median(C.data[C.data > 0])
+    big = C.data >= floor
+    assert np.array_equal(W.data[big], C.data[big])
+    assert np.allclose(W.data[~big], floor)
+    with pytest.raises(errors.MeshError, match="floor must be a positive number"):
+        clamped_cotangent_weights(V, F, floor=0)
