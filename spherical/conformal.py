@@ -306,7 +306,7 @@ def _harmonic(V, F, f, mass, *, refine, W, cap_angles, passes=2):
     ang = np.pi / 2 + 2.0 * np.pi * np.arange(3) / 3.0
     corner = np.stack([np.cos(ang), np.sin(ang)], axis=1)
     D, _, res = _solve_fixed(W, np.array([a, c, b]), corner, mass, refine=refine,
-                             step="conformal_map")
+                             step="conformal_map", symmetric=True)
     S = _lift(D, mass)
     first = len(flipped_faces(S, F))
     # step 2: the cap around the removed face, in the chart centred on it
@@ -400,31 +400,28 @@ def _conformal_map_checked(check, *, face=None, normalize=True, refine=3,
 
 
 def _fall_back(check, out):
-    """Replace a non-bijective refined map by the Tutte or progressive map."""
+    """Replace a non-bijective refined map by the Tutte map (or its fallback)."""
     from .tutte import _tutte_map_checked
 
     why = (f"the cotangent (conformal) map had {out.conformal_flipped} flipped and "
            f"{out.conformal_collapsed} collapsed faces after local repair")
     F = check.F_outward
     r = _tutte_map_checked(check)
-    n_fl = len(flipped_faces(r.S, F))
-    n_co = len(collapsed_faces(r.S, F))
-    if n_fl == 0 and n_co == 0:
-        out.S, out.method, out.face = r.S, "tutte", int(r.face)
-        out.flipped, out.collapsed = 0, 0
+    out.S, out.method = r.S, r.method
+    if r.method == "tutte":
+        out.face = int(r.face)
+    out.flipped = len(flipped_faces(r.S, F))
+    out.collapsed = len(collapsed_faces(r.S, F))
+    if r.method == "tutte":
         out.warnings.append(
             f"{why}; fell back to the convex-weight Tutte map "
-            f"(weights={r.weights!r}), which is bijective"
+            f"(weights={r.weights!r}), which has {out.flipped} flipped and "
+            f"{out.collapsed} collapsed faces"
         )
-        return out
-    from .progressive import _progressive_map_checked
-
-    S = _progressive_map_checked(check)
-    out.S, out.method = S, "progressive"
-    out.flipped = len(flipped_faces(S, F))
-    out.collapsed = len(collapsed_faces(S, F))
-    out.warnings.append(
-        f"{why}; the convex-weight Tutte map had {n_fl} flipped and {n_co} "
-        "collapsed faces too, so fell back to the progressive (coarse-to-fine) map"
-    )
+    else:
+        out.warnings.append(
+            f"{why}; the convex-weight Tutte map was not bijective in float64 "
+            f"either, so fell back to the progressive (coarse-to-fine) map, which "
+            f"has {out.flipped} flipped and {out.collapsed} collapsed faces"
+        )
     return out

@@ -24,6 +24,7 @@ from .mobius import MobiusInfo, _normalize, inverse_stereographic
 from .topology import boundary_edges, face_components, unique_edges
 from .tutte import (
     _bad_faces,
+    _progressive_instead,
     _repair,
     _solve_fixed,
     _vertex_area,
@@ -67,6 +68,10 @@ class HemispheresResult:
     mobius : MobiusInfo or None
         The Möbius normalisation's iterations and final centre.
     warnings : list of str
+    method : str
+        ``"hemispheres"``, or ``"progressive"`` when no attempt was bijective
+        in float64 and ``fallback=True`` returned the coarse-to-fine map
+        instead (the other fields then describe the best two-disc attempt).
     """
 
     S: np.ndarray
@@ -82,6 +87,7 @@ class HemispheresResult:
     repaired: int = 0
     mobius: MobiusInfo | None = None
     warnings: list = field(default_factory=list)
+    method: str = "hemispheres"
 
     @property
     def ok(self):
@@ -107,7 +113,8 @@ def _harmonic(V, F, p, q):
     n = len(V)
     W = uniform_weights(F, n)
     D, org, _ = _solve_fixed(W, np.array([p, q]), np.array([[0.0], [1.0]]),
-                             np.ones(n), refine=1, step="hemispheres_map")
+                             np.ones(n), refine=1, step="hemispheres_map",
+                             symmetric=True)
     return (D + org)[:, 0]
 
 
@@ -279,8 +286,11 @@ def hemispheres_map(V, F, *, weights="mean_value", normalize=True, repair=True,
         :func:`spherical.tutte_map`).
     fallback : bool, default: True
         If the map still has bad faces, map again with the other positive
-        weights (mean-value <-> uniform) and keep the better map; the
-        result's ``warnings`` say so.
+        weights (mean-value <-> uniform) and keep the better map; if
+        neither is bijective in float64 (long protrusions packed below what
+        float64 resolves), return the coarse-to-fine progressive map instead
+        (``method == "progressive"`` in the result).  The result's
+        ``warnings`` say what happened.
     return_info : bool, default: False
         Return a :class:`HemispheresResult` instead of the map alone.
 
@@ -345,6 +355,8 @@ def _hemispheres_map_checked(check, *, weights="mean_value", normalize=True,
         if (r2.flipped, r2.collapsed) < (r.flipped, r.collapsed):
             r = r2
         r.warnings.insert(len(check.warnings), note + f"; kept {r.weights!r}")
+        if not r.ok:
+            _progressive_instead(check, r)
     return r
 
 

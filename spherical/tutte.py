@@ -17,11 +17,18 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import errors
-from .metrics import collapsed_faces, flipped_faces
+from .metrics import _collapsed_mask, _triple, collapsed_faces, flipped_faces
 from .mobius import MobiusInfo, _normalize, inverse_stereographic
 from .topology import unique_edges
 from .validate import validate_mesh
-from .weights import cotangent_weights, laplacian, mean_value_weights, uniform_weights
+from ._sparse import lu_solver, spd_solver
+from .weights import (
+    clamped_cotangent_weights,
+    cotangent_weights,
+    laplacian,
+    mean_value_weights,
+    uniform_weights,
+)
 
 __all__ = ["tutte_map", "tutte_disc", "TutteResult", "choose_face",
            "face_orientation", "COLLAPSE_TOL"]
@@ -35,7 +42,9 @@ __all__ = ["tutte_map", "tutte_disc", "TutteResult", "choose_face",
 #: area at most 1e-12 of the mean face area).
 COLLAPSE_TOL = 1e-14
 
-_WEIGHTS = ("mean_value", "uniform", "cotangent")
+_WEIGHTS = ("mean_value", "uniform", "cotangent", "clamped_cotangent")
+# weights whose interior system is symmetric positive definite (Cholesky)
+_SYMMETRIC = ("uniform", "clamped_cotangent")
 
 
 @dataclass
@@ -81,6 +90,10 @@ class TutteResult:
         size of the triangle), after iterative refinement.
     warnings : list of str
         Notes for the report (inward winding, flips found).
+    method : str
+        ``"tutte"``, or ``"progressive"`` when no Tutte attempt was bijective
+        in float64 and ``fallback=True`` returned the coarse-to-fine map
+        instead (the other fields then describe the best Tutte attempt).
     """
 
     S: np.ndarray
@@ -97,6 +110,7 @@ class TutteResult:
     mobius: MobiusInfo | None = None
     residual: float = 0.0
     warnings: list = field(default_factory=list)
+    method: str = "tutte"
 
     @property
     def ok(self):
@@ -131,21 +145,99 @@ def face_orientation(S, F):
     the last place across; the textbook ``a . (b x c)`` loses it below about
     1e-16 of area.
     """
-    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
-    n = np.cross(b - a, c - a)
-    det = np.einsum("ij,ij->i", a, n)
-    dbl = np.linalg.norm(n, axis=1)
-    longest = np.max(
-        np.stack([np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
-                  np.linalg.norm(a - c, axis=1)]), axis=0)
-    height = np.divide(dbl, longest, out=np.zeros_like(dbl), where=longest > 0)
+    det, height, _ = _orientation(S, F)
     return det, height
+
+
+def _orientation(S, F):
+    """``face_orientation`` and twice the chordal area of every face."""
+    det, n = _triple(S, F)
+    dbl = np.linalg.norm(n, axis=1)
+    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
+    longest = np.sqrt(np.max(np.stack([
+        np.einsum("ij,ij->i", b - a, b - a), np.einsum("ij,ij->i", c - b, c - b),
+        np.einsum("ij,ij->i", a - c, a - c)]), axis=0))
+    height = np.divide(dbl, longest, out=np.zeros_like(dbl), where=longest > 0)
+    return det, height, dbl
+
+
+def _map_check(S, F):
+    """Flipped and collapsed faces (as :mod:`spherical.metrics` defines them)
+    and the smallest chordal height, from one pass over the faces."""
+    det, hgt, dbl = _orientation(S, F)
+    with np.errstate(invalid="ignore"):
+        flipped = np.flatnonzero(~(det > 0)).astype(np.int64)
+    collapsed = np.flatnonzero(_collapsed_mask(S, F, 1e-12, dbl)).astype(np.int64)
+    return flipped, collapsed, float(hgt.min()), det, hgt
 
 
 def _face_areas(V, F):
     return 0.5 * np.linalg.norm(
         np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1
     )
+
+
+_COARSE_ABOVE = 2000  # vertices; larger meshes use a clustered graph ...
+_CLUSTERS = (1000, 8000)  # ... of n / 4 clusters, clipped to this range
+
+
+def _edge_graph(V, E, lab=None, k=None):
+    """Symmetric sparse graph of edge lengths (of clusters when ``lab`` is given)."""
+    if lab is None:
+        P, pairs, k = V, E, len(V)
+    else:
+        cnt = np.bincount(lab, minlength=k).astype(np.float64)
+        P = np.stack([np.bincount(lab, weights=V[:, c], minlength=k) for c in range(3)],
+                     axis=1) / cnt[:, None]
+        pairs = np.sort(lab[E], axis=1)
+        pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+        pairs = np.unique(pairs[:, 0] * k + pairs[:, 1])
+        pairs = np.stack([pairs // k, pairs % k], axis=1)
+    length = np.linalg.norm(P[pairs[:, 0]] - P[pairs[:, 1]], axis=1)
+    G = sp.csr_matrix((length, (pairs[:, 0], pairs[:, 1])), shape=(k, k))
+    return G + G.T
+
+
+def _eccentricity(V, F, n_tips, area):
+    """Approximate eccentricity of each vertex: largest graph distance to tips.
+
+    Tips are chosen by farthest-point sampling with edge-graph distances.
+    Above ``_COARSE_ABOVE`` vertices the graph is that of voxel clusters of
+    the vertices (about n / 4, at most 8000; linked where a mesh edge links
+    them), so the ``n_tips`` Dijkstra runs cost little on any mesh size; the
+    eccentricity only steers the choice of the removed face.
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    n = len(V)
+    lab = None
+    if n > _COARSE_ABOVE:
+        cell = np.sqrt(float(area.sum()) / float(np.clip(n // 4, *_CLUSTERS)))
+        if cell > 0:
+            key = np.floor((V - V.min(axis=0)) / cell).astype(np.int64)
+            span = key.max(axis=0) + 1
+            key = (key[:, 0] * span[1] + key[:, 1]) * span[2] + key[:, 2]
+            _, lab = np.unique(key, return_inverse=True)
+    if lab is None:
+        G = _edge_graph(V, unique_edges(F, n_vertices=n)[0])
+    else:  # the clustered graph dedupes the cluster pairs itself
+        E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+        G = _edge_graph(V, E, lab, int(lab.max()) + 1)
+    k = G.shape[0]
+    n_t = int(min(n_tips, k))
+    dmin = dijkstra(G, directed=False, indices=0)
+    dmin[~np.isfinite(dmin)] = -1.0
+    tips = [int(np.argmax(dmin))]
+    D = [dijkstra(G, directed=False, indices=tips[0])]
+    dmin = D[0].copy()
+    for _ in range(n_t - 1):
+        t = int(np.argmax(np.where(np.isfinite(dmin), dmin, -1.0)))
+        tips.append(t)
+        d = dijkstra(G, directed=False, indices=t)
+        D.append(d)
+        dmin = np.minimum(dmin, d)
+    ecc = np.max(np.stack(D), axis=0)
+    return ecc if lab is None else ecc[lab]
 
 
 def choose_face(V, F, *, n_tips=24, k=1):
@@ -177,28 +269,9 @@ def choose_face(V, F, *, n_tips=24, k=1):
     the faces whose quality (``4 sqrt(3) area / sum of squared edges``, 1 for
     equilateral) and area are in the upper part of the mesh's range.
     """
-    from scipy.sparse.csgraph import dijkstra
-
-    n = len(V)
-    E, _, _ = unique_edges(F, n_vertices=n)
-    length = np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1)
-    G = sp.csr_matrix((length, (E[:, 0], E[:, 1])), shape=(n, n))
-    G = G + G.T
-    # farthest-point sampling of tips; distances from all tips at the end
-    n_t = int(min(n_tips, n))
-    dmin = dijkstra(G, directed=False, indices=0)
-    tips = [int(np.argmax(dmin))]
-    D = [dijkstra(G, directed=False, indices=tips[0])]
-    dmin = D[0].copy()
-    for _ in range(n_t - 1):
-        t = int(np.argmax(dmin))
-        tips.append(t)
-        d = dijkstra(G, directed=False, indices=t)
-        D.append(d)
-        dmin = np.minimum(dmin, d)
-    ecc = np.max(np.stack(D), axis=0)
-    ecc_f = ecc[F].mean(axis=1)
     area = _face_areas(V, F)
+    ecc = _eccentricity(V, F, n_tips, area)
+    ecc_f = ecc[F].mean(axis=1)
     sq = (
         np.sum((V[F[:, 1]] - V[F[:, 0]]) ** 2, axis=1)
         + np.sum((V[F[:, 2]] - V[F[:, 1]]) ** 2, axis=1)
@@ -256,8 +329,11 @@ def tutte_map(V, F, *, weights="mean_value", face=None, normalize=True,
         When the map still has bad faces, try again with the other positive
         weights and then with the next candidate faces of
         :func:`choose_face` (at most 4 attempts) and keep the first bijective
-        map, or the one with fewest bad faces; the result's ``warnings`` list
-        the attempts.
+        map; if none is bijective in float64, return the coarse-to-fine
+        progressive map instead (``method == "progressive"`` in the result;
+        bijective by construction).  The result's ``warnings`` list the
+        attempts.  With ``fallback=False`` the one map is returned as it is,
+        bad faces counted.
     return_info : bool, default: False
         Return a :class:`TutteResult` (the map and its check) instead of the
         map alone.
@@ -354,36 +430,34 @@ def _weights(V, F, kind):
         return uniform_weights(F, len(V))
     if kind == "cotangent":
         return cotangent_weights(V, F)
+    if kind == "clamped_cotangent":
+        return clamped_cotangent_weights(V, F)
     raise errors.MeshError(
         f"unknown weights {kind!r}: choose one of {', '.join(_WEIGHTS)}"
     )
 
 
-def _solve_fixed(W, b, bc, mass, *, refine=3, step="tutte_map", active=None):
+def _solve_fixed(W, b, bc, mass, *, refine=3, step="tutte_map", active=None,
+                 symmetric=False):
     """Solve ``laplacian(W) x = 0`` on the free rows, ``x[b] = bc``.
 
-    One sparse LU factorisation for both coordinates, then residual
-    correction in coordinates relative to a local origin (the ``mass``-weighted
-    centre of the free vertices), where densely packed vertices keep their
-    precision.  Returns ``(D, origin, residual)`` with ``x = D + origin``;
-    vertices outside ``active`` (default: all) are NaN.
+    One sparse factorisation for both coordinates (Cholesky when
+    ``symmetric``: ``W`` symmetric and positive, so the interior block is
+    symmetric positive definite; LU otherwise), then residual correction in
+    coordinates relative to a local origin (the ``mass``-weighted centre of
+    the free vertices), where densely packed vertices keep their precision.
+    Returns ``(D, origin, residual)`` with ``x = D + origin``; vertices
+    outside ``active`` (default: all) are NaN.
     """
     n = W.shape[0]
     L = laplacian(W)
     free = np.ones(n, dtype=bool) if active is None else np.array(active, dtype=bool)
     free[b] = False
     idx = np.flatnonzero(free)
-    A = sp.csc_matrix(L[idx][:, idx])
+    A = sp.csr_matrix(L[idx][:, idx])
     Wib = -sp.csr_matrix(L[idx][:, b])  # = W[I, B]
-    try:
-        lu = spla.splu(A, permc_spec="COLAMD")
-    except RuntimeError as exc:
-        raise errors.MethodError(
-            f"{step}: sparse LU factorisation of the {len(idx)} x {len(idx)} "
-            f"interior system failed ({exc}); is every vertex connected to the "
-            "fixed ones?"
-        ) from exc
-    x = lu.solve(Wib @ bc)
+    solve = (spd_solver if symmetric else lu_solver)(A, step=step)
+    x = solve(Wib @ bc)
     if not np.isfinite(x).all():
         raise errors.MethodError(
             f"{step}: the planar solve returned non-finite positions"
@@ -396,7 +470,7 @@ def _solve_fixed(W, b, bc, mass, *, refine=3, step="tutte_map", active=None):
         r = Wib @ db - A @ d
         if not np.any(r):
             break
-        d = d + lu.solve(r)
+        d = d + solve(r)
     r = Wib @ db - A @ d
     res = float(np.abs(r).max()) if len(r) else 0.0
     D = np.full((n, bc.shape[1]), np.nan)
@@ -489,16 +563,18 @@ def tutte_disc(V, F, b, bc, *, weights="mean_value", refine=3):
     return D + org
 
 
-def _planar(V, F, f, kind, *, refine=3):
+def _planar(V, F, f, kind, *, refine=3, mass=None):
     """Planar map of ``F`` minus face ``f`` onto its triangle; (D, origin, res)."""
     W = _weights(V, F, kind)
+    if mass is None:
+        mass = _vertex_area(V, F)
     a, b, c = (int(i) for i in F[f])
     # the open disc's boundary runs a -> c -> b (opposite to the removed face);
     # placing a, c, b counter-clockwise keeps the remaining faces counter-clockwise
     ang = np.pi / 2 + 2.0 * np.pi * np.arange(3) / 3.0
     corner = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    return _solve_fixed(W, np.array([a, c, b]), corner, _vertex_area(V, F),
-                        refine=refine)
+    return _solve_fixed(W, np.array([a, c, b]), corner, mass,
+                        refine=refine, symmetric=kind in _SYMMETRIC)
 
 
 def _lift(D, mass):
@@ -743,7 +819,7 @@ def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True):
 
 def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8):
     """One removed face and one weighting: the map and its check."""
-    D, _, res = _planar(V, F, f, weights, refine=refine)
+    D, _, res = _planar(V, F, f, weights, refine=refine, mass=mass)
     S = _lift(D, mass)
     info = None
     m = mass / mass.sum()
@@ -760,12 +836,15 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8):
             S, res, info, n_reweight, W_used = out
     repaired = 0
     polar = None
+    chk = _map_check(S, F)
     if repair:
-        W = W_used if W_used is not None else _weights(
-            V, F, weights if weights != "cotangent" else "mean_value")
-        n_bad0 = int(_bad_faces(S, F).sum())
-        S, _ = _repair(S, F, W)
-        n_bad = int(_bad_faces(S, F).sum())
+        det, hgt = chk[3], chk[4]
+        n_bad0 = n_bad = int(((det <= 0) | (hgt <= COLLAPSE_TOL)).sum())
+        if n_bad:
+            W = W_used if W_used is not None else _weights(
+                V, F, weights if weights != "cotangent" else "mean_value")
+            S, _ = _repair(S, F, W)
+            n_bad = int(_bad_faces(S, F).sum())
         if n_bad:
             # big faces around the removed one: re-solve a cap around it
             for deg in _POLAR_ANGLES:
@@ -793,9 +872,9 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8):
                 info = MobiusInfo(iterations=info.iterations,
                                   center_norm=float(np.linalg.norm(m @ S)),
                                   initial_center_norm=info.initial_center_norm)
-    _, hgt = face_orientation(S, F)
-    flipped = flipped_faces(S, F)
-    collapsed = collapsed_faces(S, F)
+    if repair and n_bad0:  # else S is the map checked above
+        chk = _map_check(S, F)
+    flipped, collapsed, min_height = chk[:3]
     return TutteResult(
         S=S,
         face=int(f),
@@ -804,7 +883,7 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8):
         collapsed=int(len(collapsed)),
         flipped_faces=flipped,
         collapsed_faces=collapsed,
-        min_height=float(hgt.min()),
+        min_height=min_height,
         repaired=int(repaired),
         polar_angle=polar,
         reweighted=int(n_reweight),
@@ -870,4 +949,34 @@ def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True
             f"weights={best.weights!r}, removed face {best.face}); long "
             "protrusions are packed too densely for a convex-combination map"
         )
+        if fallback:
+            _progressive_instead(check, best)
     return best
+
+
+def _progressive_instead(check, r):
+    """Put the coarse-to-fine map into result ``r`` (a failed float64 map).
+
+    Convex-combination maps pack long protrusions exponentially densely; when
+    float64 cannot hold that (see the Notes of :func:`tutte_map`), the
+    progressive map (Praun and Hoppe 2003; bijective by construction, see
+    :func:`spherical.progressive_map`) replaces it, ``r.method`` says so and
+    the flip and collapse counts are those of the map returned.
+    """
+    from .progressive import _progressive_map_checked
+
+    F = check.F_outward
+    S = _progressive_map_checked(check)
+    flipped, collapsed = flipped_faces(S, F), collapsed_faces(S, F)
+    _, hgt = face_orientation(S, F)
+    r.warnings.append(
+        f"fell back to the coarse-to-fine progressive map: {len(flipped)} flipped "
+        f"and {len(collapsed)} collapsed faces"
+    )
+    r.S, r.method = S, "progressive"
+    r.flipped, r.collapsed = int(len(flipped)), int(len(collapsed))
+    r.flipped_faces, r.collapsed_faces = flipped, collapsed
+    r.min_height = float(hgt.min())
+    r.mobius = None
+    return r
+

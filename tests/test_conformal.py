@@ -134,19 +134,20 @@ def test_falls_back_to_progressive_when_tutte_fails_too(corpus, monkeypatch):
 
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     real_h = conformal_mod._harmonic
-    real_t = tutte_mod._tutte_map_checked
+    real_a = tutte_mod._attempt
 
     def bad_h(V_, F_, *a, **k):
         S, *rest = real_h(V_, F_, *a, **k)
         return (_reflect(S, F_), *rest)
 
-    def bad_t(check, **k):
-        r = real_t(check, **k)
-        r.S = _reflect(r.S, check.F_outward)
+    def bad_attempt(V_, F_, *a, **k):
+        r = real_a(V_, F_, *a, **k)
+        r.S = _reflect(r.S, F_)
+        r.flipped = len(flipped_faces(r.S, F_))
         return r
 
     monkeypatch.setattr(conformal_mod, "_harmonic", bad_h)
-    monkeypatch.setattr(tutte_mod, "_tutte_map_checked", bad_t)
+    monkeypatch.setattr(tutte_mod, "_attempt", bad_attempt)
     r = conformal_map(V, F, return_info=True)
     assert r.method == "progressive" and r.ok
     assert len(flipped_faces(r.S, F)) == 0 and len(collapsed_faces(r.S, F)) == 0

@@ -165,7 +165,8 @@ def test_explicit_face_is_removed(corpus):
 
 def test_no_normalisation_keeps_the_pole_at_the_removed_face(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
-    r = tutte_map(V, F, normalize=False, repair=False, return_info=True)
+    r = tutte_map(V, F, normalize=False, repair=False, fallback=False,
+                  return_info=True)
     assert r.mobius is None
     # the removed face surrounds the north pole
     assert np.all(r.S[F[r.face], 2] > 0.9)
@@ -214,3 +215,60 @@ def test_errors():
         tutte_disc(V, F[1:], [0, 0, 1], np.zeros((3, 2)))
     with pytest.raises(errors.MeshError, match="unknown weights"):
         tutte_disc(V, F[1:], F[0], np.zeros((3, 2)), weights="x")
+
+
+def _two_fingers():
+    """A ball with two long thin fingers: float64 Tutte maps collapse on it."""
+    import manifold3d as m3
+
+    arm = m3.Manifold.cylinder(6.0, 0.1, 0.1, 12).translate([0.0, 0.0, 0.5])
+    shape = m3.Manifold.sphere(1.0, 32) + arm + arm.rotate([180.0, 0.0, 0.0])
+    mesh = shape.refine_to_length(0.12).to_mesh()
+    return (np.asarray(mesh.vert_properties[:, :3], dtype=np.float64),
+            np.asarray(mesh.tri_verts, dtype=np.int64))
+
+
+def test_collapsing_shape_is_still_mapped_bijectively():
+    from spherical.hemispheres import hemispheres_map
+
+    V, F = _two_fingers()
+    raw = tutte_map(V, F, fallback=False, return_info=True)
+    # the premise: the convex-combination map collapses faces of the fingers
+    assert raw.method == "tutte" and raw.collapsed > 0
+    assert raw.collapsed == len(collapsed_faces(raw.S, F))
+    for r in (tutte_map(V, F, return_info=True), hemispheres_map(V, F, return_info=True)):
+        assert r.ok
+        assert len(flipped_faces(r.S, F)) == 0 and len(collapsed_faces(r.S, F)) == 0
+    h_raw = hemispheres_map(V, F, fallback=False, return_info=True)
+    assert h_raw.method == "hemispheres" and not h_raw.ok
+    h = hemispheres_map(V, F, return_info=True)
+    assert h.method == "progressive"
+    assert any("fell back to the coarse-to-fine progressive map" in w
+               for w in h.warnings)
+
+
+def test_tutte_falls_back_to_the_progressive_map(monkeypatch):
+    import spherical.tutte as tutte_mod
+    from spherical import parameterize
+
+    V, F = _two_fingers()
+    real = tutte_mod._attempt
+
+    def collapsing(V_, F_, *a, **k):
+        r = real(V_, F_, *a, **k)
+        r.collapsed = max(r.collapsed, 1)  # as if float64 had collapsed a face
+        return r
+
+    monkeypatch.setattr(tutte_mod, "_attempt", collapsing)
+    r = tutte_map(V, F, return_info=True)
+    assert r.method == "progressive" and r.ok
+    assert len(flipped_faces(r.S, F)) == 0 and len(collapsed_faces(r.S, F)) == 0
+    assert any("fell back to the coarse-to-fine progressive map" in w
+               for w in r.warnings)
+    # the report names the map returned and the method asked for
+    res = parameterize((V, F), method="tutte")
+    assert res.report["method"] == "progressive"
+    assert res.report["requested_method"] == "tutte"
+    assert res.report["flips"] == 0 and res.report["collapsed"] == 0
+    # without fallback the map comes back as it is
+    assert tutte_map(V, F, fallback=False, return_info=True).method == "tutte"
