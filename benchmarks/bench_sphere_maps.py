@@ -15,6 +15,8 @@ entries") are caught and written in the table.
 
 Prints a markdown table (and writes it with ``--out``), with wall-clock and
 CPU seconds: the machine may be shared, so the load average is printed too.
+Meshes of at most 20,000 faces are timed three times, ours and the peer's
+alike, and the best time is kept.
 
 ``--scale`` maps the corpus bunny subdivided twice with
 ``trimesh.remesh.subdivide`` (about 480k vertices) with ``auto`` and times one
@@ -120,30 +122,14 @@ GENERATED = {"gen/dumbbell": dumbbell, "gen/hand": hand, "gen/spiral": spiral}
 # --- measurements ---------------------------------------------------------------
 
 
-def _ensure_conformal_registered():
-    """Register ``conformal`` in parameterize if this tree does not yet."""
-    import importlib
+#: meshes up to this many faces are timed REPEATS times (best time kept, for
+#: ours and the peer alike): their times are a few hundredths of a second
+REPEAT_MAX_FACES = 20000
+REPEATS = 3
 
-    P = importlib.import_module("spherical.parameterize")
 
-    if "conformal" in P._METHODS:
-        return
-
-    def _run_conformal(check, *, progress=False, **options):
-        from spherical.conformal import _conformal_map_checked
-
-        r = _conformal_map_checked(check, **options)
-        info = {"conformal": P._jsonable({
-            "used": r.method, "removed_face": r.face, "cap_angle": r.cap_angle,
-            "first_flipped": r.first_flipped, "repaired": r.repaired,
-            "conformal_flipped": r.conformal_flipped,
-            "conformal_collapsed": r.conformal_collapsed, "residual": r.residual,
-        }), "method_warnings": list(r.warnings)}
-        return r.S, info
-
-    P._register("conformal", _run_conformal, "harmonic (cotangent) map through one "
-                "triangle, cap re-solved at the pole (FLASH); checked, falls back")
-
+def _repeats(F):
+    return REPEATS if len(F) <= REPEAT_MAX_FACES else 1
 
 
 def _row(name, method, used, n, m, sec, cpu, s, note=""):
@@ -170,16 +156,18 @@ def run_ours(name, V, F, method):
     from spherical.metrics import distortion_summary
     from spherical.parameterize import parameterize
 
-    _ensure_conformal_registered()
-    t0, c0 = time.perf_counter(), time.process_time()
-    try:
-        r = parameterize((V, F), method=method)
-    except errors.NotStarShaped:
-        return None  # kernel does not apply
-    except Exception as exc:  # record every failure in the table
-        return _error_row(name, method, len(V), len(F), time.perf_counter() - t0,
-                          time.process_time() - c0, exc)
-    sec, cpu = time.perf_counter() - t0, time.process_time() - c0
+    sec = cpu = np.inf
+    for _ in range(_repeats(F)):
+        t0, c0 = time.perf_counter(), time.process_time()
+        try:
+            r = parameterize((V, F), method=method)
+        except errors.NotStarShaped:
+            return None  # kernel does not apply
+        except Exception as exc:  # record every failure in the table
+            return _error_row(name, method, len(V), len(F), time.perf_counter() - t0,
+                              time.process_time() - c0, exc)
+        sec = min(sec, time.perf_counter() - t0)
+        cpu = min(cpu, time.process_time() - c0)
     # recount independently of the report
     ori = 1 if r.report["orientation"] == "outward" else -1
     s = distortion_summary(r.V, r.F, r.S, orientation=ori)
@@ -204,18 +192,21 @@ def run_peer(name, V, F):
 
     check = validate_mesh(V, F)
     Fo = check.F_outward
-    t0, c0 = time.perf_counter(), time.process_time()
-    try:
-        S = spherical_conformal_map(TriaMesh(check.V, Fo))
-        S = np.asarray(S, dtype=np.float64)
-        nrm = np.linalg.norm(S, axis=1)
-        if not np.all(np.isfinite(S)) or np.any(nrm == 0):
-            raise ValueError("non-finite or zero points in the map")
-        S = S / nrm[:, None]
-    except Exception as exc:  # the peer's failures are part of the result
-        return _error_row(name, "lapy", len(V), len(F), time.perf_counter() - t0,
-                          time.process_time() - c0, exc)
-    sec, cpu = time.perf_counter() - t0, time.process_time() - c0
+    sec = cpu = np.inf
+    for _ in range(_repeats(F)):
+        t0, c0 = time.perf_counter(), time.process_time()
+        try:
+            S = spherical_conformal_map(TriaMesh(check.V, Fo))
+            S = np.asarray(S, dtype=np.float64)
+            nrm = np.linalg.norm(S, axis=1)
+            if not np.all(np.isfinite(S)) or np.any(nrm == 0):
+                raise ValueError("non-finite or zero points in the map")
+            S = S / nrm[:, None]
+        except Exception as exc:  # the peer's failures are part of the result
+            return _error_row(name, "lapy", len(V), len(F),
+                              time.perf_counter() - t0, time.process_time() - c0, exc)
+        sec = min(sec, time.perf_counter() - t0)
+        cpu = min(cpu, time.process_time() - c0)
     s = distortion_summary(check.V, Fo, S)
     if s["degree"] < 0:  # the peer's map may come out mirrored: count both ways
         s = distortion_summary(check.V, Fo, S, orientation=-1)

@@ -117,7 +117,7 @@ def _run_tutte(check, *, progress=False, **options):
     from .tutte import _tutte_map_checked
 
     r = _tutte_map_checked(check, **options)
-    info = {"tutte": _jsonable({
+    info = {"chosen": r.method, "tutte": _jsonable({
         "removed_face": r.face, "weights": r.weights, "repaired": r.repaired,
         "reweighted": r.reweighted, "residual": r.residual,
         "flipped": r.flipped, "collapsed": r.collapsed,
@@ -129,7 +129,7 @@ def _run_conformal(check, *, progress=False, **options):
     from .conformal import _conformal_map_checked
 
     r = _conformal_map_checked(check, **options)
-    info = {"conformal": _jsonable({
+    info = {"chosen": r.method, "conformal": _jsonable({
         "used": r.method, "removed_face": r.face, "cap_angle": r.cap_angle,
         "south_pass": r.south_pass, "first_flipped": r.first_flipped,
         "repaired": r.repaired, "conformal_flipped": r.conformal_flipped,
@@ -142,7 +142,7 @@ def _run_hemispheres(check, *, progress=False, **options):
     from .hemispheres import _hemispheres_map_checked
 
     r = _hemispheres_map_checked(check, **options)
-    return r.S, {"method_warnings": list(getattr(r, "warnings", []))}
+    return r.S, {"chosen": r.method, "method_warnings": list(r.warnings)}
 
 
 def _run_relax(check, *, progress=False, **options):
@@ -209,14 +209,21 @@ def available_methods():
     return out
 
 
+_REWEIGHT_SHARE = 0.05  # auto reweights the Tutte map below this collapsed share
+
+
 def _run_auto(check, *, progress=False):
     """Pick a method: the kernel map if it applies, else a bijective method.
 
     Order: the kernel map when the mesh is star-shaped with a safe margin;
-    otherwise the single-triangle Tutte map with mean-value weights (one
-    sparse solve, nearly conformal) when it comes out with no flipped and no
-    collapsed face; otherwise the coarse-to-fine progressive map, which is
-    bijective by construction on meshes where float64 Tutte maps collapse.
+    otherwise the single-triangle Tutte map with clamped cotangent weights
+    (positive, so an embedding by Tutte's theorem; symmetric, so one sparse
+    Cholesky factorisation; harmonic where the cotangent weights are
+    positive, so nearly conformal) when it comes out with no flipped and no
+    collapsed face, or after area-stretch reweighting when only a few faces
+    (at most 5%) collapsed; otherwise the coarse-to-fine progressive map,
+    which is bijective by construction on meshes where float64 Tutte maps
+    collapse.
     """
     try:
         S, info = _run_kernel(check)
@@ -228,7 +235,8 @@ def _run_auto(check, *, progress=False):
                           f"{info['kernel_relative_inradius']:.3g} of the "
                           "bounding-box diagonal")
         return S, info
-    S, info = _run_tutte(check, reweight=0, fallback=False)
+    S, info = _run_tutte(check, weights="clamped_cotangent", reweight=0,
+                         fallback=False, refine=1)
     # the Tutte map counts its own flipped and collapsed faces with the
     # metrics functions; _finish counts them again, independently, for the report
     flips, collapsed = info["tutte"]["flipped"], info["tutte"]["collapsed"]
@@ -236,6 +244,17 @@ def _run_auto(check, *, progress=False):
         info["chosen"] = "tutte"
         info["reason"] = f"{why}; the Tutte map is bijective"
         return S, info
+    if flips == 0 and collapsed <= _REWEIGHT_SHARE * len(check.F):
+        # a few collapsed faces: area-stretch reweighting usually spreads
+        # them out in a few solves (the horse: 2% collapsed, clean in 3)
+        S2, info2 = _run_tutte(check, weights="clamped_cotangent", reweight=8,
+                               fallback=False)
+        if info2["tutte"]["flipped"] == 0 and info2["tutte"]["collapsed"] == 0:
+            info2["chosen"] = "tutte"
+            info2["reason"] = (f"{why}; the Tutte map had {collapsed} collapsed "
+                               f"faces, none after {info2['tutte']['reweighted']} "
+                               "rounds of area-stretch reweighting")
+            return S2, info2
     S, info = _run_progressive(check, progress=progress)
     info["chosen"] = "progressive"
     info["reason"] = (f"{why}; the Tutte map had {flips} flipped and {collapsed} "
@@ -330,7 +349,8 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
         chosen = info.pop("chosen")
     else:
         S, info = _METHODS[method](check, progress=progress, **options)
-        chosen = method
+        # a method that fell back says which map it returned
+        chosen = info.pop("chosen", method)
     if refine == "area":
         from .refine_area import _refine_area_checked
 

@@ -340,7 +340,13 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
     unref = np.flatnonzero(~used)
     info["unreferenced_vertices"] = int(len(unref))
 
-    if not len(nm_edges):
+    n_used = int(used.sum())
+    chi = n_used - len(E) + m
+    if not len(nm_edges) and not len(bnd) and k == 1 and chi == 2:
+        # no vertex can join two fans: splitting such vertices would give a
+        # connected closed surface of Euler characteristic above 2
+        info["non_manifold_vertices"] = 0
+    elif not len(nm_edges):
         fans = vertex_fans(F, n, halfedge_edge=he)
         nm_v = np.flatnonzero(fans > 1)
         info["non_manifold_vertices"] = int(len(nm_v))
@@ -360,8 +366,6 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
         "non_manifold_vertices"
     ] == 0
 
-    n_used = int(used.sum())
-    chi = n_used - len(E) + m
     info["euler"] = int(chi)
     info["genus"] = None
     if info["closed"] and info["manifold"] and k == 1:
