@@ -178,7 +178,7 @@ def _face_areas(V, F):
 
 
 _COARSE_ABOVE = 2000  # vertices; larger meshes use a clustered graph ...
-_CLUSTERS = (1000, 8000)  # ... of n / 4 clusters, clipped to this range
+_CLUSTERS = (400, 8000)  # ... of n / 8 clusters, clipped to this range
 
 
 def _edge_graph(V, E, lab=None, k=None):
@@ -203,7 +203,7 @@ def _eccentricity(V, F, n_tips, area):
 
     Tips are chosen by farthest-point sampling with edge-graph distances.
     Above ``_COARSE_ABOVE`` vertices the graph is that of voxel clusters of
-    the vertices (about n / 4, at most 8000; linked where a mesh edge links
+    the vertices (about n / 8, at most 8000; linked where a mesh edge links
     them), so the ``n_tips`` Dijkstra runs cost little on any mesh size; the
     eccentricity only steers the choice of the removed face.
     """
@@ -212,7 +212,7 @@ def _eccentricity(V, F, n_tips, area):
     n = len(V)
     lab = None
     if n > _COARSE_ABOVE:
-        cell = np.sqrt(float(area.sum()) / float(np.clip(n // 4, *_CLUSTERS)))
+        cell = np.sqrt(float(area.sum()) / float(np.clip(n // 8, *_CLUSTERS)))
         if cell > 0:
             key = np.floor((V - V.min(axis=0)) / cell).astype(np.int64)
             span = key.max(axis=0) + 1
