@@ -6,21 +6,26 @@ import time
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import breadth_first_order, dijkstra
-from scipy.sparse.linalg import spsolve, spsolve_triangular
+from scipy.sparse.csgraph import breadth_first_order, connected_components, dijkstra
+from scipy.sparse.linalg import splu, spsolve, spsolve_triangular
 
 from spherical import errors
 from spherical.topology import unique_edges
 from spherical.validate import validate_mesh
 
 from ._untangle import mean_value_weights as _mean_value_weights
-from ._untangle import untangle as _untangle
 from .atlas import Atlas, uv_distortion, uv_signed_area
 from .cut import cut
 
 __all__ = ["latlong_atlas"]
 
 _TWO_PI = 2.0 * np.pi
+_RADII = (1, 2, 4, 8, 16, 32)  # rings around the flipped faces, local rounds
+# mean-value weights of a layout: tan(a / 2) of a corner at most _MAX_TAN (its
+# angle at most 176 degrees) and edges at least _MIN_LEN of the mean edge, so
+# that no weight dwarfs the others by more than about 1e5
+_MAX_TAN = 30.0
+_MIN_LEN = 1e-3
 
 
 def _fibonacci(k):
@@ -106,22 +111,238 @@ def _integer_lift(n, E, jump, root, exclude):
     return k, reached
 
 
-def _no_seam_faces(path, F, n):
-    """Shortcut the path across every face whose three vertices are on it.
+def _no_chords(path, F, n):
+    """Shortcut the path along every mesh edge joining two of its vertices.
 
-    Such a face would have all its corners on one side of the seam at u = 0
-    (or 1): degenerate.  Its first and last vertex along the path are joined
-    by one of its edges, so the loop between them is dropped.
+    A chord (an edge between path vertices that are not consecutive on it)
+    would join two vertices of one side of the seam, both at u = 0 (or 1):
+    the faces between the chord and the seam would be squashed onto that
+    side.  A face with its three vertices on the path has such a chord.  The
+    chord replaces the part of the path between its ends, so the path stays
+    simple and, when it was, monotone in latitude.
     """
+    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
     for _ in range(len(path)):  # each pass shortens the path
         pos = np.full(n, -1, dtype=np.int64)
         pos[path] = np.arange(len(path))
-        on = (pos[F] >= 0).all(axis=1)
-        if not on.any():
+        pa, pb = pos[E[:, 0]], pos[E[:, 1]]
+        chord = (pa >= 0) & (pb >= 0) & (np.abs(pa - pb) > 1)
+        if not chord.any():
             break
-        p = np.sort(pos[F[np.flatnonzero(on)[0]]])
-        path = np.concatenate([path[: p[0] + 1], path[p[2]:]])
+        span = np.where(chord, np.abs(pa - pb), 0)
+        k = int(np.argmax(span))  # the longest chord first
+        i, j = sorted((int(pa[k]), int(pb[k])))
+        path = np.concatenate([path[: i + 1], path[j:]])
     return path
+
+
+def _row_normalise(W):
+    s = np.asarray(W.sum(axis=1)).ravel()
+    return (sp.diags(1.0 / np.where(s > 0, s, 1.0)) @ W).tocsr()
+
+
+def _mv_weights(UV, F, n):
+    """Row-stochastic mean-value weights (Floater 2003) of a planar layout.
+
+    Unsigned angles, so every weight is positive even where the layout is
+    tangled; a vertex inside its own untangled star is reproduced exactly
+    (linear precision), so a solve with these weights leaves such vertices
+    where they are.  ``tan(a / 2) = |e x f| / (|e||f| + e . f)`` is
+    evaluated without ``arccos``.  Near-degenerate corners (angle above 176
+    degrees) and very short edges (below ``1e-3`` of the mean) are clipped:
+    a tangled layout is full of them, and unclipped they glue a vertex onto
+    the segment between two neighbours (on the seam, say) and squash its
+    faces; only stars that extreme lose exact reproduction.  Every edge keeps
+    a weight of at least ``1e-9`` of its row, so the weights are strictly
+    positive as Tutte's theorem needs.
+    """
+    rows, cols, vals = [], [], []
+    for c in range(3):  # the three corners, vectorised over faces
+        i, j, k = F[:, c], F[:, (c + 1) % 3], F[:, (c + 2) % 3]
+        e, f = UV[j] - UV[i], UV[k] - UV[i]
+        if c == 0:
+            h = float(np.linalg.norm(e, axis=1).mean()) or 1.0
+        le = np.maximum(np.linalg.norm(e, axis=1), _MIN_LEN * h)
+        lf = np.maximum(np.linalg.norm(f, axis=1), _MIN_LEN * h)
+        cr = np.abs(e[:, 0] * f[:, 1] - e[:, 1] * f[:, 0])
+        den = le * lf + np.einsum("ij,ij->i", e, f)  # 0 when the angle is pi
+        ok = den > 1e-12 * cr
+        t = np.full(len(F), _MAX_TAN)
+        t[ok] = np.minimum(cr[ok] / den[ok], _MAX_TAN)
+        rows += [i, i]
+        cols += [j, k]
+        vals += [t / le, t / lf]
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    W = sp.coo_matrix((np.concatenate(vals), (rows, cols)), shape=(n, n)).tocsr()
+    s = np.asarray(W.sum(axis=1)).ravel()
+    floor = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
+    floor.data[:] = 1.0
+    W = W + sp.diags(1e-9 * np.where(s > 0, s, 1.0)) @ floor
+    return _row_normalise(W)
+
+
+def _solve(A, b, step):
+    """Sparse LU solve of ``A x = b`` (``b`` (k,) or (k, 2))."""
+    try:
+        return splu(sp.csc_matrix(A), permc_spec="COLAMD").solve(b)
+    except RuntimeError as exc:
+        raise errors.MethodError(
+            f"latlong_atlas: {step}: the sparse LU factorisation of the "
+            f"{A.shape[0]} x {A.shape[0]} convex-combination system failed ({exc})"
+        ) from exc
+
+
+def _ring_chain(Fd, f_pole, c_pole):
+    """One pole's ring in the cut mesh, in order: ``a -> b`` for each face
+    ``(pole, a, b)``, from one seam copy to the other."""
+    a = Fd[f_pole, (c_pole + 1) % 3]
+    b = Fd[f_pole, (c_pole + 2) % 3]
+    succ = dict(zip(a.tolist(), b.tolist()))
+    start = np.setdiff1d(a, b)
+    if len(start) != 1:
+        raise errors.MethodError(
+            "latlong_atlas: the faces around a pole do not form one fan from "
+            "one side of the seam to the other"
+        )
+    chain = [int(start[0])]
+    while chain[-1] in succ and len(chain) <= len(a):  # the ring's degree
+        chain.append(succ[chain[-1]])
+    return np.asarray(chain, dtype=np.int64)
+
+
+def _convex_chain(u, v, upper):
+    """``v`` on a strictly concave (``upper``) or convex polyline over ``u``.
+
+    ``u`` increases strictly.  A chain that already is strictly concave
+    (convex) is returned as it is; otherwise the points are lifted onto their
+    upper (lower) convex hull plus a small strictly concave bump that keeps
+    the ends and stays inside ``(0, 1)``.
+    """
+    s = 1.0 if upper else -1.0
+    w = s * v
+    left = (w[1:-1] - w[:-2]) * (u[2:] - u[1:-1])
+    right = (w[2:] - w[1:-1]) * (u[1:-1] - u[:-2])
+    if len(u) <= 2 or bool((left > right).all()):
+        return v.copy()
+    hull = [0]
+    for i in range(1, len(u)):  # monotone chain over a pole's few neighbours
+        while len(hull) >= 2:
+            o, a = hull[-2], hull[-1]
+            if (u[a] - u[o]) * (w[i] - w[o]) - (w[a] - w[o]) * (u[i] - u[o]) >= 0:
+                hull.pop()
+            else:
+                break
+        hull.append(i)
+    wh = np.interp(u, u[hull], w[hull])
+    room = (1.0 if upper else 0.0) * s - wh.max()  # distance to the pole row
+    t = (u - u[0]) / (u[-1] - u[0])
+    return s * (wh + 2.0 * room * t * (1.0 - t))
+
+
+def _convex_boundary(UV, Fd, f_pole, c_pole, pole_v, poles, Xd, lower, upper):
+    """Boundary positions for a global convex-combination solve.
+
+    The free region is the cut mesh without the two pole fans.  Its boundary
+    is made a convex polygon: the seam copies on ``u = 0`` and ``u = 1`` with
+    latitudes strictly falling from north to south (re-spaced by arc length
+    when they are not), the north pole's ring on a strictly concave polyline
+    and the south pole's on a strictly convex one (their ``u`` strictly
+    increasing across the square, re-spaced by the angles around the pole
+    when it is not).  Returns the new positions and the ring vertices.
+    """
+    out = UV.copy()
+    north, south = poles
+    vs = out[lower, 1]
+    if len(vs) and not ((np.diff(vs) < 0).all() and vs[0] < 1.0 and vs[-1] > 0.0):
+        P = np.concatenate([Xd[[north]], Xd[lower], Xd[[south]]])
+        cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+        out[lower, 1] = out[upper, 1] = 1.0 - cum[1:-1] / cum[-1]
+    ring = np.zeros(len(UV), dtype=bool)
+    for p, up in ((north, True), (south, False)):
+        sel = pole_v == p
+        chain = _ring_chain(Fd, f_pole[sel], c_pole[sel])
+        ring[chain] = True
+        if not up:
+            chain = chain[::-1]
+        u = out[chain, 0]
+        if not (np.diff(u) > 0).all():  # re-space by the angles around the pole
+            T = Xd[chain] - (Xd[chain] @ Xd[p])[:, None] * Xd[p]
+            T /= np.linalg.norm(T, axis=1, keepdims=True)
+            ang = np.arccos(np.clip(np.einsum("ij,ij->i", T[:-1], T[1:]), -1, 1))
+            cum = np.concatenate([[0.0], np.cumsum(ang)])
+            u = u[0] + (u[-1] - u[0]) * cum / cum[-1]
+            out[chain, 0] = u
+        out[chain, 1] = _convex_chain(u, out[chain, 1], up)
+    corner = Fd[f_pole, c_pole]
+    o1, o2 = Fd[f_pole, (c_pole + 1) % 3], Fd[f_pole, (c_pole + 2) % 3]
+    out[corner, 0] = 0.5 * (out[o1, 0] + out[o2, 0])
+    return out, ring
+
+
+def _untangle(UV, F, fixed, W, boundary, *, radii=None):
+    """Remove the flipped faces of a layout by convex-combination solves.
+
+    Rounds of growing radius ``r`` (``radii``, default ``_RADII``): the
+    vertices within ``r`` rings of a flipped face (never the ``fixed`` ones)
+    move to the convex combination of
+    their neighbours with the row-stochastic weights ``W``, all others held;
+    each connected group of moved vertices is kept only when every face it
+    touches comes out positive, so a round never adds a flip and the groups
+    that succeed stay put while the others grow.  When flips are left after
+    the last radius, ``boundary()`` gives the positions of a convex boundary
+    and the vertices it fixes; one global solve onto it is flip-free by
+    Tutte's theorem in exact arithmetic, and the local rounds then clean up
+    what rounding left.  Returns the layout, ``"local"`` or ``"global"`` and
+    the number of solves made.
+    """
+    radii = _RADII if radii is None else radii
+    n = len(UV)
+    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    A = sp.coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n)).tocsr()
+    A = ((A + A.T) > 0).astype(np.float64).tocsr()
+    VF = sp.coo_matrix(
+        (np.ones(F.size), (F.ravel(), np.repeat(np.arange(len(F)), 3))), shape=(n, len(F))
+    ).tocsr()
+    Lap = (sp.eye(n, format="csr") - W).tocsr()
+    UV = UV.copy()
+    how, rounds = "local", 0
+
+    def local(UV, fixed):
+        nonlocal rounds
+        for r in radii:
+            bad = uv_signed_area(UV, F) <= 0
+            if not bad.any():
+                break
+            rounds += 1
+            near = np.zeros(n, dtype=bool)
+            near[F[bad].ravel()] = True
+            for _ in range(r):
+                near |= (A @ near.astype(np.float64)) > 0
+            free = np.flatnonzero(near & ~fixed)
+            if not len(free):
+                break
+            held = np.flatnonzero(~(near & ~fixed))
+            trial = UV.copy()
+            trial[free] = _solve(Lap[free][:, free], -(Lap[free][:, held] @ UV[held]),
+                                 "local untangle")
+            k, lab = connected_components(A[free][:, free], directed=False)
+            worse = (uv_signed_area(trial, F) <= 0).astype(np.float64)
+            touch = np.asarray(VF[free] @ worse).ravel() > 0
+            ok = ~(np.bincount(lab, weights=touch, minlength=k) > 0)[lab]
+            UV[free[ok]] = trial[free[ok]]
+        return UV
+
+    UV = local(UV, fixed)
+    if (uv_signed_area(UV, F) <= 0).any():
+        how, rounds = "global", rounds + 1
+        start, extra = boundary()
+        fixed = fixed | extra
+        free, held = np.flatnonzero(~fixed), np.flatnonzero(fixed)
+        UV = start
+        UV[free] = _solve(Lap[free][:, free], -(Lap[free][:, held] @ UV[held]),
+                          "global convex-combination map")
+        UV = local(UV, fixed)
+    return UV, how, rounds
 
 
 def _seam_gauge(X, F, inner, lon_inner, poles):
@@ -184,10 +405,14 @@ def latlong_atlas(V, F, S, *, rotate=False, seam_weight=10.0):
         ``poles`` (north, south vertex), ``monotone_seam`` (the seam's
         latitude falls strictly from pole to pole), ``flipped`` (faces with
         signed (u, v) area <= 0), ``max_du`` (largest u range within a face),
-        ``untangled`` (vertices moved off their longitude / latitude to undo
-        flipped faces), ``max_untangle_shift`` (largest such move in (u, v)),
-        ``unsnapped`` (seam copies left off u = 0 / 1 because snapping them
-        flipped a face), ``distortion`` (:func:`cutting.uv_distortion`),
+        ``raw_flipped`` (faces with signed area <= 0 in the straight
+        longitude / latitude layout, before untangling), ``untangle``
+        (``"none"``, ``"local"`` or ``"global"``: how they were removed, see
+        Notes), ``untangle_rounds`` (convex-combination solves made),
+        ``untangled`` (vertices moved off their longitude / latitude),
+        ``max_untangle_shift`` (largest such move in (u, v)), ``unsnapped``
+        (always 0: the seam copies stay on u = 0 / 1; kept for old readers),
+        ``distortion`` (:func:`cutting.uv_distortion`),
         ``seam_length``, ``relative_seam_length``, ``seconds``.
 
     Raises
@@ -197,7 +422,8 @@ def latlong_atlas(V, F, S, *, rotate=False, seam_weight=10.0):
         is not bijective (flipped or collapsed faces on the sphere).
     MethodError
         The longitude does not lift on the cut mesh (a face winds around the
-        polar axis): the map is folded.
+        polar axis): the map is folded; or a sparse solve of the untangling
+        fails.
 
     Notes
     -----
@@ -213,8 +439,10 @@ def latlong_atlas(V, F, S, *, rotate=False, seam_weight=10.0):
        pole row.
     2. Seam.  A shortest path of mesh edges from pole to pole, its edge cost
        growing with the distance from the meridian half-plane, its latitude
-       strictly falling (when such a path exists), and never running along
-       two sides of one face.
+       strictly falling (when such a path exists), then shortened along its
+       chords so that no mesh edge joins two of its vertices that are not
+       consecutive on it (such an edge would join two points of one side of
+       the square).
     3. Lift.  The longitude is made continuous over the cut mesh along a
        breadth-first tree (integer multiples of 2 pi from one triangular
        solve); every face except the pole fans must then have winding number
@@ -226,11 +454,28 @@ def latlong_atlas(V, F, S, *, rotate=False, seam_weight=10.0):
        constant (a rotation about the axis).
     5. Check and untangle.  Straight (u, v) triangles of an equirectangular
        map can flip where a sliver's vertices lie along a great circle that
-       is curved in (u, v).  The few flipped faces are untangled by local
-       convex-combination solves of their growing neighbourhoods (Floater's
-       mean-value weights of the layout itself, which leave untangled stars
-       in place), seam and pole fans held; the report says how many vertices
-       moved and by how much.
+       is curved in (u, v) (coarse-to-fine maps have many such slivers, some
+       spanning a tenth of the sphere).  Flipped faces are removed by
+       convex-combination solves with the layout's own mean-value weights
+       (Floater 2003; from unsigned angles, so positive even where the
+       layout is tangled, and reproducing every vertex that lies inside its
+       own untangled star, so only the tangles move; corner angles above 176
+       degrees and edges shorter than 1e-3 of the mean are clipped, so that a
+       degenerate corner cannot glue a vertex onto the segment between two
+       neighbours and squash its faces).  Local rounds re-solve
+       the vertices within 1, 2, 4, ... 32 rings of the flipped faces, seam
+       and pole fans held; each connected group is kept only when all the
+       faces it touches come out positive, so no round adds a flip.  If
+       flips are left, one global solve is made onto a convex boundary: the
+       cut mesh without its pole fans is a disc whose boundary is the seam
+       copies on ``u = 0`` and ``u = 1`` (latitude strictly falling) and the
+       two pole rings, which are lifted onto a strictly concave (north) and
+       convex (south) polyline where they are not already; the seam has no
+       chord (step 2), so no interior edge joins two vertices of one straight
+       side, and by Tutte's theorem (Tutte 1963; Floater 2003 for any
+       positive weights) the solve has no flipped face in exact arithmetic.
+       The local rounds then clean up what rounding may leave, and the
+       report counts the flipped faces of the result independently.
 
     Examples
     --------
@@ -310,7 +555,7 @@ def latlong_atlas(V, F, S, *, rotate=False, seam_weight=10.0):
     path = [south]
     while path[-1] != north:  # the seam has O(sqrt(n)) vertices
         path.append(int(pred[path[-1]]))
-    path = _no_seam_faces(np.asarray(path[::-1], dtype=np.int64), F, n)
+    path = _no_chords(np.asarray(path[::-1], dtype=np.int64), F, n)
     seam = np.stack([path[:-1], path[1:]], axis=1)
     ct = cut(V, F, seam)
     Fc, parent = ct.F, ct.parent
@@ -382,26 +627,23 @@ def latlong_atlas(V, F, S, *, rotate=False, seam_weight=10.0):
 
     # snap the seam copies onto u = 0 and u = 1; then untangle the faces the
     # equirectangular projection flipped (slivers whose vertices lie on a
-    # great circle that is curved in (u, v)) by re-solving their neighbourhood
-    raw = UVd.copy()
+    # great circle that is curved in (u, v))
     UVd[lower, 0], UVd[upper, 0] = 0.0, 1.0
+    raw = UVd.copy()
     fixed = np.zeros(len(UVd), dtype=bool)
     fixed[lower], fixed[upper] = True, True
     fixed[Fd[np.isin(Fc, [north, south]).any(axis=1)].ravel()] = True  # pole fans
-    snapped = np.zeros(len(UVd), dtype=bool)
-    snapped[lower], snapped[upper] = True, True
-    moved = np.zeros(len(UVd), dtype=bool)
-    for _ in range(10):  # each pass un-snaps seam copies of faces it cannot free
-        UVd, mv = _untangle(UVd, Fd, fixed)
-        moved |= mv
-        bad_f = uv_signed_area(UVd, Fd) <= 0
-        undo = snapped & np.isin(np.arange(len(UVd)), Fd[bad_f])
-        if not undo.any():
-            break
-        snapped &= ~undo
-        UVd[undo, 0] = raw[undo, 0]
+    raw_flipped = int((uv_signed_area(UVd, Fd) <= 0).sum())
+    how, rounds = "none", 0
+    if raw_flipped:
+        Xd = X[parent_d]
+        W = _mv_weights(UVd, Fd, len(UVd))
+        UVd, how, rounds = _untangle(
+            UVd, Fd, fixed, W,
+            lambda: _convex_boundary(raw, Fd, f_pole, c_pole, pole_v, (north, south),
+                                     Xd, lower, upper),
+        )
     disp = np.linalg.norm(UVd - raw, axis=1)
-    disp[snapped] = 0.0
     uv = UVd[Fd]
     area = uv_signed_area(uv)
     du = uv[:, :, 0].max(axis=1) - uv[:, :, 0].min(axis=1)
@@ -413,9 +655,12 @@ def latlong_atlas(V, F, S, *, rotate=False, seam_weight=10.0):
         "flipped": int((area <= 0).sum()),
         "max_du": float(du.max()),
         "monotone_seam": monotone,
-        "unsnapped": int(len(lower) + len(upper) - snapped.sum()),
-        "untangled": int(moved.sum()),
-        "max_untangle_shift": float(disp[moved].max()) if moved.any() else 0.0,
+        "raw_flipped": raw_flipped,
+        "untangle": how,
+        "untangle_rounds": rounds,
+        "unsnapped": 0,
+        "untangled": int((disp > 0).sum()),
+        "max_untangle_shift": float(disp.max()),
         "distortion": uv_distortion(V, F, uv),
         "seam_length": sl,
         "relative_seam_length": sl / float(L3),
