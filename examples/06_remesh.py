@@ -59,3 +59,51 @@ for col, (name, P, G) in enumerate(panels):
 p.screenshot(str(out / "06_remesh.png"))
 p.close()
 print("wrote", out / "06_remesh.png")
+
+# %% Remeshing a (u, v) chart: a disc chart triangulated, its seam welded
+# cutting.disk_atlas cuts the mesh open to a disc along a seam and flattens
+# it (no spherical map needed).  chart_remesh lays a triangular lattice over
+# the chart (or spreads points by surface area), triangulates it keeping the
+# chart boundary, pulls it back, and samples both sides of the seam at the
+# same 3D points, so the seam closes up again: a closed genus-0 mesh.
+import numpy as np
+
+from cutting import disk_atlas
+from remesh import chart_remesh
+
+atlas = disk_atlas(V, F)
+charts = {
+    "chart grid 40": chart_remesh(V, F, atlas, resolution=40),
+    "chart area 40": chart_remesh(V, F, atlas, resolution=40, sampling="area"),
+}
+for name, r in charts.items():
+    q = r.report
+    print(f"{name:24s} {q['vertices']:6d} vertices  Hausdorff {q['hausdorff']:.4f}  "
+          f"mean {q['mean_distance']:.5f}  min angle {q['min_angle']:5.1f}  "
+          f"closed {q['closed']}  genus {q['genus']}  normal flips {q['normal_flips']}")
+
+# %% Pictures: the chart triangulation (seam in red) and the welded remesh
+p = pv.Plotter(off_screen=True, shape=(1, 4), window_size=(1800, 460))
+p.set_background("white")
+for col, (name, r) in enumerate(charts.items()):
+    # the chart lives on corners: one point per face corner
+    uv = np.column_stack([r.uv.reshape(-1, 2), np.zeros(3 * len(r.F))])
+    p.subplot(0, 2 * col)
+    p.add_mesh(_polydata(uv, np.arange(3 * len(r.F)).reshape(-1, 3)),
+               color="#f4f1ea", show_edges=True, edge_color="#555555",
+               line_width=0.3)
+    p.add_text(f"{name}: the chart", font_size=9, color="black")
+    p.view_xy()
+    p.reset_camera()
+    p.subplot(0, 2 * col + 1)
+    p.add_mesh(_polydata(r.V, r.F), color="#d9c7a0", show_edges=True,
+               edge_color="#333333", line_width=0.4)
+    seam = pv.PolyData(r.V, lines=np.hstack([np.full((len(r.seam), 1), 2),
+                                             r.seam]).ravel())
+    p.add_mesh(seam, color="red", line_width=3)
+    p.add_text(f"{name}: welded, seam in red", font_size=9, color="black")
+    p.view_isometric()
+    p.reset_camera()
+p.screenshot(str(out / "06_chart_remesh.png"))
+p.close()
+print("wrote", out / "06_chart_remesh.png")

@@ -1,12 +1,15 @@
-"""Remeshing by pull-back from the sphere.
+"""Remeshing by pull-back from the sphere or from a (u, v) chart.
 
 Points on the unit sphere are located in a bijective spherical map and pulled
 back to the surface with their barycentric coordinates; a triangulation of
 the sphere (an icosphere, a UV sphere, the Delaunay triangulation of samples)
-becomes a new mesh of the surface, closed and genus 0 by construction.
+becomes a new mesh of the surface, closed and genus 0 by construction.  A
+disc chart (from :mod:`cutting`) can be triangulated the same way, with its
+seam welded so the result closes up again.
 """
 
 from ._common import Remesh
+from .chart_remesh import CHART_SAMPLINGS, ChartRemesh, chart_remesh
 from .delaunay_remesh import delaunay_remesh
 from .grid_remesh import grid_remesh, normal_flips, sphere_triangulation_remesh
 from .pull_back import PullBack, interpolate, pull_back
@@ -16,6 +19,9 @@ from .spherical_delaunay import spherical_delaunay
 
 __all__ = [
     "Remesh",
+    "ChartRemesh",
+    "chart_remesh",
+    "CHART_SAMPLINGS",
     "PullBack",
     "pull_back",
     "interpolate",

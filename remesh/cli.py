@@ -25,39 +25,45 @@ def _parse_grid(text):
     )
 
 
+def _parse_chart(text):
+    m = re.fullmatch(r"(disk|latlong):(\d+)(?::(grid|area))?", text)
+    if m:
+        return m.group(1), {"resolution": int(m.group(2)),
+                            "sampling": m.group(3) or "grid"}
+    from spherical.cli import CommandError
+
+    raise CommandError(
+        f"--chart {text!r} is not disk:N, latlong:N, disk:N:area or "
+        "latlong:N:area (N = chart resolution, e.g. disk:128)"
+    )
+
+
 def _run(args):
     from spherical.cli import CommandError, _check_output, _write_json
     from spherical.io import write_mesh
-    from spherical.parameterize import parameterize
-
-    from .delaunay_remesh import delaunay_remesh
-    from .grid_remesh import grid_remesh
 
     mesh = Path(args.mesh)
     out = _check_output(args.output, [mesh])
     if out.suffix.lower() not in (".ply", ".obj", ".npz"):
         raise CommandError(f"output {out} must end in .ply, .obj or .npz")
-    if (args.grid is None) == (args.delaunay is None):
-        raise CommandError("give exactly one of --grid and --delaunay")
+    schemes = [x for x in (args.grid, args.delaunay, args.chart) if x is not None]
+    if len(schemes) != 1:
+        raise CommandError("give exactly one of --grid, --delaunay and --chart")
     grid = _parse_grid(args.grid) if args.grid is not None else None
-    result = parameterize(mesh, method=args.method, progress=not args.quiet)
-    if not result.bijective:
-        raise CommandError(
-            f"the {result.method} map of {mesh.name} is not bijective "
-            f"({result.flips} flipped faces); pull-back needs a bijective map: "
-            "choose another --method"
-        )
-    if grid is not None:
-        r = grid_remesh(result.V, result.F, result.S, **grid)
+    chart = _parse_chart(args.chart) if args.chart is not None else None
+    if chart is not None and chart[0] == "disk":
+        V0, F0, r, info = _run_disk_chart(mesh, chart[1])
+        scheme = args.chart
     else:
-        r = delaunay_remesh(result.V, result.F, result.S, args.delaunay,
-                            sampling=args.sampling, seed=args.seed)
-    write_mesh(out, r.V, r.F, r.sphere if out.suffix.lower() == ".npz" else None)
-    report = {"input": str(mesh), "output": str(out), "map": result.report,
-              "scheme": args.grid or f"delaunay:{args.delaunay}:{args.sampling}",
+        V0, F0, r, info = _run_sphere(args, mesh, grid, chart)
+        scheme = args.chart or args.grid or (
+            f"delaunay:{args.delaunay}:{args.sampling}")
+    S = r.sphere if out.suffix.lower() == ".npz" else None
+    write_mesh(out, r.V, r.F, S)
+    report = {"input": str(mesh), "output": str(out), **info, "scheme": scheme,
               **r.report}
     if args.picture is not None:
-        _picture(result, r, args.picture)
+        _picture(V0, F0, r, args.picture)
         report["picture"] = str(args.picture)
     if args.report is not None:
         _write_json(args.report, report)
@@ -72,14 +78,74 @@ def _run(args):
     return 0
 
 
-def _picture(result, r, path):
+def _run_sphere(args, mesh, grid, chart):
+    """Map to the sphere, then a sphere grid, Delaunay, or a latlong chart."""
+    from spherical.cli import CommandError
+    from spherical.parameterize import parameterize
+
+    from .delaunay_remesh import delaunay_remesh
+    from .grid_remesh import grid_remesh
+
+    result = parameterize(mesh, method=args.method, progress=not args.quiet)
+    if not result.bijective:
+        raise CommandError(
+            f"the {result.method} map of {mesh.name} is not bijective "
+            f"({result.flips} flipped faces); pull-back needs a bijective map: "
+            "choose another --method"
+        )
+    info = {"map": result.report}
+    if grid is not None:
+        r = grid_remesh(result.V, result.F, result.S, **grid)
+    elif chart is not None:
+        from cutting import latlong_atlas
+
+        from .chart_remesh import chart_remesh
+
+        atlas = latlong_atlas(result.V, result.F, result.S)
+        info["atlas"] = _jsonable(atlas.report)
+        r = chart_remesh(result.V, result.F, atlas, **chart[1])
+    else:
+        r = delaunay_remesh(result.V, result.F, result.S, args.delaunay,
+                            sampling=args.sampling, seed=args.seed)
+    return result.V, result.F, r, info
+
+
+def _run_disk_chart(mesh, options):
+    """Cut to a disc, flatten (no spherical map needed), remesh the chart."""
+    from cutting import disk_atlas
+    from spherical.io import read_mesh
+
+    from .chart_remesh import chart_remesh
+
+    V, F = read_mesh(mesh)
+    atlas = disk_atlas(V, F)
+    r = chart_remesh(V, F, atlas, **options)
+    return V, F, r, {"atlas": _jsonable(atlas.report)}
+
+
+def _jsonable(x):
+    """An atlas report with numpy values as plain JSON values."""
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.generic):
+        return x.item()
+    return x
+
+
+def _picture(V0, F0, r, path):
     import pyvista as pv
 
     from spherical.picture import _polydata
 
     p = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1200, 600))
     p.set_background("white")
-    for col, (V, F, label) in enumerate(((result.V, result.F, "original"),
+    for col, (V, F, label) in enumerate(((V0, F0, "original"),
                                          (r.V, r.F, "remeshed"))):
         p.subplot(0, col)
         p.add_mesh(_polydata(V, F), color="#d9c7a0", show_edges=True,
@@ -101,13 +167,19 @@ def register(sub):
         "remesh", help="remesh a surface by pull-back from its spherical map",
         description="Map MESH to the sphere, triangulate the sphere (an "
         "icosphere or UV grid, or the Delaunay triangulation of N samples) "
-        "and pull the triangulation back to the surface.",
+        "and pull the triangulation back to the surface; or triangulate a "
+        "(u, v) chart (--chart: a disc chart, no spherical map needed, or the "
+        "latitude/longitude chart of the map) and weld its seam.",
     )
     p.add_argument("mesh", help="closed genus-0 mesh file")
     p.add_argument("--grid", default=None,
                    help="icosphere:K or uv:ROWSxCOLS connectivity")
     p.add_argument("--delaunay", type=int, default=None, metavar="N",
                    help="Delaunay triangulation of N points on the sphere")
+    p.add_argument("--chart", default=None, metavar="disk:N[:area]",
+                   help="triangulate a chart at resolution N (spacing 1/N): "
+                   "disk:N (cutting.disk_atlas) or latlong:N; ':area' spreads "
+                   "the points by surface area instead of a chart lattice")
     p.add_argument("--sampling", choices=SAMPLINGS, default="fibonacci",
                    help="how the Delaunay points are chosen (default: fibonacci)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")

@@ -44,10 +44,43 @@ def test_remesh_uv_and_delaunay(tmp_path):
         validate_mesh(d["V"], d["F"])
 
 
+def test_remesh_disk_chart(tmp_path):
+    out, rep, pic = tmp_path / "c.ply", tmp_path / "c.json", tmp_path / "c.png"
+    assert main(["remesh", str(bundled_mesh()), "--chart", "disk:24", "-o",
+                 str(out), "--report", str(rep), "--picture", str(pic), "-q"]) == 0
+    V, F = read_mesh(out)
+    validate_mesh(V, F)  # closed, manifold, genus 0
+    report = json.loads(rep.read_text())
+    assert report["scheme"] == "disk:24" and report["sampling"] == "grid"
+    assert report["atlas"]["flipped"] == 0 and "map" not in report
+    assert report["closed"] and report["genus"] == 0 and report["vertices"] == len(V)
+    assert report["hausdorff"] < 0.03
+    assert pic.stat().st_size > 10_000
+
+
+def test_remesh_chart_area_and_latlong(tmp_path):
+    out = tmp_path / "a.npz"
+    assert main(["remesh", str(bundled_mesh()), "--chart", "disk:16:area", "-o",
+                 str(out), "-q"]) == 0
+    with np.load(out) as d:
+        assert "S" not in d  # a chart remesh has no spherical map
+        validate_mesh(d["V"], d["F"])
+    out, rep = tmp_path / "l.obj", tmp_path / "l.json"
+    assert main(["remesh", str(bundled_mesh()), "--chart", "latlong:16", "-o",
+                 str(out), "--report", str(rep), "-q"]) == 0
+    validate_mesh(*read_mesh(out))
+    report = json.loads(rep.read_text())
+    assert "map" in report and report["atlas"]["flipped"] == 0
+
+
 @pytest.mark.parametrize("args, word", [
     (["--grid", "hex:3"], "icosphere:K"),
     ([], "exactly one of"),
     (["--grid", "icosphere:2", "--delaunay", "100"], "exactly one of"),
+    (["--grid", "icosphere:2", "--chart", "disk:8"], "exactly one of"),
+    (["--chart", "disc:8"], "disk:N"),
+    (["--chart", "disk:8:fibonacci"], "disk:N"),
+    (["--chart", "disk:1"], "resolution must be an integer"),
 ])
 def test_remesh_bad_options_exit_2(tmp_path, capsys, args, word):
     out = tmp_path / "r.ply"
@@ -56,9 +89,10 @@ def test_remesh_bad_options_exit_2(tmp_path, capsys, args, word):
     assert not out.exists()
 
 
-def test_remesh_invalid_mesh_exit_2(tmp_path, corpus, capsys):
+@pytest.mark.parametrize("scheme", [["--grid", "icosphere:2"], ["--chart", "disk:8"]])
+def test_remesh_invalid_mesh_exit_2(tmp_path, corpus, capsys, scheme):
     out = tmp_path / "r.ply"
-    assert main(["remesh", str(corpus("bad/torus_genus1.obj")), "--grid",
-                 "icosphere:2", "-o", str(out), "-q"]) == 2
+    assert main(["remesh", str(corpus("bad/torus_genus1.obj")), *scheme,
+                 "-o", str(out), "-q"]) == 2
     assert "genus" in capsys.readouterr().err
     assert not out.exists()
