@@ -1,6 +1,7 @@
 """Remesh every good corpus mesh by each scheme and print the quality table.
 
     python benchmarks/remesh_corpus.py [--meshes DIR] [--out table.md]
+        [--refine area] [NAME ...]
 
 For each mesh: its spherical map (``auto``), then ``--grid icosphere:5``,
 ``--delaunay 10000`` with Fibonacci samples and with area samples; the table
@@ -30,9 +31,14 @@ def main(argv=None):
     ap.add_argument("--out", default=None, help="also write the table as markdown")
     ap.add_argument("--level", type=int, default=5)
     ap.add_argument("--n", type=int, default=10000)
+    ap.add_argument("--refine", choices=("area",), default=None,
+                    help="remesh through the area-refined map (equal-area sampling)")
+    ap.add_argument("names", nargs="*", help="mesh file names (default: all)")
     args = ap.parse_args(argv)
     paths = sorted(p for p in Path(args.meshes).iterdir()
                    if p.suffix.lower() in spherical.io.MESH_SUFFIXES)
+    if args.names:
+        paths = [p for p in paths if p.name in args.names]
     if not paths:
         print(f"no meshes in {args.meshes}", file=sys.stderr)
         return 2
@@ -43,7 +49,7 @@ def main(argv=None):
     for path in paths:
         V, F = read_mesh(path)
         t = time.perf_counter()
-        m = spherical.parameterize((V, F))
+        m = spherical.parameterize((V, F), refine=args.refine)
         tm = time.perf_counter() - t
         la = m.report["distortion"]["mean_abs_log_area_ratio"]
         schemes = [

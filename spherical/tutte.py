@@ -393,9 +393,11 @@ def tutte_map(V, F, *, weights="mean_value", face=None, normalize=True,
     Reweighting: where the map packs a protrusion, each weight ``W[i, j]``
     is divided by ``sqrt(sigma_j)``, ``sigma_j`` the linear compression of
     the current map at vertex j (from the mean log area ratio of its faces,
-    clipped to [1e-2, 1e2]), and the disc is solved again, at most
-    ``reweight`` times, keeping the best map; the weights stay positive, so
-    every round is again a Tutte embedding.  This is the stretch-minimising
+    clipped to [1e-2, 1e2]; for the symmetric uniform and clamped cotangent
+    weights by ``(sigma_i sigma_j) ** 0.25``, so that they stay symmetric and
+    one Cholesky factorisation solves each round), and the disc is solved
+    again, at most ``reweight`` times, keeping the best map; the weights stay
+    positive, so every round is again a Tutte embedding.  This is the stretch-minimising
     reweighting of Yoshizawa, Belyaev and Seidel ("A fast and simple
     stretch-minimizing mesh parameterization", SMI 2004) with the area
     stretch of the lifted map.  On the horse it removes all 3,579 collapsed
@@ -752,13 +754,16 @@ def _polar_resolve(S, F, W, f, theta):
 _POLAR_ANGLES = (30.0, 45.0, 60.0, 90.0, 120.0)
 
 
-def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True):
+def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True,
+                symmetric=False):
     """Area-stretch reweighting of the convex-combination map (see tutte_map).
 
     Starting from weights ``W``, repeatedly divides ``W[i, j]`` by
     ``sigma_j ** 0.5``, where ``sigma_j = exp(-mean log area ratio / 2)`` is
     the linear compression at vertex j of the current (lifted, centred) map,
-    clipped to [1e-2, 1e2], and solves again.  The weights stay positive, so
+    clipped to [1e-2, 1e2], and solves again (``symmetric``: by
+    ``(sigma_i sigma_j) ** 0.25``, which keeps symmetric weights symmetric, so
+    each round is one Cholesky factorisation).  The weights stay positive, so
     each map is a Tutte embedding.  Each round is repaired (when it has at
     most 1000 flipped faces) and scored by (flipped, collapsed) faces; stops
     at a clean map or after two rounds without improvement.  Returns the
@@ -782,7 +787,8 @@ def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True):
     Wk = sp.csr_matrix(W)
     S = None
     for it in range(max_iter + 1):
-        D, _, res = _solve_fixed(Wk, bnd, corner, mass, refine=refine)
+        D, _, res = _solve_fixed(Wk, bnd, corner, mass, refine=refine,
+                                 symmetric=symmetric)
         if not np.isfinite(D).all():
             break
         S = _lift(D, mass)
@@ -810,8 +816,11 @@ def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True):
             lv += np.bincount(F[:, k], weights=lr, minlength=n)
         sig = np.clip(np.exp(-0.5 * lv / cnt), 1e-2, 1e2)
         Wc = sp.coo_matrix(Wk)
-        Wk = sp.csr_matrix((Wc.data / np.sqrt(sig[Wc.col]), (Wc.row, Wc.col)),
-                           shape=Wk.shape)
+        # symmetric weights stay symmetric (so Cholesky still applies): the
+        # geometric mean of the two ends' compressions
+        scale = (np.sqrt(np.sqrt(sig[Wc.row] * sig[Wc.col])) if symmetric
+                 else np.sqrt(sig[Wc.col]))
+        Wk = sp.csr_matrix((Wc.data / scale, (Wc.row, Wc.col)), shape=Wk.shape)
     if best is None or best[3] == 0:
         return None
     return best
@@ -831,7 +840,7 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8):
     if reweight and len(collapsed_faces(S, F)):
         out = _reweighted(V, F, f, _weights(V, F, weights), mass,
                           normalize=normalize, refine=refine, max_iter=int(reweight),
-                          repair=repair)
+                          repair=repair, symmetric=weights in _SYMMETRIC)
         if out is not None:
             S, res, info, n_reweight, W_used = out
     repaired = 0
