@@ -5,8 +5,11 @@ Two ways to improve a spherical map, with the truth about each:
 1. ``relax``: project every vertex from the centroid onto the sphere, then
    repeatedly move each vertex to the mean of its neighbours and re-centre
    the map by a Möbius normalisation.  On a mesh that is not star-shaped the
-   projection folds, and the relaxation removes only part of the folds: the
-   plot shows the flipped faces against the sweeps.
+   projection folds.  Explicit (Jacobi) sweeps remove the folds slowly, one
+   ring of neighbours per sweep; the default implicit schedule (one sparse
+   factorisation, one solve per step) acts on the whole map at once: the plot
+   shows the flipped faces of both against the sweeps.  Neither guarantees
+   anything, and on meshes with long protrusions neither gets to zero.
 2. ``refine_area``: start from a *bijective* map (here the single-triangle
    Tutte map) and move the vertices towards equal areas with flip-safe
    Gauss-Newton steps: zero flips at every step, the area distortion falls.
@@ -44,9 +47,12 @@ V, F = read_mesh(path)
 print(f"{path.name}: {len(V)} vertices, {len(F)} faces")
 
 # %% 1. Centroid projection + relaxation (no guarantee)
-r = relax_map(V, F, max_sweeps=400, check_every=10)
-print(f"relax: {r.sweeps} sweeps, flips {r.flips_first} -> {r.flips}, "
-      f"first sweep with zero flips: {r.first_zero_sweep}")
+rj = relax_map(V, F, schedule="jacobi", max_sweeps=400, check_every=10)
+r = relax_map(V, F, check_every=1)  # the default: implicit steps
+for name, res in (("jacobi", rj), ("implicit", r)):
+    print(f"relax ({name}): {res.sweeps} sweeps, flips {res.flips_first} -> "
+          f"{res.flips}, first sweep with zero flips: {res.first_zero_sweep}, "
+          f"{res.seconds:.2f} s")
 
 # %% 2. Flip-safe area refinement of a bijective map
 S0 = tutte_map(V, F)
@@ -62,13 +68,15 @@ plotter.set_background("white")
 
 plotter.subplot(0, 0)
 chart = pv.Chart2D(x_label="relaxation sweep", y_label="count / value")
-sweeps = np.asarray(r.history["sweep"], dtype=float)
-flips = np.asarray(r.history["flips"], dtype=float)
-chart.line(sweeps, flips / max(flips.max(), 1.0), color="tab:red", width=3.0,
-           label=f"flipped faces / {int(flips.max())}")
-chart.line(sweeps, np.asarray(r.history["area"]), color="tab:blue", width=3.0,
-           label="mean abs log area ratio")
-chart.title = "relax (centroid projection + Laplacian sweeps)"
+for res, name, color, area_color in ((rj, "jacobi", "tab:red", "tab:blue"),
+                                     (r, "implicit", "tab:orange", "tab:cyan")):
+    sweeps = np.asarray(res.history["sweep"], dtype=float)
+    flips = np.asarray(res.history["flips"], dtype=float)
+    chart.line(sweeps, flips / max(flips.max(), 1.0), color=color, width=3.0,
+               label=f"{name}: flipped faces / {int(flips.max())}")
+    chart.line(sweeps, np.asarray(res.history["area"]), color=area_color,
+               width=3.0, label=f"{name}: mean abs log area ratio")
+chart.title = "relax: Jacobi sweeps and implicit steps"
 plotter.add_chart(chart)
 
 plotter.subplot(0, 1)

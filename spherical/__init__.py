@@ -40,7 +40,7 @@ from .mobius import (
 from .progressive import progressive_map
 from .tutte import choose_face, tutte_map
 from .refine_area import RefineResult, refine_area
-from .relax import RelaxResult, relax_map
+from .relax import SCHEDULES, RelaxResult, relax_map
 from .uv_sphere import uv_sphere
 from .weights import (
     clamped_cotangent_weights,
@@ -105,6 +105,7 @@ __all__ = list(errors.__all__) + [
     "refine_area",
     "RelaxResult",
     "relax_map",
+    "SCHEDULES",
     "uv_sphere",
     "SphericalMap",
     "available_methods",

@@ -188,8 +188,9 @@ _DESCRIPTIONS = {
     "hemispheres": "split by an edge loop into two discs of equal area, map both "
     "to the unit disc with the same loop positions, lift to the two "
     "hemispheres (bijective in exact arithmetic; checked)",
-    "relax": "centroid projection, then Laplacian relaxation sweeps with "
-    "Moebius re-centring (no guarantee: the report counts the flipped faces)",
+    "relax": "centroid projection, then implicit Laplacian relaxation steps "
+    "(one factorisation, one solve per step; or Jacobi sweeps) with Moebius "
+    "re-centring (no guarantee: the report counts the flipped faces)",
     "progressive": "coarse to fine: collapse to a tetrahedron, re-insert "
     "vertices inside their one-ring kernels with flip-safe smoothing "
     "(bijective by construction, verified)",

@@ -24,7 +24,7 @@ def test_icosphere_stays_an_icosphere_up_to_rotation(weights):
     V, F = icosphere(2)
     rot = Rotation.from_euler("xyz", [0.3, -1.1, 2.0])
     Vr = rot.apply(V) * 2.5 + [1.0, -2.0, 0.5]  # moved, scaled, rotated
-    r = relax_map(Vr, F, weights=weights)
+    r = relax_map(Vr, F, weights=weights, schedule="jacobi")
     assert r.flips == 0 and r.converged
     np.testing.assert_allclose(np.linalg.norm(r.S, axis=1), 1.0, atol=1e-12)
     assert _rotation_fit(r.S, V) < 2e-3
@@ -32,14 +32,14 @@ def test_icosphere_stays_an_icosphere_up_to_rotation(weights):
 
 def test_icosahedron_is_a_fixed_point_of_uniform_relaxation():
     V, F = icosphere(1)
-    r = relax_map(V, F, weights="uniform")
+    r = relax_map(V, F, weights="uniform", schedule="jacobi")
     assert r.flips == 0 and r.converged
     assert _rotation_fit(r.S, V) < 1e-10
 
 
 def test_uniform_relaxation_of_an_icosphere_moves_only_a_little():
     V, F = icosphere(3)
-    r = relax_map(V, F)
+    r = relax_map(V, F, schedule="jacobi")
     assert r.flips == 0
     assert _rotation_fit(r.S, V) < 0.05
 
@@ -55,7 +55,7 @@ def test_perturbed_star_shaped_mesh_reaches_zero_flips():
     S0 = V + 0.04 * rng.normal(size=V.shape)  # a folded start on the sphere
     S0 /= np.linalg.norm(S0, axis=1)[:, None]
     assert len(flipped_faces(S0, F)) > 0
-    r = _relax_checked(c, S0=S0, max_sweeps=2000)
+    r = _relax_checked(c, S0=S0, max_sweeps=2000, schedule="jacobi")
     assert r.flips_first > 0
     assert r.flips == 0
     assert r.first_zero_sweep is not None and r.first_zero_sweep <= r.sweeps
@@ -63,7 +63,7 @@ def test_perturbed_star_shaped_mesh_reaches_zero_flips():
 
 def test_bumpy_corpus_mesh_converges(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
-    r = relax_map(V, F, max_sweeps=400)
+    r = relax_map(V, F, max_sweeps=400, schedule="jacobi")
     assert r.flips == 0
     assert r.flips_first >= r.flips
 
@@ -73,8 +73,10 @@ def test_recentring_prevents_collapse(a):
     V, F = icosphere(2)
     c = validate_mesh(V, F)
     S0 = mobius_transform(V, [0.0, 0.0, a])  # mass crowded near one pole
-    with_rc = _relax_checked(c, S0=S0, max_sweeps=1500, recenter_every=1)
-    without = _relax_checked(c, S0=S0, max_sweeps=1500, recenter_every=0)
+    with_rc = _relax_checked(c, S0=S0, max_sweeps=1500, recenter_every=1,
+                             schedule="jacobi")
+    without = _relax_checked(c, S0=S0, max_sweeps=1500, recenter_every=0,
+                             schedule="jacobi")
     spread = lambda S: float(np.max(np.linalg.norm(S - S.mean(axis=0), axis=1)))
     # re-centred: a proper map, centred and bijective
     assert with_rc.flips == 0
@@ -88,7 +90,7 @@ def test_recentring_prevents_collapse(a):
 def test_reported_flips_equal_an_independent_count(corpus):
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     c = validate_mesh(V, F)
-    r = _relax_checked(c, max_sweeps=30, check_every=7)
+    r = _relax_checked(c, max_sweeps=30, check_every=7, schedule="jacobi")
     # independent count from the metrics module (a different formula path)
     s = distortion_summary(c.V, c.F, r.S, orientation=c.orientation)
     assert r.flips == s["flipped"] == len(flipped_faces(r.S, c.F,
@@ -112,6 +114,7 @@ def test_report_entries():
     V, F = icosphere(1)
     rep = relax_map(V, F).report()
     assert rep["flips_last"] == 0 and rep["first_zero_sweep"] == 0
+    assert rep["schedule"] == "implicit"  # the default
     assert set(rep) >= {"sweeps", "flips_first", "flips_last", "converged"}
 
 
@@ -149,3 +152,115 @@ def test_invalid_mesh_is_rejected():
     V, F = icosphere(1)
     with pytest.raises(errors.MeshError, match="boundary"):
         relax_map(V, F[1:])
+
+
+# --- schedules: implicit (backward Euler, factor once) and multires ---------
+
+
+@pytest.mark.parametrize("weights, fit", [("uniform", 0.05), ("cotangent", 2e-3),
+                                          ("mean_value", 2e-3)])
+def test_implicit_schedule_keeps_an_icosphere_up_to_rotation(weights, fit):
+    V, F = icosphere(2)
+    rot = Rotation.from_euler("xyz", [0.3, -1.1, 2.0])
+    Vr = rot.apply(V) * 2.5 + [1.0, -2.0, 0.5]
+    r = relax_map(Vr, F, weights=weights, schedule="implicit")
+    assert r.flips == 0 and r.converged and r.schedule == "implicit"
+    np.testing.assert_allclose(np.linalg.norm(r.S, axis=1), 1.0, atol=1e-12)
+    # uniform weights have a fixed point near, not at, the icosphere (as for
+    # the Jacobi sweeps)
+    assert _rotation_fit(r.S, V) < fit
+    # factor once, solve many: it converges in a few steps, not hundreds
+    assert r.sweeps < 60
+
+
+def test_implicit_schedule_unfolds_a_perturbed_star_shaped_mesh():
+    V, F = icosphere(3)
+    rng = np.random.default_rng(7)
+    Vp = V * (1.0 + 0.25 * rng.random((len(V), 1))) + 0.02 * rng.normal(size=V.shape)
+    c = validate_mesh(Vp, F)
+    S0 = V + 0.04 * rng.normal(size=V.shape)
+    S0 /= np.linalg.norm(S0, axis=1)[:, None]
+    assert len(flipped_faces(S0, F)) > 0
+    r = _relax_checked(c, S0=S0, schedule="implicit", max_sweeps=200)
+    assert r.flips_first > 0 and r.flips == 0 and r.converged
+    assert r.flips == len(flipped_faces(r.S, c.F, orientation=c.orientation))
+
+
+def test_implicit_recentring_prevents_collapse():
+    V, F = icosphere(2)
+    c = validate_mesh(V * [1.4, 1.0, 0.8], F)
+    rng = np.random.default_rng(5)
+    S0 = mobius_transform(V, [0.0, 0.0, 0.5]) + 0.05 * rng.normal(size=V.shape)
+    S0 /= np.linalg.norm(S0, axis=1)[:, None]  # crowded and folded
+    assert len(flipped_faces(S0, F)) > 0
+    spread = lambda S: float(np.max(np.linalg.norm(S - S.mean(axis=0), axis=1)))
+    kw = dict(S0=S0, schedule="implicit", max_sweeps=30, check_every=1)
+    with_rc = _relax_checked(c, **kw)
+    without = _relax_checked(c, recenter_every=0, **kw)
+    assert with_rc.flips == 0 and spread(with_rc.S) > 0.99
+    assert with_rc.history["center"][-1] < 0.05
+    # a heat step keeps the mean and damps the rest: without re-centring the
+    # map shrinks into a point (its vertex centre of mass reaches the
+    # sphere) and never unfolds
+    assert without.history["center"][-1] > 0.999
+    assert min(without.history["flips"][1:]) > 0
+
+
+def test_multires_schedule_on_a_star_shaped_mesh():
+    V, F = icosphere(3)
+    rng = np.random.default_rng(3)
+    Vp = V * (1.0 + 0.2 * rng.random((len(V), 1)))
+    r = relax_map(Vp, F, schedule="multires", max_sweeps=50)
+    # the coarse-to-fine start is not a mirror image and not collapsed
+    assert r.flips_first == 0 and r.flips == 0 and r.first_zero_sweep == 0
+    assert r.coarse_sweeps > 0 and r.schedule == "multires"
+    assert np.max(np.linalg.norm(r.S - r.S.mean(axis=0), axis=1)) > 0.99
+    assert r.report()["coarse_sweeps"] == r.coarse_sweeps
+
+
+def test_multires_start_of_an_inward_wound_mesh_is_not_a_mirror():
+    V, F = icosphere(3)
+    r = relax_map(V * [1.3, 1.0, 0.8], F[:, ::-1], schedule="multires",
+                  max_sweeps=50)
+    assert r.flips_first == 0 and r.flips == 0
+
+
+@pytest.mark.parametrize("schedule", ["jacobi", "implicit", "multires"])
+def test_schedules_report_an_independent_flip_count(corpus, schedule):
+    V, F = read_mesh(corpus("good/decimated-knight.off"))
+    c = validate_mesh(V, F)
+    r = _relax_checked(c, max_sweeps=20, check_every=7, schedule=schedule)
+    s = distortion_summary(c.V, c.F, r.S, orientation=c.orientation)
+    assert r.flips == s["flipped"] > 0
+    assert r.history["flips"][0] == r.flips_first
+    assert r.sweeps == 20 and not r.converged
+    assert r.report()["schedule"] == schedule
+    if schedule == "implicit":
+        # it returns its map with the fewest flips, and says which one
+        assert r.flips <= min(r.history["flips"])
+        assert 0 <= r.returned_sweep <= r.sweeps
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        ({"schedule": "gauss_seidel"}, "unknown schedule 'gauss_seidel'"),
+        ({"schedule": "implicit", "tau": 0.0}, "tau must be a positive number"),
+        ({"schedule": "implicit", "tau": float("inf")}, "tau must be a positive"),
+        ({"schedule": "multires", "level_sweeps": -1},
+         "level_sweeps must be a non-negative integer"),
+        ({"schedule": "multires", "level_sweeps": 1.5},
+         "level_sweeps must be a non-negative integer"),
+    ],
+)
+def test_bad_schedule_options(kw, match):
+    V, F = icosphere(1)
+    with pytest.raises(errors.MeshError, match=match):
+        relax_map(V, F, **kw)
+
+
+def test_multires_refuses_a_start_map():
+    V, F = icosphere(1)
+    c = validate_mesh(V, F)
+    with pytest.raises(errors.MeshError, match="builds its own start map"):
+        _relax_checked(c, S0=V, schedule="multires")
