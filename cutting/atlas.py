@@ -141,34 +141,91 @@ def boundary_crossings(UV, F):
     Returns
     -------
     count : int
-        Pairs of non-adjacent boundary edges that properly intersect.
+        Pairs of non-adjacent boundary edges that properly intersect (an edge
+        with a non-finite end crosses nothing).
+
+    Notes
+    -----
+    Candidate pairs come from a uniform grid of cells about one typical edge
+    long (edges whose bounding boxes share no cell cannot cross), so the cost
+    is about linear in the number of boundary edges, not quadratic.
     """
     from spherical.topology import boundary_edges
 
     UV = np.asarray(UV, dtype=np.float64)
     B = boundary_edges(np.asarray(F, dtype=np.int64), n_vertices=len(UV))
-    P, Q = UV[B[:, 0]], UV[B[:, 1]]
-    k = len(B)
+    return len(_crossing_pairs(UV[B[:, 0]], UV[B[:, 1]], B))
 
-    def orient(p, q, r):
-        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (
-            q[..., 1] - p[..., 1]
-        ) * (r[..., 0] - p[..., 0])
 
-    count = 0
-    block = 256
-    for s in range(0, k, block):  # blocks of edges against all edges
-        a, b = P[s : s + block, None], Q[s : s + block, None]
-        c, d = P[None], Q[None]
-        hit = (orient(a, b, c) * orient(a, b, d) < 0) & (
-            orient(c, d, a) * orient(c, d, b) < 0
-        )
-        share = (
-            (B[s : s + block, None, 0] == B[None, :, 0])
-            | (B[s : s + block, None, 0] == B[None, :, 1])
-            | (B[s : s + block, None, 1] == B[None, :, 0])
-            | (B[s : s + block, None, 1] == B[None, :, 1])
-        )
-        i = np.arange(s, min(s + block, k))[:, None]
-        count += int((hit & ~share & (np.arange(k)[None] > i)).sum())
-    return count
+def _orient(p, q, r):
+    return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (
+        q[..., 1] - p[..., 1]
+    ) * (r[..., 0] - p[..., 0])
+
+
+def _crossing_pairs(P, Q, E):
+    """Index pairs ``(i, j)``, ``i < j``, of segments ``P[i] Q[i]`` that cross.
+
+    ``E`` (k, 2) holds the segments' end vertex ids: segments sharing an end
+    are adjacent and never counted; a crossing is proper (strict orientation
+    tests on both segments).  Returns a (c, 2) int64 array.
+    """
+    none = np.zeros((0, 2), dtype=np.int64)
+    ok = np.isfinite(P).all(axis=1) & np.isfinite(Q).all(axis=1)
+    idx = np.flatnonzero(ok)
+    if len(idx) < 2:
+        return none
+    lo = np.minimum(P[idx], Q[idx])
+    hi = np.maximum(P[idx], Q[idx])
+    org = lo.min(axis=0)
+    ext = float((hi.max(axis=0) - org).max())
+    if not ext > 0:
+        return none
+    # cells about a typical edge long, at most ~16 k of them; coarser while
+    # the edges' boxes cover too many cells
+    h = max(float(np.median((hi - lo).max(axis=1))), ext / (4.0 * np.sqrt(len(idx))))
+    while True:
+        c0 = np.floor((lo - org) / h).astype(np.int64)
+        c1 = np.floor((hi - org) / h).astype(np.int64)
+        nc = c1 - c0 + 1
+        cnt = nc[:, 0] * nc[:, 1]
+        if cnt.sum() <= 8 * len(idx) or h >= ext:
+            break
+        h *= 2.0
+    tot = int(cnt.sum())
+    seg = np.repeat(np.arange(len(idx)), cnt)
+    loc = np.arange(tot) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    nx = nc[seg, 0]
+    key = (c0[seg, 0] + loc % nx) * (int(c1[:, 1].max()) + 1) + c0[seg, 1] + loc // nx
+    o = np.argsort(key, kind="stable")
+    key, seg = key[o], seg[o]
+    # all pairs inside each cell: entry p pairs with the later entries of its
+    # cell, p + 1 .. end - 1
+    first = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    size = np.diff(np.r_[first, tot])
+    end = np.repeat(first + size, size)
+    partners = end - np.arange(tot) - 1
+    n_pairs = int(partners.sum())
+    if n_pairs == 0:
+        return none
+    if n_pairs > len(idx) * (len(idx) - 1) // 2:
+        # degenerate clustering: every pair once is cheaper
+        a, b = np.triu_indices(len(idx), 1)
+    else:
+        a = np.repeat(seg, partners)
+        start = np.repeat(np.arange(tot) + 1, partners)
+        off = np.arange(n_pairs) - np.repeat(np.cumsum(partners) - partners, partners)
+        b = seg[start + off]
+        a, b = np.minimum(a, b), np.maximum(a, b)
+        pk = np.unique(a * len(idx) + b)
+        a, b = pk // len(idx), pk % len(idx)
+    a, b = idx[a], idx[b]
+    Ea, Eb = E[a], E[b]
+    share = ((Ea[:, 0] == Eb[:, 0]) | (Ea[:, 0] == Eb[:, 1])
+             | (Ea[:, 1] == Eb[:, 0]) | (Ea[:, 1] == Eb[:, 1]))
+    a, b = a[~share], b[~share]
+    pa, qa, pb, qb = P[a], Q[a], P[b], Q[b]
+    hit = (_orient(pa, qa, pb) * _orient(pa, qa, qb) < 0) & (
+        _orient(pb, qb, pa) * _orient(pb, qb, qa) < 0
+    )
+    return np.stack([a[hit], b[hit]], axis=1).astype(np.int64)

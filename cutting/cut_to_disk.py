@@ -136,7 +136,12 @@ def cut_to_disk(V, F, *, through=None, n_points=6, spread=0.15):
     >>> len(c.V) - len(unique_edges(c.F)[0]) + len(c.F)  # Euler characteristic
     1
     """
-    check = validate_mesh(V, F)
+    return _cut_checked(validate_mesh(V, F), through=through, n_points=n_points,
+                        spread=spread)
+
+
+def _cut_checked(check, *, through=None, n_points=6, spread=0.15):
+    """:func:`cut_to_disk` of a mesh that :func:`validate_mesh` accepted."""
     V, F = check.V, check.F
     n = len(V)
     E, _, _ = unique_edges(F, n_vertices=n)

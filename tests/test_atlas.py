@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 from cutting import (
     Atlas,
     boundary_crossings,
+    cut_to_disk,
     disk_atlas,
     latlong_atlas,
     read_obj_with_uv,
@@ -176,27 +177,216 @@ def test_disk_atlas_repairs_the_faces_lscm_flips(corpus):
         assert slim.report["untangled"] > 0
 
 
-def test_disk_atlas_replaces_an_overlapping_chart(monkeypatch):
+def test_disk_atlas_falls_back_to_lscm_when_tutte_flips(monkeypatch):
     import sys
 
     mod = sys.modules["cutting.disk_atlas"]
-    real = mod.boundary_crossings
-    calls = []
+    real = mod._tutte
+    # _orient mirrors a chart that is wound the wrong way as a whole: undo
+    # that so the start stays flipped face by face (swap two interior rows)
+    def scrambled(V, F, bnd):
+        X = real(V, F, bnd).copy()
+        inner = np.setdiff1d(np.arange(len(V)), bnd)
+        X[inner[[0, 1]]] = X[inner[[1, 0]]]
+        return X
 
-    def fake(UV, F):  # the first chart "overlaps"; later ones are measured
-        calls.append(1)
-        return 3 if len(calls) == 1 else real(UV, F)
-
-    monkeypatch.setattr(mod, "boundary_crossings", fake)
+    monkeypatch.setattr(mod, "_tutte", scrambled)
     V, F = _ico(2)
     at = disk_atlas(V, F)
-    assert "overlapped itself (3 boundary crossings)" in at.report["fallback"]
-    assert at.report["init"] == "tutte" and at.report["slim_iterations"] > 0
+    assert at.report["init"] in ("lscm", "lscm+untangle")
+    assert "the tutte start flipped" in at.report["fallback"]
+    assert at.report["lscm_flipped"] is not None
     _check_atlas(V, F, at, "disk")
-    assert real(at.UV_cut, at.F_cut) == 0
-    calls.clear()
+    assert at.report["boundary_crossings"] == 0 and at.report["slim_iterations"] > 0
+    # no flip-free start at all: SLIM is skipped and the flips are reported
+    monkeypatch.setattr(mod, "_lscm", lambda V, chart, bnd: scrambled(V, chart.F, bnd))
+    monkeypatch.setattr(mod, "untangle",
+                        lambda U, F, fixed: (U, np.zeros(len(U), dtype=bool)))
+    at = disk_atlas(V, F)
+    assert "no flip-free start, SLIM skipped" in at.report["fallback"]
+    assert at.report["flipped"] == (_area2(at.uv) <= 0).sum() > 0
+    assert at.report["slim_iterations"] == 0 and at.report["slim_stop"] is None
+
+
+def test_disk_atlas_slim_never_lets_the_boundary_cross(corpus):
+    # from LSCM, SLIM unfolds the cow's legs over each other; the default
+    # (Tutte start, crossing-checked line search) keeps the chart injective
+    V, F = read_mesh(corpus("good/spot.obj"))
+    at = disk_atlas(V, F)
+    _check_atlas(V, F, at, "disk")
+    r = at.report
+    assert r["init"] == "tutte" and r["fallback"] is None
+    assert r["boundary_crossings"] == 0 == boundary_crossings(at.UV_cut, at.F_cut)
+    assert r["slim_stop"] == "converged" and 0 < r["slim_iterations"] <= 60
+    assert 1.0 <= r["slim_energy"] < 1.2
+    assert r["distortion"]["conformal"] < 1.1 and r["distortion"]["area"] < 1.1
     kept = disk_atlas(V, F, allow_overlap=True)
-    assert kept.report["fallback"] is None
+    assert kept.report["init"] == "lscm" and kept.report["flipped"] == 0
+    assert kept.report["boundary_crossings"] == boundary_crossings(
+        kept.UV_cut, kept.F_cut) > 0
+
+
+def _band(total_deg, nt=80, nr=4):
+    """A flat annulus sector (radii 1..2) as a triangulated disc, CCW faces."""
+    t = np.radians(np.linspace(0, total_deg, nt))
+    T, R = np.meshgrid(t, np.linspace(1, 2, nr), indexing="ij")
+    X = np.stack([R * np.cos(T), R * np.sin(T)], -1).reshape(-1, 2)
+    idx = np.arange(nt * nr).reshape(nt, nr)
+    a, b = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel()
+    c, d = idx[:-1, 1:].ravel(), idx[1:, 1:].ravel()
+    F = np.concatenate([np.stack([a, d, b], 1), np.stack([a, c, d], 1)])
+    return X, F
+
+
+def test_slim_energy_gradient_and_scale():
+    from cutting.disk_atlas import _Chart
+
+    X, F = _band(200, 30, 3)
+    V = np.concatenate([X, np.zeros((len(X), 1))], axis=1)
+    chart = _Chart(V, F)
+    # the flat layout is an isometry: energy 4 * area, zero gradient
+    J = chart.jacobians(X)
+    assert chart.energy(*J) == pytest.approx(4 * chart.A.sum())
+    assert np.abs(chart.gradient(*J)).max() < 1e-9
+    assert chart.best_scale(3.0 * X) == pytest.approx(1 / 3)
+    # elsewhere the gradient is the energy's (central differences)
+    rng = np.random.default_rng(0)
+    U = 1.3 * X + 0.01 * rng.normal(size=X.shape)
+    g = chart.gradient(*chart.jacobians(U))
+    for _ in range(3):
+        h = 1e-6 * rng.normal(size=X.shape)
+        fd = (chart.energy(*chart.jacobians(U + h))
+              - chart.energy(*chart.jacobians(U - h)))
+        assert fd / 2 == pytest.approx(float(np.vdot(g, h)), rel=1e-5)
+    # SLIM's quadratic is symmetric positive semi-definite
+    M = chart.proxy_weights(*chart.jacobians(U))
+    a, b = rng.normal(size=X.shape), rng.normal(size=X.shape)
+    Ha, Hb = chart.proxy_apply(a, M), chart.proxy_apply(b, M)
+    assert np.vdot(a, Hb) == pytest.approx(np.vdot(b, Ha))
+    assert np.vdot(a, Ha) > 0
+    assert np.abs(chart.proxy_apply(np.ones_like(X), M)).max() < 1e-9  # translations
+    # a flipped face makes the energy infinite
+    U[F[0, 0]] = U[F[0, 1]] + 10 * (U[F[0, 1]] - U[F[0, 0]])
+    assert chart.energy(*chart.jacobians(U)) == np.inf
+
+
+def test_line_search_keeps_the_boundary_from_crossing():
+    from cutting.disk_atlas import _Boundary, _Chart, _line_search
+
+    X, F = _band(330)
+    V = np.concatenate([X, np.zeros((len(X), 1))], axis=1)
+    chart = _Chart(V, F)
+    boundary = _Boundary(F, len(X))
+    assert boundary_crossings(X, F) == 0
+    # turn the last quarter of the band on by 45 degrees: over its start
+    d = np.zeros_like(X)
+    end = np.arange(len(X)) >= 0.75 * len(X)
+    c, s = np.cos(np.radians(45)), np.sin(np.radians(45))
+    d[end] = X[end] @ np.array([[c, s], [-s, c]]) - X[end]
+    assert boundary_crossings(X + d, F) > 0
+    J = chart.jacobians(X)
+    # g = -d: d is a descent direction; E = inf: every energy passes
+    step = _line_search(chart, X, np.inf, -d, d, *J, boundary, True)
+    assert step is not None
+    Ut = step[0]
+    assert boundary_crossings(Ut, F) == 0 and (_area2(Ut[F]) > 0).all()
+    assert not np.array_equal(Ut, X)  # something moved
+    moved = np.abs(Ut - X).max(axis=1) > 0
+    assert moved.sum() < end.sum()  # the vertices near the crossing held
+    # without freezing the whole step shrinks until nothing crosses
+    step = _line_search(chart, X, np.inf, -d, d, *J, boundary, False)
+    assert boundary_crossings(step[0], F) == 0
+    assert np.allclose(step[0][~end], X[~end])
+    # no boundary check: the crossing step is taken
+    step = _line_search(chart, X, np.inf, -d, d, *J, None, False)
+    assert boundary_crossings(step[0], F) > 0
+
+
+def test_slim_from_a_squeezed_start(monkeypatch):
+    import sys
+
+    mod = sys.modules["cutting.disk_atlas"]
+
+    X, F = _band(200, 30, 3)
+    V = np.concatenate([X, np.zeros((len(X), 1))], axis=1)
+    chart = mod._Chart(V, F)
+    U0 = X * [1.0, 0.05]  # squeezed 20 times: far from isometric
+    e0 = chart.energy(*chart.jacobians(U0)) / (4 * chart.A.sum())
+    assert e0 > 3
+    U, done, stop, e = mod._slim(chart, U0, 60)
+    assert (_area2(U[F]) > 0).all() and boundary_crossings(U, F) == 0
+    assert e < 1.01 and stop == "converged" and 0 < done < 60
+    # a weighted factorisation that fails falls back to the cotangent one
+    real = mod._Chart._factor
+
+    def failing(self, weights):
+        if weights is not None:
+            raise errors.MethodError("no")
+        return real(self, weights)
+
+    monkeypatch.setattr(mod._Chart, "_factor", failing)
+    U2, _, _, e2 = mod._slim(mod._Chart(V, F), U0, 60)
+    assert (_area2(U2[F]) > 0).all() and e2 < 1.01
+    # a flipped start is returned as it is
+    U0[F[0, 0]] = U0[F[0, 1]] + 10 * (U0[F[0, 1]] - U0[F[0, 0]])
+    U3, done, stop, e3 = mod._slim(chart, U0, 60)
+    assert done == 0 and stop == "stalled" and e3 == np.inf
+    assert np.array_equal(U3, U0)
+
+
+def test_lscm_matches_libigl(corpus):
+    import igl
+
+    from cutting.disk_atlas import _Chart, _lscm
+
+    c = cut_to_disk(*read_mesh(corpus("good/bumpy.off")))
+    bnd = np.asarray(igl.boundary_loop(c.F), dtype=np.int64)
+    ours = _lscm(c.V, _Chart(c.V, c.F), bnd)
+    b0 = bnd[0]
+    b1 = bnd[np.argmax(np.linalg.norm(c.V[bnd] - c.V[b0], axis=1))]
+    d = np.linalg.norm(c.V[b1] - c.V[b0])
+    ref, _ = igl.lscm(c.V, c.F, np.array([b0, b1]), np.array([[0.0, 0.0], [d, 0.0]]))
+    assert np.abs(ours - ref).max() < 1e-8 * d
+
+
+def _crossings_all_pairs(UV, F):
+    """Reference: every pair of boundary edges, one by one."""
+    B = boundary_edges(F, n_vertices=len(UV))
+
+    def orient(p, q, r):
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    count = 0
+    for i in range(len(B)):
+        for j in range(i + 1, len(B)):
+            if set(B[i]) & set(B[j]):
+                continue
+            p, q, r, s = UV[B[i, 0]], UV[B[i, 1]], UV[B[j, 0]], UV[B[j, 1]]
+            if (orient(p, q, r) * orient(p, q, s) < 0
+                    and orient(r, s, p) * orient(r, s, q) < 0):
+                count += 1
+    return count
+
+
+def test_boundary_crossings_matches_all_pairs():
+    rng = np.random.default_rng(7)
+    for trial in range(120):
+        k = int(rng.integers(3, 40))
+        if trial % 3 == 0:  # a wobbly star polygon, sometimes self-crossing
+            t = np.sort(rng.uniform(0, 2 * np.pi, k))
+            r = 1 + rng.uniform(0, rng.uniform(0, 1.5), k)
+            P = np.stack([r * np.cos(t), r * np.sin(t)], 1)
+        else:  # random points: many crossings
+            P = rng.normal(size=(k, 2)) * 10.0 ** rng.integers(-6, 6)
+        if trial % 4 == 0:  # on a coarse grid: collinear and touching edges
+            P = np.round(P * 2 / np.abs(P).max()) / 2
+        if trial % 10 == 0:
+            P[int(rng.integers(k))] = np.nan
+        if trial % 7 == 0:  # one far outlier: very uneven edge lengths
+            P[int(rng.integers(k))] *= 1e4
+        UV = np.vstack([P, [0.0, 0.0]])
+        F = np.stack([np.arange(k), (np.arange(k) + 1) % k, np.full(k, k)], 1)
+        assert boundary_crossings(UV, F) == _crossings_all_pairs(UV, F), trial
 
 
 def test_untangle_repairs_a_folded_vertex():

@@ -101,3 +101,14 @@ def test_genus_is_an_error(corpus):
     V, F = read_mesh(corpus("bad/torus_genus1.obj"))
     with pytest.raises(errors.GenusError, match="genus"):
         cut_to_disk(V, F)
+
+
+def test_disk_atlas_cuts_along_the_same_seam(corpus):
+    from cutting import disk_atlas
+
+    V, F = read_mesh(corpus("good/bumpy.off"))
+    c = cut_to_disk(V, F, through=[3], n_points=4)
+    at = disk_atlas(V, F, through=[3], n_points=4, method="tutte")
+    assert np.array_equal(at.seam, c.edges)
+    assert np.array_equal(at.F_cut, c.F) and np.array_equal(at.parent, c.parent)
+    assert at.report["seam_length"] == c.info["seam_length"]
