@@ -240,7 +240,7 @@ def _eccentricity(V, F, n_tips, area):
     return ecc if lab is None else ecc[lab]
 
 
-def choose_face(V, F, *, n_tips=24, k=1):
+def choose_face(V, F, *, n_tips=None, k=1):
     """Choose the face to remove: a large, regular face in the fattest part.
 
     Parameters
@@ -248,8 +248,9 @@ def choose_face(V, F, *, n_tips=24, k=1):
     V : (n, 3) numpy float64 array
     F : (m, 3) numpy int64 array
         A closed mesh.
-    n_tips : int, default: 24
-        Number of farthest-point samples used as protrusion tips.
+    n_tips : int, optional
+        Number of farthest-point samples used as protrusion tips.  Default:
+        12 on meshes of at most 10,000 vertices, 24 on larger ones.
     k : int, default: 1
         Number of candidates to return.
 
@@ -269,6 +270,8 @@ def choose_face(V, F, *, n_tips=24, k=1):
     the faces whose quality (``4 sqrt(3) area / sum of squared edges``, 1 for
     equilateral) and area are in the upper part of the mesh's range.
     """
+    if n_tips is None:
+        n_tips = 12 if len(V) <= 10000 else 24
     area = _face_areas(V, F)
     ecc = _eccentricity(V, F, n_tips, area)
     ecc_f = ecc[F].mean(axis=1)
