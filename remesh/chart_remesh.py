@@ -23,7 +23,7 @@ from spherical.topology import directed_edges, face_components, unique_edges
 from spherical.validate import check_arrays
 
 from ._common import Remesh
-from .pull_back import interpolate
+from .pull_back import _check_attributes, interpolate
 from .quality import remesh_quality
 from .sample_sphere import sample_faces
 
@@ -803,13 +803,7 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
         raise MeshError(
             f"unknown sampling {sampling!r}; use one of {', '.join(CHART_SAMPLINGS)}"
         )
-    attributes = {} if attributes is None else dict(attributes)
-    for name, val in attributes.items():
-        if len(np.asarray(val)) != len(V):
-            raise ArrayShapeError(
-                f"attribute {name!r} has {len(np.asarray(val))} rows, expected "
-                f"one per vertex ({len(V)})"
-            )
+    attributes = _check_attributes(attributes, len(V))
     Vc, Fc, UV, parent = _check_atlas(V, F, atlas)
     from cutting import boundary_crossings
 

@@ -113,16 +113,22 @@ def pull_back(V, F, S, Q, *, attributes=None, locator=None, orientation=1):
         raise NonFiniteError(
             f"{len(bad)} query points are not finite, first at {int(bad[0])}"
         )
-    attributes = {} if attributes is None else dict(attributes)
-    for name, val in attributes.items():
-        if len(np.asarray(val)) != len(V):
-            raise ArrayShapeError(
-                f"attribute {name!r} has {len(np.asarray(val))} rows, "
-                f"expected one per vertex ({len(V)})"
-            )
+    attributes = _check_attributes(attributes, len(V))
     if locator is None:
         locator = SphereLocator(S, F, orientation=orientation)
     face, bary = locator.locate(Q)
     points = interpolate(V, F, face, bary)
     out = {name: interpolate(val, F, face, bary) for name, val in attributes.items()}
     return PullBack(points=points, face=face, bary=bary, attributes=out)
+
+
+def _check_attributes(attributes, n):
+    """A dict copy of per-vertex ``attributes``, each with ``n`` rows."""
+    attributes = {} if attributes is None else dict(attributes)
+    for name, val in attributes.items():
+        if len(np.asarray(val)) != n:
+            raise ArrayShapeError(
+                f"attribute {name!r} has {len(np.asarray(val))} rows, "
+                f"expected one per vertex ({n})"
+            )
+    return attributes
