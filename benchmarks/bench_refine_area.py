@@ -12,6 +12,11 @@ unconverged with a flipped face and mean |log area ratio| 0.65.
 The starting map of each mesh is the first of ``--start`` (default
 ``tutte,progressive``) that is bijective with no collapsed face; the kernel
 map is tried first on star-shaped meshes when ``kernel`` is in the list.
+``tutte`` itself falls back to the progressive map when its float64 map has
+collapsed faces (the scorpion): that row says ``tutte->progressive`` and
+counts both times.  The default run then adds the meshes of
+``--progressive`` (horse, scorpion) from the progressive map alone, timed on
+its own: the sliver-ridden maps that the area refinement used to stall on.
 The machine is shared, so only the ratio of the two times is judged.
 
 Run::
@@ -19,6 +24,7 @@ Run::
     /tmp/venv/bin/python benchmarks/bench_refine_area.py            # all good meshes
     /tmp/venv/bin/python benchmarks/bench_refine_area.py bumpy.off spot.obj
     /tmp/venv/bin/python benchmarks/bench_refine_area.py --start kernel,tutte
+    /tmp/venv/bin/python benchmarks/bench_refine_area.py --start progressive horse.ply
 
 Exit status 1 when a mesh misses a target (ratio > 0.5, a flip, or time
 ratio > 30).
@@ -40,18 +46,21 @@ CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "meshes"
 
 
 def _start_map(check, name):
+    """The starting map and the name of the method that made it."""
     if name == "kernel":
         from spherical.kernel import _kernel_map_checked
 
-        return _kernel_map_checked(check)[0]
+        return _kernel_map_checked(check)[0], name
     if name == "tutte":
         from spherical.tutte import _tutte_map_checked
 
-        return _tutte_map_checked(check).S
+        r = _tutte_map_checked(check)
+        return r.S, ("tutte" if getattr(r, "method", "tutte") == "tutte"
+                     else f"tutte->{r.method}")
     if name == "progressive":
         from spherical.progressive import _progressive_map_checked
 
-        return _progressive_map_checked(check)
+        return _progressive_map_checked(check), name
     raise SystemExit(f"unknown start method {name!r}")
 
 
@@ -61,7 +70,7 @@ def run(path, starts, iters):
         t0 = time.perf_counter()
         try:
             check = validate_mesh(V, F)
-            S0 = _start_map(check, start)
+            S0, label = _start_map(check, start)
         except Exception as exc:  # noqa: BLE001 - report and try the next start
             print(f"  {path.name}: {start} failed ({type(exc).__name__}); next start",
                   file=sys.stderr)
@@ -82,7 +91,7 @@ def run(path, starts, iters):
         h = r.history["mean_abs_log_area_ratio"]
         half = next((i for i, x in enumerate(h) if x <= 0.5 * h[0]), None)
         t_half = None if half is None else r.history["seconds"][half]
-        return dict(mesh=path.name, faces=len(F), start=start, t_start=t_start,
+        return dict(mesh=path.name, faces=len(F), start=label, t_start=t_start,
                     before=s0["mean_abs_log_area_ratio"],
                     after=s1["mean_abs_log_area_ratio"], t_refine=t_ref,
                     flips=s1["flipped"], collapsed=s1["collapsed"], iters=r.iterations,
@@ -96,17 +105,24 @@ def main(argv=None):
     ap.add_argument("--start", default="tutte,progressive",
                     help="comma-separated start methods, first usable wins")
     ap.add_argument("--iters", type=int, default=40)
+    ap.add_argument("--progressive", default="horse.ply,scorpion.obj",
+                    help="comma-separated meshes that the default run (no mesh "
+                         "named) also refines from the progressive map ('' for none)")
     args = ap.parse_args(argv)
     good = CORPUS / "good"
-    paths = ([good / m for m in args.meshes] if args.meshes
-             else sorted(good.iterdir(), key=lambda p: p.stat().st_size))
     starts = args.start.split(",")
+    if args.meshes:
+        runs = [(good / m, starts) for m in args.meshes]
+    else:
+        runs = [(p, starts)
+                for p in sorted(good.iterdir(), key=lambda p: p.stat().st_size)]
+        runs += [(good / m, ["progressive"]) for m in args.progressive.split(",") if m]
     print("| mesh | faces | start | start s | start mean abs log area | refined | "
           "ratio | refine s | time ratio | iterations | flips | steps to half | "
           "time ratio to half |")
     print("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     failed = 0
-    for p in paths:
+    for p, starts in runs:
         row = run(p, starts, args.iters)
         if row is None:
             print(f"| {p.name} | | no usable start | | | | | | | | | | |")

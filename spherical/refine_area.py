@@ -2,37 +2,85 @@
 
 Start from a bijective map ``S0`` (kernel, Tutte, progressive ...) and move
 the vertices over the sphere so that every face gets the share of the sphere
-that it has of the surface.  The refinement is a damped Gauss-Newton
-(Levenberg-Marquardt) iteration on the energy
+that it has of the surface.  With ``w_f`` the 3D area fraction of face ``f``,
+the energy is
 
-    E(S) = sum_f (w_f + s_f) / 2 * (log r_f)^2,   r_f = s_f / w_f,
+    E(S) = sum_f w_f (phi(rho_f) + phi(lambda_f)),   phi(l) = (1 + e^l) / 2 * l^2,
 
-with ``w_f`` the 3D area fraction of face ``f`` and ``s_f = A_f(S) / sum
-A(S)`` its fraction of the total chordal area on the sphere.  Weighting
-``log(r)^2`` by the mean of the two fractions matters: with the 3D fraction
-alone, a few faces of small 3D area can grow over a large part of the sphere
-at little cost (on Spot, a third of the sphere ended up covered by faces ten
-times too big, and the iteration stalled); with both, a face pays for
-covering too much of the sphere as much as for covering too little.  Each
-iteration solves one sparse symmetric positive definite system for the
-tangential displacement of all vertices at once (Newton in the log areas,
-``J^T diag(w phi'') J + lambda R``, ``J`` the Jacobian of the log areas,
-``R`` a graph Laplacian acting on displacements, which keeps the step
-smooth), then does a
-flip-safe line search: a vertex whose move makes an incident face lose its
-orientation (or shrink by more than a factor ``1 / kappa``) halves its own
-step, and after a few halvings stays put; the whole step is halved until the
-energy decreases.  Every accepted state has every face positively oriented,
-so the result is bijective by construction, and ``log r`` is a barrier: a
-face cannot collapse without the energy going to infinity.
+with two log area ratios per face: ``lambda_f`` of its *chordal* area
+``|N_f| / 2`` (``N_f = (b - a) x (c - a)``; the area that
+:func:`spherical.metrics.distortion_summary` measures) and ``rho_f`` of its
+*oriented* area ``det[a, b, c] / 2`` (six times the volume of the tetrahedron
+``0 a b c``), each normalised by its sum.  ``phi`` weights ``l^2`` by the mean
+of the 3D and the sphere fractions, so a face pays for covering too much of
+the sphere as much as for covering too little.
 
-Three details matter in practice: the map is first Möbius-normalised (a
-bijection of the sphere, kept only if it lowers the energy), because a map
-crowded to one side needs global motion that local steps do badly; the
-residuals of a step are clipped at ``|log r| <= 4``, so that faces compressed
-by orders of magnitude (the protrusions of a Tutte map) do not dominate the
-linearisation; and one factorisation serves up to ``reuse`` steps
-(refactored at once when a stale step is rejected).
+Why two areas.  For a small, well-shaped triangle both are the same to
+``O(edge^2)``.  For a long thin one they are not: three points near a great
+circle span a chordal triangle whose area stays about ``L^3 / 16`` (its
+sagitta) however close to the great circle they get, and the spherical
+triangle can pass through zero and flip while its chordal area barely
+changes.  ``log |N|`` alone is then no barrier: on the progressive map of
+the corpus scorpion, 12,508 faces had ``det / |N| < 0.5`` (long slivers
+along great circles, edges up to 0.9 rad against a median of 0.03) and the
+Newton steps of a chordal-only energy pushed them through zero at step
+lengths down to 3e-5, so the flip-safe line search froze the refinement
+(1.603 -> 1.601).  ``det`` vanishes exactly when a spherical triangle
+degenerates and is linear in each vertex; ``phi(rho)`` is an exact barrier
+against flips.  ``det`` alone, on the other hand, does not see the sagitta:
+an energy of ``rho`` only equalised the oriented areas while the measured
+chordal ratios stalled at 0.83.  The sum wants both areas right, which also
+wants every face short and flat.
+
+Each iteration solves one sparse symmetric positive definite system for the
+tangential displacement of all vertices at once, ``(H + mu R) u = -g``:
+
+* ``H`` is a projected Newton matrix (Teran, Sifakis, Irving and Fedkiw
+  2005): per face, the Gauss-Newton term ``w phi'' J^T J`` of each area plus,
+  for the oriented area, the second derivative of ``det`` itself (its
+  vertex-pair blocks ``[c]_x`` ...) and the sphere's curvature term, the
+  6 x 6 face block projected onto its positive eigenvalues.  The second
+  derivative of ``det`` is what sees a step that keeps the linearised area of
+  a sliver right but shears it through zero; without it the step length on
+  the scorpion stayed at 1/64.
+* a face whose linearised oriented area the step drives below
+  ``1 - _STIFFEN`` of its value has its Gauss-Newton weight raised (by the
+  square of the overshoot, remembered and halved on later steps), the
+  reweighting of iteratively reweighted least squares: the linear model of
+  ``log det`` does not know that ``det`` ends at zero.
+* ``R`` is a graph Laplacian on displacements (smooth steps), scaled by the
+  median ratio of the diagonals (the sum is dominated by a few slivers and
+  would damp everything else); ``mu`` is adapted like a Levenberg-Marquardt
+  damping: down after long steps, up after very short or failed ones.  The
+  first step is solved with two dampings, the given one and 30 times more,
+  and the smoother kept unless it lowers the energy less than 90% as much:
+  round-faced maps (Tutte) gain from more smoothing, sliver-ridden ones
+  (progressive) lose.
+* ``g`` uses residuals clipped at ``|log r| <= 4``, so that faces compressed
+  by orders of magnitude (the protrusions of a Tutte map) do not dominate
+  the step; when that step does not go downhill for the true energy (a few
+  far-off faces can outweigh the clip, as on the progressive map of the
+  corpus bumpy, which then stalled at 0.48), the exact gradient is used.
+* after a step of length at least 1/2 the factorisation serves the next
+  step too (at most ``reuse`` steps): the model was good.
+
+The step is then shortened (halved, at most ``_LINE_STEPS`` times) until no
+face loses its orientation or shrinks by more than ``1 / _KAPPA`` and the
+energy decreases.  Coloured Gauss-Seidel sweeps follow (a second one while
+the first did at least a quarter of the global step's work): the vertices of
+one independent set (no two in a face; about 7 sets) move at once, each by a
+Newton step of the energy of its own star with backtracking.  Within a star
+``det`` and ``N`` are affine in the moving vertex, so these moves are exact
+where the global linearisation is poorest (around slivers); on the scorpion
+the first sweep took 18% off the energy where the global step took 2%.
+Every accepted state has every face positively oriented, so the result is
+bijective by construction, and the energy decreases at every step.
+
+The map is first Möbius-normalised (a bijection of the sphere, kept only if
+it lowers the energy), because a map crowded to one side needs global motion
+that local steps do badly.  The refinement stops at ``target``, or when five
+steps in a row gained little (energy or measured distortion), or when no step
+decreases the energy any more.
 """
 
 from __future__ import annotations
@@ -52,10 +100,18 @@ __all__ = ["RefineResult", "refine_area"]
 _CLIP = 4.0  # a step aims to change no log area ratio by more than this
 _KAPPA = 0.05  # no face shrinks by more than 1 / _KAPPA in one step
 _MARGIN = 1e-12  # det[a, b, c] must stay above this times 8 pi / m
-_BACKTRACKS = 6  # per-vertex halvings before a vertex is frozen for the step
-_LINE_STEPS = 5  # global halvings of the step per damping value
+_LINE_STEPS = 8  # halvings of the step per damping value
 _WINDOW = 5  # tol is judged on the mean decrease over this many steps
+_METRIC_TOL = 1e-2  # also stop when the mean |log area ratio| gains less per step
 _DAMPING_TRIES = 4  # damping increases (x10) per iteration before stopping
+_DAMPING_TRIAL = 30.0  # the first step also tries this times the damping ...
+_TRIAL_SHARE = 0.9  # ... and keeps it if it lowers the energy this share as much
+_STIFFEN = 0.5  # a step driving det below (1 - this) of its value stiffens the face
+_STIFF_MAX = 1e4  # largest stiffening factor per step
+_PROJECT = 0.1  # faces with |phi'| > this * phi'' get the full det Hessian
+_SWEEP_BACKTRACKS = 6  # halvings of a vertex's own step in a sweep
+_REUSE_STEP = 0.5  # a factorisation serves again after a step at least this long
+_SWEEP_SHARE = 0.25  # a further sweep when the last gained this share of the step's
 
 
 @dataclass
@@ -67,7 +123,7 @@ class RefineResult:
     S : (n, 3) numpy float64 array
         The refined map: unit vectors, no flipped face.
     iterations : int
-        Accepted Gauss-Newton steps.
+        Accepted global steps.
     mean_abs_log_area_ratio_before, mean_abs_log_area_ratio_after : float
         Area-weighted mean ``|log area ratio|`` of the input and the output
         (:func:`spherical.metrics.distortion_summary`, which leaves out
@@ -78,13 +134,13 @@ class RefineResult:
         Time of the refinement.
     stopped : str
         Why it stopped: ``"iterations"``, ``"tolerance"``, ``"target"`` or
-        ``"stalled"``
-        (no step reduced the energy any more).
+        ``"stalled"`` (no step reduced the energy any more).
     history : dict of str -> list
         Per accepted step (entry 0: the start): ``energy``,
-        ``mean_abs_log_area_ratio`` (over all faces), ``step`` (the global
-        step length), ``frozen`` (vertices held back by the flip-safe line
-        search) and ``seconds`` (since the start of the refinement).
+        ``mean_abs_log_area_ratio`` (chordal areas, over all faces),
+        ``step`` (the step length of the global step), ``stiffened`` (faces
+        whose weight is raised) and ``seconds`` (since the start of the
+        refinement).
     """
 
     S: np.ndarray
@@ -115,29 +171,18 @@ class RefineResult:
 # --------------------------------------------------------------------------
 
 
-def _cross_det(X, F):
-    """Per face: the cross product ``(b - a) x (c - a)`` and ``a . that``
-    (:func:`spherical.metrics._triple`, the flip test of the metrics)."""
-    det, N = _triple(X, F)
-    return N, det
+def _cross(a, b):
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
 
 
-def _log_ratio(X, F, log_w):
-    """Signed log area ratio of every face (``det <= 0`` gives +inf energy)."""
-    N, det = _cross_det(X, F)
-    area = 0.5 * np.sqrt(np.einsum("ij,ij->i", N, N))
-    with np.errstate(divide="ignore"):
-        lr = np.log(area) - np.log(area.sum()) - log_w
-    return lr, det
+def _dot(a, b):
+    return np.einsum("ij,ij->i", a, b)
 
 
 def _phi(lr):
-    """Per-face energy density: ``(1 + r) / 2 * log(r)^2`` with ``r = e^lr``.
-
-    The mean of the 3D area fraction ``w`` and the sphere area fraction
-    ``w r`` weights ``log(r)^2``, so a face is penalised for covering too
-    much of the sphere as well as for covering too little.
-    """
+    """Per-face energy density: ``(1 + r) / 2 * log(r)^2`` with ``r = e^lr``."""
     with np.errstate(over="ignore", invalid="ignore"):
         return 0.5 * (1.0 + np.exp(lr)) * lr**2
 
@@ -154,95 +199,236 @@ def _tangent_basis(X):
     use_x = np.abs(X[:, 0]) < 0.9
     helper[use_x, 0] = 1.0
     helper[~use_x, 1] = 1.0
-    t1 = np.cross(X, helper)
+    t1 = _cross(X, helper)
     t1 /= np.linalg.norm(t1, axis=1)[:, None]
-    return t1, np.cross(X, t1)
+    return t1, _cross(X, t1)
+
+
+@dataclass
+class _State:
+    """A map and its areas: ``det`` and ``|N|`` per face, both log ratios."""
+
+    X: np.ndarray
+    det: np.ndarray
+    nrm: np.ndarray
+    lr_d: np.ndarray
+    lr_c: np.ndarray
+    E: float
+    metric: float  # area-weighted mean |log chordal area ratio|, all faces
+
+
+def _state(X, F, w, log_w, det=None, nrm=None):
+    if det is None:
+        det, N = _triple(X, F)  # the metrics' own flip determinant
+        nrm = np.sqrt(_dot(N, N))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lr_d = np.log(np.maximum(det, 0.0)) - np.log(det.sum()) - log_w
+        lr_c = np.log(nrm) - np.log(nrm.sum()) - log_w
+        E = float(np.sum(w * (_phi(lr_d) + _phi(lr_c))))
+    if not np.all(det > 0):
+        E = np.inf
+    metric = float(np.sum(w * np.abs(lr_c)))
+    return _State(X, det, nrm, lr_d, lr_c, E, metric)
 
 
 class _System:
-    """Index patterns of the normal equations, built once per mesh."""
+    """Index patterns of the normal equations and the sweeps, built once per mesh."""
 
-    def __init__(self, F, n):
+    def __init__(self, F, n, sweeps):
         m = len(F)
-        self.n = n
-        self.F = F
-        # H0 = J^T W J: one 6 x 6 block per face (3 corners x 2 tangent dofs)
-        dof = np.stack([2 * F, 2 * F + 1], axis=2).reshape(m, 6)  # (m, 6)
-        self.h_rows = np.repeat(dof, 6, axis=1).ravel()
-        self.h_cols = np.tile(dof, (1, 6)).ravel()
+        self.n, self.F = n, F
+        # one 6 x 6 block per face (3 corners x 2 tangent dofs)
+        self.dof = np.stack([2 * F, 2 * F + 1], axis=2).reshape(m, 6)
         # graph Laplacian on tangent displacements: edges (i, j), both ways
-        e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-        e = np.unique(np.sort(e, axis=1), axis=0)
-        self.ei = np.concatenate([e[:, 0], e[:, 1]])
-        self.ej = np.concatenate([e[:, 1], e[:, 0]])
+        i, j = F.ravel(), F[:, [1, 2, 0]].ravel()
+        e = np.unique(np.minimum(i, j) * n + np.maximum(i, j))
+        self.ei = np.concatenate([e // n, e % n])
+        self.ej = np.concatenate([e % n, e // n])
         self.deg = np.bincount(self.ei, minlength=n).astype(np.float64)
-        # vertex -> incident faces, to re-check only the faces that moved
-        self.VF = sp.csr_matrix(
-            (np.ones(3 * m), (F.ravel(), np.repeat(np.arange(m), 3))), shape=(n, m))
+        self.r_diag = np.repeat(self.deg, 2)
+        # One CSR pattern for the face blocks and R (both couple a vertex with
+        # itself and its neighbours): vertex i, neighbour slot s of its row,
+        # tangent dofs a, b sit at 4 vptr[i] + 2 a len_i + 2 (s - vptr[i]) + b.
+        # Every term is summed into it with one bincount.
+        ar = np.arange(n)
+        vkeys = np.sort(np.concatenate([self.ei * n + self.ej, ar * n + ar]))
+        vptr = np.searchsorted(vkeys // n, np.arange(n + 1))
+        length = np.diff(vptr)
 
-    def gradient3(self, X, w, res):
-        """3D gradient of ``0.5 sum_f w_f res_f^2`` treating ``res`` as ``log A``."""
-        F, n = self.F, self.n
-        a, b, c = X[F[:, 0]], X[F[:, 1]], X[F[:, 2]]
-        N = np.cross(b - a, c - a)
-        coef = (w * res) / np.einsum("ij,ij->i", N, N)
-        G = np.zeros((n, 3))
-        for k, e in enumerate((c - b, a - c, b - a)):
-            g = np.cross(N, e) * coef[:, None]
-            for d in range(3):
-                G[:, d] += np.bincount(F[:, k], weights=g[:, d], minlength=n)
-        return G
+        def slot(i, a, j, b):
+            s = np.searchsorted(vkeys, i * n + j)
+            return 4 * vptr[i] + 2 * a * length[i] + 2 * (s - vptr[i]) + b
 
-    def normal_matrix(self, X, w):
-        """``H0 = J^T W J`` and the regulariser ``R`` in the tangent bases of ``X``."""
-        F, n = self.F, self.n
-        a, b, c = X[F[:, 0]], X[F[:, 1]], X[F[:, 2]]
-        N = np.cross(b - a, c - a)
-        ln2 = np.einsum("ij,ij->i", N, N)
-        t1, t2 = _tangent_basis(X)
-        # d log A_f / d x_k = (N x e_k) / |N|^2, e_k the edge opposite corner k
-        Jf = np.empty((len(F), 6))
-        for k, e in enumerate((c - b, a - c, b - a)):
-            g = np.cross(N, e) / ln2[:, None]
-            vk = F[:, k]
-            Jf[:, 2 * k] = np.einsum("ij,ij->i", g, t1[vk])
-            Jf[:, 2 * k + 1] = np.einsum("ij,ij->i", g, t2[vk])
-        blocks = (w[:, None, None] * Jf[:, :, None] * Jf[:, None, :]).ravel()
-        H0 = sp.csr_matrix((blocks, (self.h_rows, self.h_cols)), shape=(2 * n, 2 * n))
-        # R: sum over edges |d_i - d_j|^2 with d_i = T_i u_i (T_i = [t1 t2])
+        self.nnz = 4 * len(vkeys)
+        fk, fl = F[:, :, None], F[:, None, :]
+        rank = (np.searchsorted(vkeys, fk * n + fl) - vptr[fk])[:, :, None, :, None]
+        k3 = fk[:, :, None, :, None]
+        a2 = np.arange(2)[None, None, :, None, None]
+        b2 = np.arange(2)[None, None, None, None, :]
+        # (m, 3, 2, 3, 2) = (m, 6, 6) in the order of ``dof``
+        self.pos_h = (4 * vptr[k3] + 2 * a2 * length[k3] + 2 * rank + b2).reshape(-1)
+        ab = np.array([[0, 0], [0, 1], [1, 0], [1, 1]])
+        self.pos_r = np.concatenate([
+            slot(self.ei[:, None], ab[:, 0], self.ej[:, None], ab[:, 1]).ravel(),
+            slot(ar[:, None], np.arange(2), ar[:, None], np.arange(2)).ravel()])
+        self.pos_diag = self.pos_r[-2 * n:]
+        starts = np.stack([4 * vptr[:-1], 4 * vptr[:-1] + 2 * length], axis=1).ravel()
+        self.indptr = np.append(starts, self.nnz).astype(np.int32)
+        entry = np.arange(self.nnz)
+        v = np.searchsorted(4 * vptr, entry, side="right") - 1
+        rem = (entry - 4 * vptr[v]) % (2 * length[v])
+        s = vptr[v] + rem // 2
+        self.indices = (2 * (vkeys[s] % n) + rem % 2).astype(np.int32)
+        self.classes = _colour_classes(F, n, self.ei, self.ej) if sweeps else []
+
+    def laplacian(self, t1, t2):
+        """Entries of ``R``: sum over edges ``|d_i - d_j|^2``, ``d_i = T_i u_i``."""
         ei, ej = self.ei, self.ej
-        T = np.stack([t1, t2], axis=2)  # (n, 3, 2)
-        B = -np.einsum("kia,kib->kab", T[ei], T[ej])  # (E, 2, 2)
-        ra = np.array([0, 0, 1, 1])
-        ca = np.array([0, 1, 0, 1])
-        rows = np.concatenate([(2 * ei[:, None] + ra).ravel(), np.arange(2 * n)])
-        cols = np.concatenate([(2 * ej[:, None] + ca).ravel(), np.arange(2 * n)])
-        vals = np.concatenate([B.reshape(-1), np.repeat(self.deg, 2)])
-        R = sp.csr_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n))
-        return H0, R, t1, t2
+        T_i = np.stack([t1[ei], t2[ei]], axis=2)  # (E, 3, 2)
+        T_j = np.stack([t1[ej], t2[ej]], axis=2)
+        B = -np.einsum("kia,kib->kab", T_i, T_j)  # (E, 2, 2)
+        vals = np.concatenate([B.reshape(-1), self.r_diag])
+        return np.bincount(self.pos_r, weights=vals, minlength=self.nnz)
+
+    def factor(self, data):
+        """A solver of ``H x = g`` for ``H`` with entries ``data`` in the pattern."""
+        nd = 2 * self.n
+        try:
+            from cholespy import CholeskySolverD, MatrixType
+        except ImportError:  # pragma: no cover - cholespy is optional
+            CholeskySolverD = None
+        if CholeskySolverD is not None:
+            solver = CholeskySolverD(nd, self.indptr, self.indices,
+                                     np.ascontiguousarray(data), MatrixType.CSR)
+
+            def solve(g):
+                g = np.ascontiguousarray(g, dtype=np.float64)
+                x = np.zeros_like(g)
+                solver.solve(g, x)
+                return x
+
+            return solve
+        from scipy.sparse.linalg import splu  # pragma: no cover
+
+        H = sp.csr_matrix((data, self.indices, self.indptr), shape=(nd, nd))
+        return splu(H.tocsc()).solve  # pragma: no cover
 
 
-def _factor(H):
-    """A solver of ``H x = g``, ``H`` sparse SPD (CHOLMOD via cholespy, else LU)."""
-    try:
-        from cholespy import CholeskySolverD, MatrixType
-    except ImportError:  # pragma: no cover - cholespy is optional
-        CholeskySolverD = None
-    if CholeskySolverD is not None:
-        Hc = H.tocoo()
-        solver = CholeskySolverD(H.shape[0], Hc.row.astype(np.int32),
-                                 Hc.col.astype(np.int32), Hc.data.astype(np.float64),
-                                 MatrixType.COO)
+def _colour_classes(F, n, ei, ej):
+    """Independent sets of vertices (no two in one face) covering all vertices.
 
-        def solve(g):
-            x = np.zeros_like(g)
-            solver.solve(np.ascontiguousarray(g), x)
-            return x
+    Jones-Plassmann colouring: in each round the uncoloured vertices whose
+    random priority beats all their uncoloured neighbours' take the smallest
+    colour none of their neighbours has (a bit mask per vertex), so a colour
+    is reused across rounds and there are few classes (about 7 on the
+    corpus).  Each class comes with its corners: the incident faces ``f``,
+    the class-local vertex of each corner and the two other vertices.
+    """
+    prio = np.random.default_rng(0).random(n)
+    colour = np.full(n, -1, dtype=np.int64)
+    used = np.zeros(n, dtype=np.int64)  # bit c: a neighbour has colour c
+    bits = 62  # colours kept in the mask; a vertex that finds them all taken
+    full = (1 << bits) - 1  # (degree > 62) gets a colour of its own round
+    left = np.ones(n, dtype=bool)
+    rounds = 0
+    while left.any():
+        nb = np.full(n, -1.0)
+        live = left[ej]
+        np.maximum.at(nb, ei[live], prio[ej[live]])
+        pick = np.flatnonzero(left & (prio > nb))
+        u = used[pick] & full
+        free = ~u & (u + 1)  # lowest zero bit
+        c = np.log2(np.maximum(free, 1).astype(np.float64)).astype(np.int64)
+        colour[pick] = np.where(u == full, bits + rounds, c)
+        left[pick] = False
+        new = np.zeros(n, dtype=bool)
+        new[pick[colour[pick] < bits]] = True
+        sel = new[ej]
+        np.bitwise_or.at(used, ei[sel], np.left_shift(1, colour[ej[sel]]))
+        rounds += 1
+    fv = F.ravel()
+    order = np.argsort(fv, kind="stable")
+    f_of, k_of = order // 3, order % 3
+    start = np.searchsorted(fv[order], np.arange(n + 1))
+    classes = []
+    for c in np.unique(colour):
+        C = np.flatnonzero(colour == c)
+        cnt = start[C + 1] - start[C]
+        first = np.repeat(start[C] - np.concatenate([[0], np.cumsum(cnt)[:-1]]), cnt)
+        idx = first + np.arange(cnt.sum())
+        f, k = f_of[idx], k_of[idx]
+        classes.append((C, f, np.repeat(np.arange(len(C)), cnt),
+                        F[f, (k + 1) % 3], F[f, (k + 2) % 3]))
+    return classes
 
-        return solve
-    from scipy.sparse.linalg import splu
 
-    return splu(H.tocsc()).solve
+def _face_terms(system, st, w, t1, t2, mult, gradient_only=False):
+    """Gradient (3D, per vertex) and projected Newton blocks of every face.
+
+    Returns ``(G, blocks, Jd)``: ``G`` (2, n, 3) the gradient with clipped
+    residuals (for the step) and the exact gradient of the energy (to check
+    that the step goes downhill), ``blocks`` (m, 6, 6) positive semidefinite
+    face blocks in the tangent dofs, ``Jd`` (m, 6) the tangent gradients of
+    ``log det`` (``None, None`` with ``gradient_only``).
+    """
+    F, n = system.F, system.n
+    m = len(F)
+    P = st.X[F]  # (m, 3 corners, 3)
+    a, b, c = P[:, 0], P[:, 1], P[:, 2]
+    N = _cross(b - a, c - a)
+    ln2 = _dot(N, N)
+    det = st.det
+    gd = np.stack([_cross(b, c), _cross(c, a), _cross(a, b)], axis=1)  # d det
+    gc = np.stack([_cross(N, c - b), _cross(N, a - c), _cross(N, b - a)],
+                  axis=1)  # d |N|^2 / 2
+    res_d = np.clip(st.lr_d - np.sum(w * st.lr_d), -_CLIP, _CLIP)
+    res_c = np.clip(st.lr_c - np.sum(w * st.lr_c), -_CLIP, _CLIP)
+    d1d, d2d = _phi_derivatives(res_d)
+    d1c, d2c = _phi_derivatives(res_c)
+    # the step's gradient (clipped residuals) and the exact one of E (with the
+    # normalisation by the sums), to check that the step goes downhill
+    e1d, _ = _phi_derivatives(st.lr_d)
+    e1c, _ = _phi_derivatives(st.lr_c)
+    ed = w * e1d - (det / det.sum()) * np.sum(w * e1d)
+    ec = w * e1c - (np.sqrt(ln2) / st.nrm.sum()) * np.sum(w * e1c)
+    idx = ((3 * F)[:, :, None] + np.arange(3)).ravel()
+    G = np.empty((2, n, 3))
+    for k, (cd, cc) in enumerate(((w * d1d, w * d1c), (ed, ec))):
+        g3 = (cd / det)[:, None, None] * gd + (cc / ln2)[:, None, None] * gc
+        G[k] = np.bincount(idx, weights=g3.ravel(), minlength=3 * n).reshape(n, 3)
+    if gradient_only:
+        return G, None, None
+    T = np.stack([t1, t2], axis=1)[F]  # (m, 3 corners, 2, 3)
+    Jd = np.einsum("fkx,fkjx->fkj", gd, T).reshape(m, 6) / det[:, None]
+    Jc = np.einsum("fkx,fkjx->fkj", gc, T).reshape(m, 6) / ln2[:, None]
+    hd = w * d2d  # > 0: phi'' >= 1 - e^-2
+    # Gauss-Newton terms of both areas, sum_k A_k^T A_k in one product
+    A = np.stack([np.sqrt(hd * mult)[:, None] * Jd, np.sqrt(w * d2c)[:, None] * Jc],
+                 axis=1)
+    blocks = np.matmul(A.transpose(0, 2, 1), A)
+    # faces far from their target area: add the second derivative of det
+    # (vertex-pair blocks u . (v x c) ...) and the sphere's curvature term,
+    # and keep the positive part of the oriented-area block
+    sel = np.flatnonzero(np.abs(d1d) > _PROJECT * d2d)
+    if len(sel):
+        Js = Jd[sel]
+        rank1 = hd[sel, None, None] * Js[:, :, None] * Js[:, None, :]
+        Hs = rank1.copy()
+        cH = w[sel] * d1d[sel] / det[sel]
+        Ts, Ps = T[sel], P[sel]
+        for i, j, o in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+            for kj in range(2):
+                vc = _cross(Ts[:, j, kj], Ps[:, o])  # u . (v x c) for u = T_i^ki
+                for ki in range(2):
+                    v = cH * _dot(Ts[:, i, ki], vc)
+                    Hs[:, 2 * i + ki, 2 * j + kj] += v
+                    Hs[:, 2 * j + kj, 2 * i + ki] += v
+        dg = np.arange(6)
+        Hs[:, dg, dg] -= (w[sel] * d1d[sel])[:, None]
+        ev, vec = np.linalg.eigh(Hs)
+        Hs = np.matmul(vec * np.maximum(ev, 0.0)[:, None, :], vec.transpose(0, 2, 1))
+        blocks[sel] += Hs - rank1
+    return G, blocks, Jd
 
 
 # --------------------------------------------------------------------------
@@ -252,7 +438,7 @@ def _factor(H):
 
 def _check_S(check: MeshCheck, S):
     S = check_sphere_points(S, n=len(check.V))
-    _, det = _cross_det(S, check.F)
+    det, _ = _triple(S, check.F)
     flipped = np.flatnonzero(~(check.orientation * det > 0))
     if len(flipped):
         raise errors.MeshError(
@@ -263,15 +449,21 @@ def _check_S(check: MeshCheck, S):
     return S
 
 
-def _check_options(iters, tol, target=0.0):
+def _is_count(x):
+    return not isinstance(x, bool) and isinstance(x, (int, np.integer))
+
+
+def _check_options(iters, tol, target=0.0, sweeps=0):
     if isinstance(target, bool) or not isinstance(target, (int, float)) or not (
             np.isfinite(target) and target >= 0):
         raise errors.MeshError(f"target must be a non-negative number, got {target!r}")
-    if isinstance(iters, bool) or not isinstance(iters, (int, np.integer)) or iters < 0:
+    if not _is_count(iters) or iters < 0:
         raise errors.MeshError(f"iters must be a non-negative integer, got {iters!r}")
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (
             np.isfinite(tol) and tol >= 0):
         raise errors.MeshError(f"tol must be a non-negative number, got {tol!r}")
+    if not _is_count(sweeps) or sweeps < 0:
+        raise errors.MeshError(f"sweeps must be a non-negative integer, got {sweeps!r}")
 
 
 # --------------------------------------------------------------------------
@@ -287,11 +479,20 @@ def _metric(check, S):
     return float(summary["mean_abs_log_area_ratio"])
 
 
+def _floor(det, margin):
+    """Smallest ``det`` a face may reach in one move.
+
+    Faces must stay above the margin; faces already below it (deep inside a
+    compressed protrusion of the start) only must not shrink much more.
+    """
+    return np.where(det > margin, np.maximum(_KAPPA * det, margin), _KAPPA * det)
+
+
 def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05,
-                         damping=1e-2, reuse=1, progress=False):
+                         damping=1e-2, reuse=2, sweeps=2, progress=False):
     """:func:`refine_area` on a validated mesh (``check`` from validate_mesh)."""
-    _check_options(iters, tol, target)
-    if isinstance(reuse, bool) or not isinstance(reuse, (int, np.integer)) or reuse < 1:
+    _check_options(iters, tol, target, sweeps)
+    if not _is_count(reuse) or reuse < 1:
         raise errors.MeshError(f"reuse must be a positive integer, got {reuse!r}")
     if not (isinstance(damping, (int, float)) and np.isfinite(damping) and damping > 0):
         raise errors.MeshError(f"damping must be a positive number, got {damping!r}")
@@ -310,8 +511,7 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
     log_w = np.where(ok_face, log_w, 0.0)
     margin = _MARGIN * 8.0 * np.pi / m
 
-    lr, det = _log_ratio(X, F, log_w)
-    E = float(np.sum(w * _phi(lr)))
+    st = _state(X, F, w, log_w)
     before = _metric(check, X)
     if iters > 0:
         # a Moebius normalisation is a bijection of the sphere: keep it when
@@ -324,13 +524,13 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
         except errors.MethodError:
             Xm = None
         if Xm is not None:
-            lr_m, det_m = _log_ratio(Xm, F, log_w)
-            E_m = float(np.sum(w * _phi(lr_m)))
-            if np.all(det_m > 0) and E_m < E:
-                X, lr, det, E = Xm, lr_m, det_m, E_m
-    hist = {"energy": [E], "mean_abs_log_area_ratio": [float(np.sum(w * np.abs(lr)))],
-            "step": [0.0], "frozen": [0], "seconds": [time.perf_counter() - t_start]}
-    system = _System(F, n) if iters > 0 else None
+            st_m = _state(Xm, F, w, log_w)
+            if np.all(st_m.det > 0) and st_m.E < st.E:
+                st = st_m
+    hist = {"energy": [st.E], "mean_abs_log_area_ratio": [st.metric],
+            "step": [0.0], "stiffened": [0], "seconds": [time.perf_counter() - t_start]}
+    system = _System(F, n, sweeps) if iters > 0 else None
+    mult = np.ones(m)
     lam = float(damping)
     stopped = "iterations"
     it = 0
@@ -342,31 +542,61 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
     try:
         solve, age = None, 0
         while it < iters:
-            res = np.clip(lr - np.sum(w * lr), -_CLIP, _CLIP)
-            d1, d2 = _phi_derivatives(res)
-            G = system.gradient3(X, w, 0.5 * d1)
-            w_h = 0.5 * w * d2
             accepted = False
-            for _ in range(2 * _DAMPING_TRIES):
+            for attempt in range(2 * _DAMPING_TRIES):
                 fresh = solve is None or age >= reuse
                 if fresh:
-                    H0, R, t1, t2 = system.normal_matrix(X, w_h)
-                    scale = H0.diagonal().sum() / R.diagonal().sum()
-                    ridge = 1e-12 * H0.diagonal().mean()
-                    H = H0 + (lam * scale) * R + ridge * sp.eye(2 * n, format="csr")
-                    solve, age = _factor(H), 0
-                g = np.empty(2 * n)
-                g[0::2] = np.einsum("ij,ij->i", G, t1)
-                g[1::2] = np.einsum("ij,ij->i", G, t2)
-                u = -solve(g)
-                if not np.all(np.isfinite(u)):
-                    raise errors.MethodError(
-                        "refine_area: the Gauss-Newton solve returned non-finite "
-                        "values (the normal matrix is singular)")
-                D = u[0::2, None] * t1 + u[1::2, None] * t2
-                D -= np.einsum("ij,ij->i", D, X)[:, None] * X
-                accepted, Y, lr_new, det_new, E_new, t, frozen = _line_search(
-                    X, D, det, F, log_w, w, E, margin, system.VF)
+                    t1, t2 = _tangent_basis(st.X)
+                    G, blocks, Jd = _face_terms(system, st, w, t1, t2, mult)
+                    base = np.bincount(system.pos_h, weights=blocks.ravel(),
+                                       minlength=system.nnz)
+                    rdata = system.laplacian(t1, t2)
+                    dh = base[system.pos_diag]
+                    scale = np.median(dh / system.r_diag)
+                else:
+                    G = _face_terms(system, st, w, t1, t2, mult, gradient_only=True)[0]
+                g = np.empty((2, 2 * n))
+                g[:, 0::2] = np.einsum("kij,ij->ki", G, t1)
+                g[:, 1::2] = np.einsum("kij,ij->ki", G, t2)
+                # the very first step also tries a stronger damping and keeps
+                # the better: round-faced maps (Tutte) want more smoothing
+                # than sliver-ridden ones (progressive)
+                trial = fresh and it == 0 and attempt == 0
+                tries = []
+                for lam_try in ((lam, _DAMPING_TRIAL * lam) if trial else (lam,)):
+                    if fresh:
+                        data = base + (lam_try * scale) * rdata
+                        data[system.pos_diag] += 1e-12 * dh.mean()
+                        solver = system.factor(data)
+                    else:
+                        solver = solve
+                    u = -solver(g[0])
+                    if not g[1] @ u < 0:
+                        # the clipped residuals point uphill for the true
+                        # energy (a few far-off faces dominate it)
+                        u = -solver(g[1])
+                    if not np.all(np.isfinite(u)):
+                        raise errors.MethodError(
+                            "refine_area: the Newton solve returned non-finite "
+                            "values (the normal matrix is singular)")
+                    D = u[0::2, None] * t1 + u[1::2, None] * t2
+                    D -= _dot(D, st.X)[:, None] * st.X
+                    ok, new, t = _line_search(st, D, F, w, log_w, margin)
+                    tries.append((st.E - new.E if ok else -np.inf, ok, new, t,
+                                  lam_try, solver, u))
+                # the smoother step when it does nearly as well (it pays
+                # later), else the one that lowers the energy most
+                pick = tries[0]
+                if len(tries) > 1 and tries[1][0] >= _TRIAL_SHARE * max(pick[0], 0.0):
+                    pick = tries[1]
+                _, accepted, new, t, lam, solve, u = pick
+                if fresh:
+                    age = 0
+                    # reweighting: faces the linear model drives towards zero
+                    x = np.sum(Jd * u[system.dof], axis=1)
+                    over = x < -_STIFFEN
+                    mult[over] *= np.minimum((x[over] / _STIFFEN) ** 2, _STIFF_MAX)
+                    mult[~over] = np.maximum(1.0, 0.5 * mult[~over])
                 if accepted:
                     break
                 if fresh:
@@ -376,31 +606,47 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
             if not accepted:
                 stopped = "stalled"
                 break
-            if fresh and t == 1.0:
+            if fresh and t >= 0.5:
                 lam = max(lam / 3.0, 1e-8)
-            X, lr, det, E = Y, lr_new, det_new, E_new
+            elif t <= 1.0 / 32.0:
+                lam *= 4.0
+            if t < _REUSE_STEP:
+                solve = None  # a poor model: the next step gets a fresh one
+            gain = st.E - new.E  # of the global step
+            st = new
+            for _ in range(sweeps):
+                new = _sweep(st, F, w, log_w, system.classes, margin)
+                if not new.E < st.E:
+                    break
+                # another sweep only while they still do a good part of the work
+                more = st.E - new.E >= _SWEEP_SHARE * gain
+                st = new
+                if not more:
+                    break
             it += 1
-            hist["energy"].append(E)
-            hist["mean_abs_log_area_ratio"].append(float(np.sum(w * np.abs(lr))))
+            hist["energy"].append(st.E)
+            hist["mean_abs_log_area_ratio"].append(st.metric)
             hist["step"].append(float(t))
-            hist["frozen"].append(int(frozen))
+            hist["stiffened"].append(int(np.sum(mult > 1.0)))
             hist["seconds"].append(time.perf_counter() - t_start)
             if bar is not None:
                 bar.update(1)
-                bar.set_postfix(area=f"{hist['mean_abs_log_area_ratio'][-1]:.4f}")
-            e_hist = hist["energy"]
-            if len(e_hist) > _WINDOW and (
-                    e_hist[-_WINDOW - 1] - E) <= tol * _WINDOW * e_hist[-_WINDOW - 1]:
+                bar.set_postfix(area=f"{st.metric:.4f}")
+            e0 = hist["energy"][max(it - _WINDOW, 0)]
+            a0 = hist["mean_abs_log_area_ratio"][max(it - _WINDOW, 0)]
+            if it >= _WINDOW and (
+                    e0 - st.E <= tol * _WINDOW * e0
+                    or tol > 0 and a0 - st.metric <= _METRIC_TOL * _WINDOW * a0):
                 stopped = "tolerance"
                 break
-            if hist["mean_abs_log_area_ratio"][-1] <= target:
+            if st.metric <= target:
                 stopped = "target"
                 break
     finally:
         if bar is not None:
             bar.close()
-    X = X / np.linalg.norm(X, axis=1)[:, None]
-    _, det = _cross_det(X, F)
+    X = st.X / np.linalg.norm(st.X, axis=1)[:, None]
+    det, _ = _triple(X, F)
     flips = int(np.sum(~(det > 0)))
     if flips:  # cannot happen: every accepted state was checked
         raise errors.MethodError(
@@ -413,47 +659,123 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
                         history=hist)
 
 
-def _line_search(X, D, det, F, log_w, w, E, margin, VF):
-    """Flip-safe backtracking along ``D`` with per-vertex step halving.
+def _line_search(st, D, F, w, log_w, margin):
+    """Flip-safe backtracking along ``D``: ``(accepted, new state, t)``.
 
-    Returns ``(accepted, Y, lr, det, E, t, frozen)``.  A vertex of a face
-    that would fall below its floor halves its own step (only the faces
-    around the vertices that moved are re-checked), and after
-    ``_BACKTRACKS`` halvings stays where it is; the global step ``t`` is
-    halved until the energy decreases, at most ``_LINE_STEPS`` times.
+    The step ``t`` is halved (at most ``_LINE_STEPS`` times) until every face
+    stays above its floor and the energy decreases.  All vertices take the
+    same ``t``: holding back the vertices of the faces that would fall below
+    their floor (the first version did) shears their neighbours, which then
+    fall below theirs -- on the Tutte map of the bunny 65 such faces became
+    189 after the per-vertex halvings, on the progressive map of the scorpion
+    they froze most of the mesh.
     """
-    n = len(X)
-    # faces must stay above the margin; faces already below it (deep inside
-    # a compressed protrusion of the start) only must not shrink much more
-    floor = np.where(det > margin, np.maximum(_KAPPA * det, margin), _KAPPA * det)
+    floor = _floor(st.det, margin)
     t = 1.0
     for _ in range(_LINE_STEPS):
-        step = np.full(n, t)
-        Y = X + t * D
+        Y = st.X + t * D
         Y /= np.linalg.norm(Y, axis=1)[:, None]
-        _, dn = _cross_det(Y, F)
-        bad = np.flatnonzero(~(dn > floor))
-        k = 0
-        while len(bad) and k <= _BACKTRACKS:
-            verts = np.unique(F[bad].ravel())
-            step[verts] = 0.0 if k >= _BACKTRACKS - 1 else 0.5 * step[verts]
-            Y[verts] = X[verts] + step[verts, None] * D[verts]
-            Y[verts] /= np.linalg.norm(Y[verts], axis=1)[:, None]
-            near = np.unique(VF[verts].indices)
-            dn[near] = _cross_det(Y, F[near])[1]
-            bad = near[~(dn[near] > floor[near])]
-            k += 1
-        if len(bad) == 0:
-            lr, dn = _log_ratio(Y, F, log_w)
-            E_new = float(np.sum(w * _phi(lr)))
-            if E_new < E and np.all(dn > floor):
-                return True, Y, lr, dn, E_new, t, int(np.sum(step < t))
+        det, N = _triple(Y, F)
+        if np.all(det > floor):
+            new = _state(Y, F, w, log_w, det, np.sqrt(_dot(N, N)))
+            if new.E < st.E:
+                return True, new, t
         t *= 0.5
-    return False, X, None, None, E, 0.0, 0
+    return False, st, 0.0
+
+
+def _sweep(st, F, w, log_w, classes, margin):
+    """One coloured Gauss-Seidel sweep of per-vertex Newton steps.
+
+    The vertices of one class share no face, so each face has at most one
+    moving vertex ``p`` and, with ``q, r`` the next corners,
+    ``det = p . (q x r)`` and ``N = q x r + p x (q - r)`` are affine in
+    ``p``: the energy of a star is evaluated exactly along the step.  Each
+    vertex halves its own step until its faces stay above their floor and
+    its star's energy (with the current sums) decreases, or stays put.
+    Returns the new state (its energy is checked by the caller).
+    """
+    X = st.X.copy()
+    det, nrm = st.det.copy(), st.nrm.copy()
+    floor = _floor(det, margin)
+    s_det, s_nrm = det.sum(), nrm.sum()
+    for C, f, loc, iq, ir in classes:
+        nc = len(C)
+        q, r = X[iq], X[ir]
+        nf = _cross(q, r)
+        qr = q - r
+        wf = w[f]
+        off_d = -np.log(s_det) - log_w[f]
+        off_c = -np.log(s_nrm) - log_w[f]
+        p = X[C][loc]
+        dp = det[f]
+        Np = nf + _cross(p, qr)
+        lr_d = np.log(dp) + off_d
+        lr_c = np.log(nrm[f]) + off_c
+        d1d, _ = _phi_derivatives(lr_d)
+        d1c, d2c = _phi_derivatives(lr_c)
+        e = np.exp(np.minimum(lr_d, 50.0))
+        # log det is the log of a linear function of p: exact Hessian
+        # (phi'' - phi') g g^T; Gauss-Newton for the chordal part
+        c_d = wf * (1.0 + e + lr_d * (e - 1.0))
+        c_c = wf * d2c
+        g_d = nf / dp[:, None]
+        g_c = _cross(qr, Np) / (nrm[f] ** 2)[:, None]
+        t1, t2 = _tangent_basis(X[C])
+        T1, T2 = t1[loc], t2[loc]
+        gr = (wf * d1d)[:, None] * g_d + (wf * d1c)[:, None] * g_c
+        g1 = np.bincount(loc, weights=_dot(gr, T1), minlength=nc)
+        g2 = np.bincount(loc, weights=_dot(gr, T2), minlength=nc)
+        a1, a2 = _dot(g_d, T1), _dot(g_d, T2)
+        b1, b2 = _dot(g_c, T1), _dot(g_c, T2)
+        H11 = np.bincount(loc, weights=c_d * a1 * a1 + c_c * b1 * b1, minlength=nc)
+        H12 = np.bincount(loc, weights=c_d * a1 * a2 + c_c * b1 * b2, minlength=nc)
+        H22 = np.bincount(loc, weights=c_d * a2 * a2 + c_c * b2 * b2, minlength=nc)
+        # the sphere's curvature term of the oriented part, where it helps
+        reg = np.maximum(-np.bincount(loc, weights=wf * d1d, minlength=nc), 0.0)
+        reg += 1e-9 * (H11 + H22)
+        H11 += reg
+        H22 += reg
+        dt = H11 * H22 - H12**2
+        ok = dt > 0
+        dt = np.where(ok, dt, 1.0)
+        u1 = np.where(ok, -(H22 * g1 - H12 * g2) / dt, 0.0)
+        u2 = np.where(ok, -(H11 * g2 - H12 * g1) / dt, 0.0)
+        Dv = u1[:, None] * t1 + u2[:, None] * t2
+        e0 = np.bincount(loc, weights=wf * (_phi(lr_d) + _phi(lr_c)), minlength=nc)
+        P0 = X[C]
+        step = np.ones(nc)
+        todo = ok.copy()
+        new_d, new_n = dp.copy(), nrm[f].copy()
+        for _ in range(_SWEEP_BACKTRACKS):
+            Pn = P0 + step[:, None] * Dv
+            Pn /= np.linalg.norm(Pn, axis=1)[:, None]
+            Pc = Pn[loc]
+            dn = _dot(Pc, nf)
+            Nn = nf + _cross(Pc, qr)
+            nn = np.sqrt(_dot(Nn, Nn))
+            good = dn > floor[f]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                en = wf * (_phi(np.log(np.maximum(dn, 0.0)) + off_d)
+                           + _phi(np.log(nn) + off_c))
+            en = np.bincount(loc, weights=np.where(good, en, np.inf), minlength=nc)
+            valid = np.bincount(loc, weights=~good, minlength=nc) == 0
+            acc = todo & valid & (en < e0)
+            X[C[acc]] = Pn[acc]
+            corner = acc[loc]
+            new_d[corner], new_n[corner] = dn[corner], nn[corner]
+            todo &= ~acc
+            if not todo.any():
+                break
+            step[todo] *= 0.5
+        s_det += np.sum(new_d - det[f])
+        s_nrm += np.sum(new_n - nrm[f])
+        det[f], nrm[f] = new_d, new_n
+    return _state(X, F, w, log_w, det, nrm)
 
 
 def refine_area(V, F, S, *, iters=40, tol=2e-3, target=0.05, damping=1e-2,
-                reuse=1, progress=False):
+                reuse=2, sweeps=2, progress=False):
     """Move the vertices of a bijective spherical map towards equal areas.
 
     Parameters
@@ -466,18 +788,26 @@ def refine_area(V, F, S, *, iters=40, tol=2e-3, target=0.05, damping=1e-2,
         A bijective spherical map of the mesh: unit vectors, no flipped face
         (with the mesh's winding).
     iters : int, default: 40
-        At most this many Gauss-Newton steps (each one sparse Cholesky
-        factorisation, sometimes a few when the damping has to grow).
+        At most this many global steps (each at most one sparse Cholesky
+        factorisation, a few when the damping has to grow).
     tol : float, default: 2e-3
         Stop when the last 5 steps lowered the energy by less than this
-        fraction per step on average.
+        fraction per step on average, or (unless ``tol`` is 0) the mean
+        ``|log area ratio|`` by less than 1% per step.
     target : float, default: 0.05
         Stop when the mean ``|log area ratio|`` is at most this (0: never).
     damping : float, default: 1e-2
-        Initial weight of the smoothness term (relative to the area term);
-        adapted during the iteration.
-    reuse : int, default: 1
-        One sparse Cholesky factorisation serves at most this many steps.
+        Initial weight of the smoothness term (relative to the typical
+        diagonal of the Newton matrix); the first step also tries 30 times
+        this (see the module docstring), then it is adapted.
+    reuse : int, default: 2
+        One sparse Cholesky factorisation serves at most this many steps (a
+        step shorter than 1/2 always gets a fresh one).
+    sweeps : int, default: 2
+        At most this many coloured Gauss-Seidel sweeps of exact per-vertex
+        steps after each global step (a further one only while the last
+        lowered the energy by a quarter of what the global step did; 0:
+        none).
     progress : bool, default: False
         Show a tqdm bar.
 
@@ -500,15 +830,19 @@ def refine_area(V, F, S, *, iters=40, tol=2e-3, target=0.05, damping=1e-2,
 
     Notes
     -----
-    The energy is the squared log of the normalised area ratio weighted by
-    the mean of the 3D and the sphere area fractions (see the module
-    docstring); the mean absolute log ratio is what
-    :func:`spherical.metrics.distortion_summary` reports.  The steps are Levenberg-Marquardt steps (Marquardt 1963) with a
-    graph-Laplacian damping in the spirit of the Sobolev-preconditioned
-    descents of geometry processing; the flip-safe line search with
-    per-vertex backtracking follows the locally injective maps literature
+    The energy penalises the squared log of two normalised area ratios per
+    face, of the chordal area (what :func:`spherical.metrics.distortion_summary`
+    measures) and of the oriented area ``det[a, b, c] / 2`` (a barrier against
+    flips even for long thin triangles), weighted by the mean of the 3D and
+    the sphere area fractions (see the module docstring).  The global steps
+    are projected Newton steps (Teran, Sifakis, Irving and Fedkiw, "Robust
+    quasistatic finite elements and flesh simulation", SCA 2005: per-element
+    Hessians clamped to their positive eigenvalues) with a Levenberg-Marquardt
+    graph-Laplacian damping (Marquardt 1963) and iteratively reweighted faces;
+    the flip-safe line search follows the locally injective maps literature
     (Smith and Schaefer, "Bijective parameterization with free boundaries",
     SIGGRAPH 2015, bound the step by the first time a triangle degenerates).
+    The per-vertex sweeps are nonlinear Gauss-Seidel on a vertex colouring.
     The goal is that of density-equalising maps (Gastner and Newman 2004;
     Lyu, Lui and Choi, "Spherical density-equalizing map", SIAM J. Imaging
     Sci. 2024), reached here by direct minimisation instead of a diffusion
@@ -526,4 +860,5 @@ def refine_area(V, F, S, *, iters=40, tol=2e-3, target=0.05, damping=1e-2,
     """
     check = validate_mesh(V, F)
     return _refine_area_checked(check, S, iters=iters, tol=tol, target=target,
-                                damping=damping, reuse=reuse, progress=progress)
+                                damping=damping, reuse=reuse, sweeps=sweeps,
+                                progress=progress)

@@ -6,10 +6,14 @@ import pytest
 from spherical import errors
 from spherical.icosphere import icosphere
 from spherical.io import read_mesh
+import scipy.sparse as sp
+
 from spherical.kernel import kernel_map
-from spherical.metrics import distortion_summary, flipped_faces
+from spherical.metrics import _triple, distortion_summary, flipped_faces
 from spherical.mobius import mobius_transform
-from spherical.refine_area import RefineResult, _refine_area_checked, refine_area
+from spherical.progressive import progressive_map
+from spherical.refine_area import (RefineResult, _colour_classes, _refine_area_checked,
+                                   _state, _System, refine_area)
 from spherical.tutte import tutte_map
 from spherical.validate import validate_mesh
 
@@ -55,6 +59,144 @@ def test_non_star_shaped_meshes_from_a_tutte_map(corpus, name, at_most):
     r = _refine_area_checked(c, S0, iters=12)
     _check_result(r, c.V, c.F, c.orientation)
     assert r.mean_abs_log_area_ratio_after < at_most * s0["mean_abs_log_area_ratio"]
+
+
+def test_sliver_ridden_progressive_map_is_refined(corpus):
+    """The coarse-to-fine map of the knight is full of long slivers along great
+    circles, whose chordal area does not vanish as they flip: a refinement
+    that measured chordal areas only stalled on it (1.236 -> 1.192)."""
+    V, F = read_mesh(corpus("good/decimated-knight.off"))
+    c = validate_mesh(V, F)
+    S0 = progressive_map(V, F)
+    s0 = _summary(c.V, c.F, S0, c.orientation)
+    assert s0["flipped"] == 0 and s0["collapsed"] == 0  # a bijective start
+    # nearly degenerate spherical triangles: chordal plane far from radial
+    det, N = _triple(S0, c.F_outward)
+    slivers = np.sum(det < 0.1 * np.linalg.norm(N, axis=1))
+    assert slivers > 50
+    r = _refine_area_checked(c, S0)
+    _check_result(r, c.V, c.F, c.orientation)
+    assert r.mean_abs_log_area_ratio_after < 0.5 * s0["mean_abs_log_area_ratio"]
+    assert np.all(np.diff(r.history["energy"]) < 0)
+    # and the slivers are opened up
+    det1, N1 = _triple(r.S, c.F_outward)
+    assert np.sum(det1 < 0.1 * np.linalg.norm(N1, axis=1)) < 0.1 * slivers
+
+
+def test_clipped_residuals_that_point_uphill_do_not_stall_it(corpus):
+    """On the progressive map of bumpy the step of the clipped residuals goes
+    uphill for the true energy after a few steps (it stalled at 0.48)."""
+    V, F = read_mesh(corpus("good/bumpy.off"))
+    S0 = progressive_map(V, F)
+    r = refine_area(V, F, S0)
+    _check_result(r, V, F)
+    assert r.stopped != "stalled"
+    assert r.mean_abs_log_area_ratio_after < 0.25 * r.mean_abs_log_area_ratio_before
+
+
+@pytest.mark.parametrize("kw", [{"sweeps": 0}, {"reuse": 1}, {"reuse": 3, "sweeps": 1}])
+def test_options_keep_the_invariants(corpus, kw):
+    V, F = read_mesh(corpus("good/bumpy.off"))
+    S0 = kernel_map(V, F)
+    r = refine_area(V, F, S0, iters=6, **kw)
+    _check_result(r, V, F)
+    assert r.mean_abs_log_area_ratio_after < 0.5 * r.mean_abs_log_area_ratio_before
+    assert np.all(np.diff(r.history["energy"]) < 0)
+    assert len(r.history["stiffened"]) == r.iterations + 1
+
+
+def test_refinement_is_deterministic():
+    V, F = icosphere(2)
+    S0 = mobius_transform(V, [0.1, 0.0, 0.6])
+    r1 = refine_area(V * [1.5, 1.0, 0.7], F, S0, iters=5)
+    r2 = refine_area(V * [1.5, 1.0, 0.7], F, S0, iters=5)
+    assert np.array_equal(r1.S, r2.S)
+
+
+def test_energy_is_a_barrier_against_flips():
+    """The oriented area det[a, b, c] / 2 makes a flipped face cost +inf, even
+    when its chordal area is that of a healthy face."""
+    V, F = icosphere(2)
+    w = np.full(len(F), 1.0 / len(F))
+    st = _state(V, F, w, np.log(w))
+    assert np.isfinite(st.E)
+    S = V.copy()
+    S[[0, 5]] = S[[5, 0]]  # folds the two stars
+    bad = _state(S, F, w, np.log(w))
+    assert bad.E == np.inf
+    assert np.all(np.isfinite(bad.lr_c))  # the chordal areas do not see it
+
+
+def test_sweep_classes_are_independent_sets_covering_every_vertex(corpus):
+    V, F = read_mesh(corpus("good/bumpy.off"))
+    n = len(V)
+    system = _System(F, n, sweeps=1)
+    colour = np.full(n, -1)
+    for i, (C, f, loc, iq, ir) in enumerate(system.classes):
+        assert np.all(colour[C] == -1)
+        colour[C] = i
+        # each corner: a face of C[loc], with iq, ir its other two vertices
+        assert np.all(np.sort(np.column_stack([C[loc], iq, ir]), axis=1)
+                      == np.sort(F[f], axis=1))
+        assert len(f) == np.sum(np.isin(F, C))
+    assert np.all(colour >= 0)
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        assert not np.any(colour[F[:, a]] == colour[F[:, b]])
+    assert len(system.classes) <= 12
+    ei, ej = system.ei, system.ej
+    assert len(_colour_classes(F, n, ei, ej)) == len(system.classes)
+
+
+def _bipyramid(k):
+    """A closed mesh with two vertices of degree ``k`` (outward faces)."""
+    t = 2 * np.pi * np.arange(k) / k
+    V = np.vstack([np.column_stack([np.cos(t), np.sin(t), np.zeros(k)]),
+                   [[0, 0, 1.5], [0, 0, -0.7]]])
+    i = np.arange(k)
+    j = (i + 1) % k
+    F = np.vstack([np.column_stack([np.full(k, k), i, j]),
+                   np.column_stack([np.full(k, k + 1), j, i])])
+    return V, F.astype(np.int64)
+
+
+def test_vertices_of_high_degree_are_coloured_and_refined():
+    V, F = _bipyramid(80)  # two vertices with 80 neighbours (more than 62 bits)
+    system = _System(F, len(V), sweeps=1)
+    colour = np.full(len(V), -1)
+    for i, (C, *_) in enumerate(system.classes):
+        colour[C] = i
+    assert np.all(colour >= 0)
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        assert not np.any(colour[F[:, a]] == colour[F[:, b]])
+    S0 = (V - [0, 0, 0.3]) / np.linalg.norm(V - [0, 0, 0.3], axis=1)[:, None]
+    r = refine_area(V, F, S0, iters=5)
+    _check_result(r, V, F)
+    assert r.mean_abs_log_area_ratio_after < r.mean_abs_log_area_ratio_before
+
+
+def test_normal_matrix_pattern_matches_a_direct_assembly():
+    V, F = icosphere(2)
+    n, m = len(V), len(F)
+    system = _System(F, n, sweeps=0)
+    rng = np.random.default_rng(3)
+    blocks = rng.random((m, 6, 6))
+    rows = np.repeat(system.dof, 6, axis=1).ravel()
+    cols = np.tile(system.dof, (1, 6)).ravel()
+    direct = sp.csr_matrix((blocks.ravel(), (rows, cols)), shape=(2 * n, 2 * n))
+    data = np.bincount(system.pos_h, weights=blocks.ravel(), minlength=system.nnz)
+    ours = sp.csr_matrix((data, system.indices, system.indptr), shape=(2 * n, 2 * n))
+    assert abs(direct - ours).max() < 1e-12
+    np.testing.assert_allclose(data[system.pos_diag], direct.diagonal())
+    # R: sum over edges of |T_i u_i - T_j u_j|^2
+    t1 = np.cross(V, [0.3, 0.4, 0.5])
+    t1 /= np.linalg.norm(t1, axis=1)[:, None]
+    t2 = np.cross(V, t1)
+    R = sp.csr_matrix((system.laplacian(t1, t2), system.indices, system.indptr),
+                      shape=(2 * n, 2 * n))
+    u = rng.standard_normal(2 * n)
+    d = u[0::2, None] * t1 + u[1::2, None] * t2
+    i, j = system.ei, system.ej
+    assert u @ (R @ u) == pytest.approx(0.5 * np.sum((d[i] - d[j]) ** 2), rel=1e-12)
 
 
 @pytest.mark.parametrize("a", [0.3, 0.7])
@@ -143,6 +285,10 @@ def test_bad_maps(make, exc, match):
         ({"target": -0.1}, "target must be a non-negative number"),
         ({"reuse": 0}, "reuse must be a positive integer"),
         ({"damping": 0.0}, "damping must be a positive number"),
+        ({"sweeps": -1}, "sweeps must be a non-negative integer"),
+        ({"sweeps": 1.5}, "sweeps must be a non-negative integer"),
+        ({"sweeps": True}, "sweeps must be a non-negative integer"),
+        ({"reuse": True}, "reuse must be a positive integer"),
     ],
 )
 def test_bad_options(kw, match):
