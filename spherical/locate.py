@@ -26,6 +26,8 @@ _PAIR_CHUNK = 1 << 21  # (face, cell) or (query, face) pairs handled at once
 _ROUNDS = 4  # candidates tested one round at a time before the ragged pass
 _SPLIT = 8  # a grid cell listing more faces than this is split in 2 x 2
 _LEVELS = 10  # at most this many splits below the base grid
+_GROWTH = 1.5  # a split may list this many times the cell's entries in all
+_SHRINK = 0.75  # ... or more if its longest child list is this much shorter
 _NEAREST = 16  # candidates of a query whose cell lists no face
 
 
@@ -448,29 +450,21 @@ class SphereLocator:
                 out_nodes.append(node)
                 out_faces.append(faces)
                 break
-            split = np.repeat(crowded, count)
-            out_nodes.append(node[~split])
-            out_faces.append(faces[~split])
-            parents = node[start[crowded]]
-            base = n_nodes + 4 * np.arange(len(parents), dtype=np.int64)
-            n_nodes += 4 * len(parents)
-            # the parents are nodes of this level: all in the last block
-            child[-1][parents - block_start] = base
-            block_start = base[0]
-            child.append(np.full(4 * len(parents), -1, dtype=np.int64))
-            pbase = np.repeat(base, count[crowded])
-            f, cu, pi, pj = faces[split], cube[split], ci[split], cj[split]
+            # candidate children of every crowded cell (provisional numbers
+            # 4 p + 2 di + dj, p the parent's rank among the crowded cells)
+            cand = np.repeat(crowded, count)
+            prank = np.repeat(np.cumsum(crowded) - 1, count)[cand]
+            f, cu, pi, pj = faces[cand], cube[cand], ci[cand], cj[cand]
             lo_u, hi_u, lo_v, hi_v = self._face_boxes(S, F, f, cu, u_margin)
             # four children per pair, in the order of the parent's list
             q = np.repeat(np.arange(len(f)), 4)
             di = np.tile(np.array([0, 0, 1, 1]), len(f))
             dj = np.tile(np.array([0, 1, 0, 1]), len(f))
             f, cu = f[q], cu[q]
-            ci, cj = 2 * pi[q] + di, 2 * pj[q] + dj
-            node = pbase[q] + 2 * di + dj
+            ci2, cj2 = 2 * pi[q] + di, 2 * pj[q] + dj
             Rl = R << (level + 1)
-            ua, ub = ci * (2.0 / Rl) - 1.0, (ci + 1) * (2.0 / Rl) - 1.0
-            va, vb = cj * (2.0 / Rl) - 1.0, (cj + 1) * (2.0 / Rl) - 1.0
+            ua, ub = ci2 * (2.0 / Rl) - 1.0, (ci2 + 1) * (2.0 / Rl) - 1.0
+            va, vb = cj2 * (2.0 / Rl) - 1.0, (cj2 + 1) * (2.0 / Rl) - 1.0
             ok = (ub >= lo_u[q]) & (ua <= hi_u[q]) & (vb >= lo_v[q]) & (va <= hi_v[q])
             k = cu // 2
             sgn = 1.0 - 2.0 * (cu % 2)
@@ -480,9 +474,40 @@ class SphereLocator:
                 nv = En[f, e, (k + 2) % 3]
                 best = nw + np.maximum(nu * ua, nu * ub) + np.maximum(nv * va, nv * vb)
                 ok &= best >= -slack[f, e]
+            # a split pays when the children's lists are shorter; where long
+            # thin faces cross the cell they are listed again in several
+            # children and splitting only multiplies the entries (the maps of
+            # shapes with long protrusions have bundles of such slivers): a
+            # cell is split only if its longest child list is at most
+            # _SHRINK times its own, or its children list at most _GROWTH
+            # times its entries in all; otherwise it stays a leaf
+            n_par = int(crowded.sum())
+            pq = prank[q]
+            par_count = count[crowded]
+            child_pairs = np.bincount(pq[ok], minlength=n_par)
+            longest = np.bincount((4 * pq + 2 * di + dj)[ok],
+                                  minlength=4 * n_par).reshape(n_par, 4).max(axis=1)
+            accept = ((longest <= _SHRINK * par_count)
+                      | (child_pairs <= _GROWTH * par_count))
+            crowded[np.flatnonzero(crowded)[~accept]] = False
+            split = np.repeat(crowded, count)
+            out_nodes.append(node[~split])
+            out_faces.append(faces[~split])
+            if not crowded.any():
+                break
+            parents = node[start[crowded]]
+            base = n_nodes + 4 * np.arange(len(parents), dtype=np.int64)
+            n_nodes += 4 * len(parents)
+            # the parents are nodes of this level: all in the last block
+            child[-1][parents - block_start] = base
+            block_start = base[0]
+            child.append(np.full(4 * len(parents), -1, dtype=np.int64))
+            newrank = np.cumsum(accept) - 1
+            ok &= accept[pq]
+            node = base[newrank[pq]] + 2 * di + dj
             order = np.argsort(node[ok], kind="stable")
             node, faces = node[ok][order], f[ok][order]
-            cube, ci, cj = cu[ok][order], ci[ok][order], cj[ok][order]
+            cube, ci, cj = cu[ok][order], ci2[ok][order], cj2[ok][order]
         child = np.concatenate(child)
         nodes = np.concatenate(out_nodes) if out_nodes else np.zeros(0, np.int64)
         faces = np.concatenate(out_faces) if out_faces else np.zeros(0, np.int64)
