@@ -123,7 +123,7 @@ def _cheap_candidates(Vn, a, b, c, area):
     return np.array(cands)
 
 
-def _chebyshev(N, d, x0):
+def _chebyshev(N, d, x0, *, stop_at_zero=False):
     """Chebyshev centre of ``{x : N @ x <= d}`` by a cutting-plane LP.
 
     Maximises ``r`` subject to ``N[f] @ x + r <= d[f]`` for every face ``f``
@@ -133,6 +133,12 @@ def _chebyshev(N, d, x0):
     so the LP is solved on a growing subset: start from the planes nearest to
     ``x0``, add the planes the current solution violates, stop when it
     violates none; the result is then optimal for all planes.
+
+    A subset's optimum bounds the full one from above, so with
+    ``stop_at_zero`` the rounds stop as soon as a subset gives ``r <= 0``:
+    the mesh is then certainly not star-shaped, and ``-r`` is a lower bound
+    of the worst violation (enough for ``--method auto``, which only needs
+    the answer).
 
     Returns
     -------
@@ -158,6 +164,10 @@ def _chebyshev(N, d, x0):
                 f"({res.message}) on {len(active)} of {m} face planes"
             )
         x, r = res.x[:3], float(res.x[3])
+        if stop_at_zero and r <= 0:
+            sub = d[active] - N[active] @ x
+            near = active[sub <= r + 10 * _TOL]
+            return x, r, near[np.argsort(d[near] - N[near] @ x)]
         margin = d - N @ x
         outside = margin < r - _TOL
         outside[active] = False  # within the solver's tolerance there
@@ -281,12 +291,13 @@ def _volume_centroid(P, T):
 # messages
 
 
-def _not_star_error(r, worst):
+def _not_star_error(r, worst, *, bound=False):
     f = int(worst[0]) if len(worst) else None
     where = f", e.g. face {f}" if f is not None else ""
     return errors.NotStarShaped(
         "mesh is not star-shaped: no point sees every face from inside (the "
-        f"best point is {-r:.3g} of the bounding-box diagonal outside some face "
+        f"best point is {'at least ' if bound else ''}{-r:.3g} of the "
+        "bounding-box diagonal outside some face "
         f"plane{where}); use a bijective method such as --method tutte",
         indices=np.asarray(worst[:5], dtype=np.int64),
         inradius=float(r),
@@ -332,16 +343,21 @@ def _candidates(check):
     return mid, diag, N, d, cands[best], float(margins[best])
 
 
-def _kernel_checked(check, *, min_inradius=1e-6):
-    """:func:`kernel` on a mesh already validated (a :class:`MeshCheck`)."""
+def _kernel_checked(check, *, min_inradius=1e-6, decide=False):
+    """:func:`kernel` on a mesh already validated (a :class:`MeshCheck`).
+
+    ``decide``: stop the Chebyshev LP at the first subset of planes that
+    proves the mesh is not star-shaped (the error's violation is then a lower
+    bound); used by ``--method auto``.
+    """
     min_inradius = _check_min_inradius(min_inradius)
     mid, diag, N, d, cand, margin = _candidates(check)
     if margin >= max(_SAFE_INTERIOR, min_inradius):
         interior = cand
     else:
-        x, r, worst = _chebyshev(N, d, cand)
+        x, r, worst = _chebyshev(N, d, cand, stop_at_zero=decide)
         if r <= 0:
-            raise _not_star_error(r, worst)
+            raise _not_star_error(r, worst, bound=decide)
         if r < min_inradius:
             raise _thin_error(r, min_inradius, worst)
         interior = x
@@ -396,7 +412,7 @@ def _project_checked(check, center):
     return S, flipped
 
 
-def _kernel_map_checked(check, *, center=None, min_inradius=1e-6):
+def _kernel_map_checked(check, *, center=None, min_inradius=1e-6, decide=False):
     """:func:`kernel_map` on a mesh already validated (a :class:`MeshCheck`).
 
     Returns
@@ -410,7 +426,7 @@ def _kernel_map_checked(check, *, center=None, min_inradius=1e-6):
     min_inradius = _check_min_inradius(min_inradius)
     kern = None
     if center is None:
-        kern = _kernel_checked(check, min_inradius=min_inradius)
+        kern = _kernel_checked(check, min_inradius=min_inradius, decide=decide)
         c = kern.center
     else:
         c = _check_center(center)

@@ -227,7 +227,7 @@ def _run_auto(check, *, progress=False):
     collapse.
     """
     try:
-        S, info = _run_kernel(check)
+        S, info = _run_kernel(check, decide=True)
     except errors.NotStarShaped as exc:
         why = f"not star-shaped ({exc})"
     else:

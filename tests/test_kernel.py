@@ -371,3 +371,18 @@ def test_invalid_meshes_raise_validation_errors(corpus, fn):
         fn(V[:, :2], F)
     with pytest.raises(errors.GenusError, match="genus"):
         fn(*read_mesh(corpus("bad/torus_genus1.obj")))
+
+
+@pytest.mark.parametrize("name", ["good/decimated-knight.off", "good/horse.ply"])
+def test_auto_decision_stops_early_with_a_true_bound(corpus, name):
+    # ``decide`` (used by --method auto) stops the cutting-plane LP at the
+    # first subset of planes that proves the mesh is not star-shaped: the
+    # answer is the same, and its violation never exceeds the exact one
+    V, F = read_mesh(corpus(name))
+    check = validate_mesh(V, F)
+    with pytest.raises(errors.NotStarShaped) as exact:
+        kernel_module._kernel_checked(check)
+    with pytest.raises(errors.NotStarShaped, match="at least") as early:
+        kernel_module._kernel_checked(check, decide=True)
+    assert exact.value.inradius <= early.value.inradius <= 0
+    assert len(early.value.indices) > 0
