@@ -30,6 +30,40 @@ def lu_solver(A, *, step="sparse solve"):
     return lu.solve
 
 
+# below this size SuperLU in symmetric mode (minimum degree on A + A^T, no
+# pivoting) factors faster than CHOLMOD through cholespy, whose set-up
+# dominates small systems (spot, 2,930 vertices: 5.7 ms against 11 ms); above
+# it CHOLMOD's ordering wins by far (igea, 134k: 1.4 s against 4.9 s)
+_SMALL = 10000
+
+
+def _small_spd_solver(A, step):
+    """SuperLU without pivoting for a small SPD matrix (full ``A`` built from
+    its lower triangle); positive definiteness is checked on the pivots."""
+    n = A.shape[0]
+    low = sp.tril(sp.csr_matrix(A))
+    full = (low + sp.triu(low.T, k=1)).tocsc()
+    try:
+        lu = spla.splu(full, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+    except RuntimeError as exc:
+        raise errors.MethodError(
+            f"{step}: sparse factorisation of the {n} x {n} system failed "
+            f"({exc}); the matrix is not positive definite"
+        ) from exc
+    piv = lu.U.diagonal()
+    if not np.all(piv > 0):
+        raise errors.MethodError(
+            f"{step}: the {n} x {n} system is not positive definite "
+            f"({int(np.sum(~(piv > 0)))} non-positive pivots)"
+        )
+
+    def solve(b):
+        return lu.solve(np.asarray(b, dtype=np.float64))
+
+    return solve
+
+
 def spd_solver(A, *, step="sparse solve"):
     """Cholesky factorisation of a sparse SPD matrix; returns ``solve(b)``.
 
@@ -37,11 +71,13 @@ def spd_solver(A, *, step="sparse solve"):
     :class:`~spherical.errors.MethodError` naming ``step`` when the matrix is
     not positive definite.
     """
+    n = A.shape[0]
+    if n <= _SMALL:
+        return _small_spd_solver(A, step)
     try:
         from cholespy import CholeskySolverD, MatrixType
     except ImportError:  # pragma: no cover - cholespy is a dependency
         return lu_solver(A, step=step)
-    n = A.shape[0]
     C = sp.tril(sp.csr_matrix(A)).tocsc()
     C.sort_indices()
     try:
