@@ -41,7 +41,7 @@ def directed_edges(F):
     )
 
 
-def unique_edges(F, *, n_vertices=None):
+def unique_edges(F, *, n_vertices=None, halfedges=None):
     """Undirected edges of the faces and, for each, the number of faces on it.
 
     Parameters
@@ -50,6 +50,8 @@ def unique_edges(F, *, n_vertices=None):
         Faces.
     n_vertices : int, optional
         Number of vertices (default: ``F.max() + 1``).
+    halfedges : (3m, 2) numpy int64 array, optional
+        ``directed_edges(F)`` when the caller already has it.
 
     Returns
     -------
@@ -62,13 +64,26 @@ def unique_edges(F, *, n_vertices=None):
     """
     F = np.asarray(F, dtype=np.int64)
     n = int(F.max()) + 1 if n_vertices is None else int(n_vertices)
-    H = directed_edges(F)
+    H = directed_edges(F) if halfedges is None else halfedges
     lo = np.minimum(H[:, 0], H[:, 1])
     hi = np.maximum(H[:, 0], H[:, 1])
-    key = lo * n + hi
-    ukey, inverse, count = np.unique(key, return_inverse=True, return_counts=True)
-    E = np.stack([ukey // n, ukey % n], axis=1)
-    return E, count, inverse.ravel()
+    if len(H) == 0 or n >= 2**31:
+        key = lo * n + hi
+        ukey, inverse, count = np.unique(key, return_inverse=True, return_counts=True)
+        E = np.stack([ukey // n, ukey % n], axis=1)
+        return E, count, inverse.ravel()
+    # a sparse matrix of the (lo, hi) pairs does the grouping: COO to CSR is
+    # a counting sort and each row is short, about 3 times faster than
+    # sorting the 3m keys (np.unique); its entries, in row-major order, are
+    # the sorted unique edges
+    A = sp.csr_matrix((np.ones(len(lo), dtype=np.int64), (lo, hi)), shape=(n, n))
+    A.sum_duplicates()
+    count = A.data.astype(np.int64)
+    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(A.indptr))
+    E = np.stack([rows, A.indices.astype(np.int64)], axis=1)
+    A.data = np.arange(len(count), dtype=np.int64)
+    inverse = np.asarray(A[lo, hi]).ravel().astype(np.int64)
+    return E, count, inverse
 
 
 def face_components(F, *, halfedge_edge=None):

@@ -219,11 +219,15 @@ class MeshCheck:
         return self.F if self.orientation > 0 else self.F[:, ::-1].copy()
 
 
-def _signed_volume(V, F):
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+def _signed_volume(V, F, normals=None):
+    """Signed volume enclosed by the faces; ``normals``: ``(b - a) x (c - a)``
+    per face when the caller has them (``(a - o) . ((b - a) x (c - a))`` is
+    the tetrahedron ``(o, a, b, c)``'s determinant)."""
+    a = V[F[:, 0]]
+    if normals is None:
+        normals = np.cross(V[F[:, 1]] - a, V[F[:, 2]] - a)
     center = V.mean(axis=0)
-    a, b, c = a - center, b - center, c - center
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+    return float(np.einsum("ij,ij->i", a - center, normals).sum() / 6.0)
 
 
 def _analyse(V, F, *, zero_area_tol=1e-12):
@@ -253,7 +257,11 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
     Fs = np.sort(F, axis=1)
     if float(n) ** 3 < 2.0**62:
         key = (Fs[:, 0] * n + Fs[:, 1]) * n + Fs[:, 2]
-        _, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
+        sk = np.sort(key)
+        if (sk[1:] == sk[:-1]).any():  # the common case needs the sort only
+            _, inv, cnt = np.unique(key, return_inverse=True, return_counts=True)
+        else:
+            inv, cnt = np.arange(m), np.ones(m, dtype=np.int64)
     else:
         _, inv, cnt = np.unique(Fs, axis=0, return_inverse=True, return_counts=True)
     inv = inv.ravel()
@@ -269,7 +277,8 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
             dup,
         ))
 
-    E, count, he = unique_edges(F, n_vertices=n)
+    H = directed_edges(F)
+    E, count, he = unique_edges(F, n_vertices=n, halfedges=H)
     info["n_edges"] = int(len(E))
     nm_edges = np.flatnonzero(count > 2)
     info["non_manifold_edges"] = int(len(nm_edges))
@@ -298,7 +307,6 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
             np.array([f2]),
         ))
 
-    H = directed_edges(F)
     bnd = H[count[he] == 1]
     loops = edge_loops(bnd, n)
     info["boundary_edges"] = int(len(bnd))
@@ -315,14 +323,20 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
             np.array([int(lp.min()) for lp in loops[:_SHOW]]),
         ))
 
-    # orientation consistency: a directed half-edge used twice
+    # orientation consistency: an edge whose two faces traverse it in the
+    # same direction (the signed count of its half-edges, +1 from the lower
+    # vertex and -1 from the higher, is then +-2 instead of 0)
     if not len(nm_edges):
-        hkey = H[:, 0] * n + H[:, 1]
-        hs = np.sort(hkey)
-        twice = np.unique(hs[1:][hs[1:] == hs[:-1]])
+        sign = np.where(H[:, 0] < H[:, 1], 1.0, -1.0)
+        net = np.bincount(he, weights=sign, minlength=len(E))
+        same = np.flatnonzero((count == 2) & (np.abs(net) == 2))
+        twice = np.where(net[same] > 0, E[same, 0] * n + E[same, 1],
+                         E[same, 1] * n + E[same, 0])
+        twice = np.sort(twice)
         info["inconsistent_edges"] = int(len(twice))
         if len(twice):
             a, b = int(twice[0] // n), int(twice[0] % n)
+            hkey = H[:, 0] * n + H[:, 1]
             fa = np.flatnonzero((hkey == twice[0]))[:2] % m
             problems.append((
                 errors.OrientationError,
@@ -392,7 +406,8 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
 
     # zero-area faces
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    dbl = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    normals = np.cross(b - a, c - a)
+    dbl = np.linalg.norm(normals, axis=1)
     zero = np.flatnonzero(dbl <= 2.0 * zero_area_tol * diag * diag)
     zero = np.setdiff1d(zero, rep)
     info["zero_area_faces"] = int(len(zero))
@@ -405,7 +420,7 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
             zero,
         ))
 
-    vol = _signed_volume(V, F)
+    vol = _signed_volume(V, F, normals)
     info["signed_volume"] = vol
     if info["inconsistent_edges"] == 0 and info["closed"]:
         info["orientation"] = "outward" if vol > 0 else "inward"
