@@ -191,8 +191,12 @@ def _edge_graph(V, E, lab=None, k=None):
                      axis=1) / cnt[:, None]
         pairs = np.sort(lab[E], axis=1)
         pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-        pairs = np.unique(pairs[:, 0] * k + pairs[:, 1])
-        pairs = np.stack([pairs // k, pairs % k], axis=1)
+        # unique cluster pairs by a sparse matrix (a counting sort)
+        A = sp.csr_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                          shape=(k, k))
+        A.sum_duplicates()
+        pairs = np.stack([np.repeat(np.arange(k), np.diff(A.indptr)),
+                          A.indices.astype(np.int64)], axis=1)
     length = np.linalg.norm(P[pairs[:, 0]] - P[pairs[:, 1]], axis=1)
     G = sp.csr_matrix((length, (pairs[:, 0], pairs[:, 1])), shape=(k, k))
     return G + G.T
@@ -240,7 +244,7 @@ def _eccentricity(V, F, n_tips, area):
     return ecc if lab is None else ecc[lab]
 
 
-def choose_face(V, F, *, n_tips=None, k=1):
+def choose_face(V, F, *, n_tips=None, k=1, _area=None):
     """Choose the face to remove: a large, regular face in the fattest part.
 
     Parameters
@@ -272,7 +276,7 @@ def choose_face(V, F, *, n_tips=None, k=1):
     """
     if n_tips is None:
         n_tips = 12 if len(V) <= 10000 else 24
-    area = _face_areas(V, F)
+    area = _face_areas(V, F) if _area is None else _area
     ecc = _eccentricity(V, F, n_tips, area)
     ecc_f = ecc[F].mean(axis=1)
     sq = (
@@ -484,8 +488,8 @@ def _solve_fixed(W, b, bc, mass, *, refine=3, step="tutte_map", active=None,
     return D, org, res
 
 
-def _vertex_area(V, F):
-    area = _face_areas(V, F)
+def _vertex_area(V, F, area=None):
+    area = _face_areas(V, F) if area is None else area
     mass = np.zeros(len(V))
     for k in range(3):
         mass += np.bincount(F[:, k], weights=area / 3.0, minlength=len(V))
@@ -915,8 +919,10 @@ def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True
     V = check.V
     F = check.F_outward
     m = len(F)
+    area = _face_areas(V, F)
     if face is None:
-        faces = choose_face(V, F, k=max(1, int(max_attempts) // 2) if fallback else 1)
+        faces = choose_face(V, F, k=max(1, int(max_attempts) // 2) if fallback else 1,
+                            _area=area)
         faces = np.atleast_1d(faces).tolist()
     else:
         if isinstance(face, (bool, np.bool_)) or not isinstance(face, (int, np.integer)):
@@ -936,7 +942,7 @@ def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True
     if not fallback:
         plan = plan[:1]
     plan = plan[: max(1, int(max_attempts))]
-    mass = _vertex_area(V, F)
+    mass = _vertex_area(V, F, area)
     best = None
     tried = []
     for f, w in plan:

@@ -70,6 +70,23 @@ def _assemble(I, J, w, n, *, keep_zeros=False):
     return W
 
 
+def _assemble_symmetric(a, b, w, n, *, keep_zeros=False):
+    """Symmetric matrix with ``w`` added at ``(a, b)`` and at ``(b, a)``.
+
+    The upper triangle is assembled (duplicates summed), then added to its
+    transpose: half the entries of assembling both triangles at once."""
+    off = a != b
+    if not off.all():
+        a, b, w = a[off], b[off], w[off]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    U = sp.csr_matrix((w, (lo, hi)), shape=(n, n))
+    U.sum_duplicates()
+    W = (U + U.T).tocsr()
+    if not keep_zeros:
+        W.eliminate_zeros()
+    return W
+
+
 def uniform_weights(F, n):
     """Uniform (Tutte) weights: 1 on every edge.
 
@@ -175,15 +192,12 @@ def _cotangent(V, F, *, keep_zeros=False):
             indices=bad[:5],
         )
     half = 0.5 / cr
-    I, J, w = [], [], []
-    for c in range(3):
-        cot = np.einsum("ij,ij->i", e_next[c], e_prev[c]) * half
-        a, b = F[:, (c + 1) % 3], F[:, (c + 2) % 3]  # edge opposite corner c
-        I += [a, b]
-        J += [b, a]
-        w += [cot, cot]
-    return _assemble(np.concatenate(I), np.concatenate(J), np.concatenate(w), n,
-                     keep_zeros=keep_zeros)
+    # the cotangent at corner c weighs the edge opposite it
+    cot = np.concatenate([np.einsum("ij,ij->i", e_next[c], e_prev[c]) * half
+                          for c in range(3)])
+    a = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
+    b = np.concatenate([F[:, 2], F[:, 0], F[:, 1]])
+    return _assemble_symmetric(a, b, cot, n, keep_zeros=keep_zeros)
 
 
 def clamped_cotangent_weights(V, F, *, floor=1e-2):
