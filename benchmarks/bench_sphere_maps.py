@@ -23,7 +23,8 @@ alike, and the best time is kept.
 factorisation and solve of its cotangent Laplacian (three vertices pinned, two
 right-hand sides, as in the single-triangle map) by ``cholespy`` (sparse
 Cholesky, CHOLMOD) and ``scipy.sparse.linalg.splu``; each measurement runs in
-its own subprocess, which reports its peak resident memory.
+its own subprocess, which reports its peak resident memory; cholespy and
+``auto`` alternate three times and the best of each is kept (splu runs once).
 
 Usage::
 
@@ -304,19 +305,28 @@ def _measure(kind, corpus):
     print("RESULT " + json.dumps(out), flush=True)
 
 
-def run_scale(corpus):
+def run_scale(corpus, repeat=3):
+    """The scale rows: each measurement in a fresh process; cholespy and auto
+    alternate ``repeat`` times (the best of each is kept, so that a burst of
+    load on a shared machine does not decide the ratio), splu runs once."""
     _bunny_x2(corpus)  # build the cached mesh once, outside the measurements
-    rows = []
-    for kind in ("cholespy", "splu", "auto"):
+    best = {}
+    plan = ["splu"] + ["cholespy", "auto"] * max(1, int(repeat))
+    for kind in plan:
         proc = subprocess.run(
             [sys.executable, str(Path(__file__).resolve()), "--corpus", str(corpus),
              "--_measure", kind], capture_output=True, text=True)
         line = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
         if proc.returncode != 0 or not line:
-            rows.append({"kind": kind, "error": proc.stderr[-300:]})
+            r = {"kind": kind, "error": proc.stderr[-300:]}
         else:
-            rows.append(json.loads(line[-1][7:]))
-        print(rows[-1], flush=True)
+            r = json.loads(line[-1][7:])
+        print(r, flush=True)
+        old = best.get(kind)
+        if old is None or ("error" in old and "error" not in r) or (
+                "error" not in r and r["seconds"] < old["seconds"]):
+            best[kind] = r
+    rows = [best[k] for k in ("cholespy", "splu", "auto")]
     ok = {r["kind"]: r for r in rows if "error" not in r}
     lines = ["| measurement | vertices | seconds | cpu s | peak RSS MB | note |",
              "|---|---:|---:|---:|---:|---|"]
