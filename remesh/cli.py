@@ -74,6 +74,8 @@ def _run(args):
             f"and mean distance {r.report['mean_distance']:.5f} of the diagonal, "
             f"min angle {r.report['min_angle']:.1f} deg, "
             f"genus {r.report['genus']}"
+            + (f", {r.report['normal_flips']} faces facing backwards"
+               if "normal_flips" in r.report else "")
         )
     return 0
 
@@ -95,7 +97,8 @@ def _run_sphere(args, mesh, grid, chart):
         )
     info = {"map": result.report}
     if grid is not None:
-        r = grid_remesh(result.V, result.F, result.S, **grid)
+        r = grid_remesh(result.V, result.F, result.S, **grid,
+                        fix_normals=not args.no_repair)
     elif chart is not None:
         from cutting import latlong_atlas
 
@@ -106,7 +109,8 @@ def _run_sphere(args, mesh, grid, chart):
         r = chart_remesh(result.V, result.F, atlas, **chart[1])
     else:
         r = delaunay_remesh(result.V, result.F, result.S, args.delaunay,
-                            sampling=args.sampling, seed=args.seed)
+                            sampling=args.sampling, seed=args.seed,
+                            fix_normals=not args.no_repair)
     return result.V, result.F, r, info
 
 
@@ -183,6 +187,9 @@ def register(sub):
     p.add_argument("--sampling", choices=SAMPLINGS, default="fibonacci",
                    help="how the Delaunay points are chosen (default: fibonacci)")
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--no-repair", action="store_true",
+                   help="keep the sphere triangulation as it is: do not repair "
+                   "faces whose normal opposes the surface (--grid, --delaunay)")
     p.add_argument("--method", default="auto", choices=list(available_methods()),
                    help="spherical map method (default: auto)")
     p.add_argument("-o", "--output", required=True, help="output .ply/.obj/.npz")

@@ -23,8 +23,8 @@ def _curvature_density(V, F, strength):
 
 
 def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
-                    curvature_strength=4.0, uniform_fraction=0.05, quality=True,
-                    samples=20000):
+                    curvature_strength=4.0, uniform_fraction=0.05,
+                    fix_normals=True, max_rounds=12, quality=True, samples=20000):
     """Remesh a surface by a Delaunay triangulation of points on the sphere.
 
     Parameters
@@ -50,6 +50,13 @@ def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
         Fibonacci spiral, uniform on the sphere, so that regions the map
         expands (little surface, much sphere) still get points and the
         samples surround the origin (otherwise their hull is not closed).
+    fix_normals : bool, default: True
+        Repair new faces that face backwards (their normal opposes the
+        original surface where they lie) by edge flips and local refinement
+        on the sphere, see :func:`remesh.sphere_triangulation_remesh`; the
+        triangulation is then Delaunay except near the repaired places.
+    max_rounds : int, default: 12
+        Refinement rounds of the repair.
     quality : bool, default: True
     samples : int, default: 20000
 
@@ -90,5 +97,6 @@ def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
     P = P[np.sort(keep)]
     G = spherical_delaunay(P)
     return sphere_triangulation_remesh(check.V, check.F, S, P, G,
-                                       quality=quality, samples=samples,
-                                       _check=(check, S))
+                                       fix_normals=fix_normals,
+                                       max_rounds=max_rounds, quality=quality,
+                                       samples=samples, _check=(check, S))

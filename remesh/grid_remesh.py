@@ -34,8 +34,8 @@ def normal_flips(V, F, S, Vn, Fn, Sn, *, orientation=1, locator=None):
     return int(np.sum(np.einsum("ij,ij->i", n0, n1) <= 0))
 
 
-def sphere_triangulation_remesh(V, F, S, P, G, *, quality=True, samples=20000,
-                                _check=None):
+def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True,
+                                samples=20000, max_rounds=12, _check=None):
     """Pull a triangulation ``(P, G)`` of the unit sphere back to the surface.
 
     Parameters
@@ -49,18 +49,34 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, quality=True, samples=20000,
         Points on the unit sphere.
     G : (l, 3) array_like of int
         Their triangulation, wound outward on the sphere.
+    fix_normals : bool, default: True
+        Repair new faces that face backwards (normal opposing the original
+        surface where they lie, see :func:`normal_flips`) by edge flips and
+        local refinement on the sphere (:mod:`remesh._fix_normals`); the
+        result then has more vertices than ``P`` (appended at the end) and
+        faces other than ``G`` near the repaired places.  ``False`` keeps
+        ``(P, G)`` as given and reports the backward faces as they are.
     quality : bool, default: True
         Compute the quality report (distances need a few hundred ms).
     samples : int, default: 20000
         Area samples for the distance measures.
+    max_rounds : int, default: 12
+        Refinement rounds of the repair (each one splits the longest edge of
+        every backward face that no edge flip could repair).
 
     Returns
     -------
     Remesh
         The new mesh is wound like the original (reversed if the original
-        is wound inward).
+        is wound inward).  With ``fix_normals`` the report has
+        ``normal_fix``: ``initial`` (backward faces before the repair),
+        ``flips``, ``inserted`` (new vertices), ``rounds`` and ``remaining``
+        (backward faces left; ``normal_flips`` counts them again, on the
+        final mesh).
     """
     from spherical.locate import SphereLocator
+
+    from ._fix_normals import fix_normals as _fix
 
     check, S = (_check if _check is not None else check_map(V, F, S))
     V0, F0 = check.V, check.F
@@ -68,19 +84,27 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, quality=True, samples=20000,
     G = np.asarray(G, dtype=np.int64)
     loc = SphereLocator(S, F0, orientation=check.orientation)
     pb = pull_back(V0, F0, S, P, locator=loc, orientation=check.orientation)
+    X, face, bary = pb.points, pb.face, pb.bary
+    fix = None
+    if fix_normals:
+        P, G, X, face, bary, fix = _fix(V0, F0, S, P, G, X, face, bary,
+                                        locator=loc,
+                                        orientation=check.orientation,
+                                        max_rounds=max_rounds)
     Gn = G if check.orientation > 0 else G[:, ::-1].copy()
     report = {}
     if quality:
-        flips = normal_flips(V0, F0, S, pb.points, Gn, P,
+        flips = normal_flips(V0, F0, S, X, Gn, P,
                              orientation=check.orientation, locator=loc)
-        report = remesh_quality(V0, F0, pb.points, Gn, normal_flips=flips,
+        report = remesh_quality(V0, F0, X, Gn, normal_flips=flips,
                                 samples=samples)
-    return Remesh(V=pb.points, F=Gn, sphere=P, face=pb.face, bary=pb.bary,
-                  report=report)
+    if fix is not None:
+        report["normal_fix"] = fix
+    return Remesh(V=X, F=Gn, sphere=P, face=face, bary=bary, report=report)
 
 
 def grid_remesh(V, F, S, *, grid="icosphere", level=5, rows=32, cols=64,
-                quality=True, samples=20000):
+                fix_normals=True, max_rounds=12, quality=True, samples=20000):
     """Remesh a surface with icosphere or UV-sphere connectivity.
 
     The grid's vertices on the unit sphere are located in the spherical map
@@ -123,5 +147,6 @@ def grid_remesh(V, F, S, *, grid="icosphere", level=5, rows=32, cols=64,
         P, G = uv_sphere(rows, cols)
     else:
         raise ValueError(f"unknown grid {grid!r}; use 'icosphere' or 'uv'")
-    return sphere_triangulation_remesh(V, F, S, P, G, quality=quality,
+    return sphere_triangulation_remesh(V, F, S, P, G, fix_normals=fix_normals,
+                                       max_rounds=max_rounds, quality=quality,
                                        samples=samples)

@@ -96,3 +96,18 @@ def test_remesh_invalid_mesh_exit_2(tmp_path, corpus, capsys, scheme):
                  "-o", str(out), "-q"]) == 2
     assert "genus" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_remesh_repairs_backward_faces_unless_told_not_to(tmp_path, corpus, capsys):
+    knight = corpus("good/decimated-knight.off")
+    counts = {}
+    for flag in ([], ["--no-repair"]):
+        out, rep = tmp_path / f"k{len(flag)}.ply", tmp_path / f"k{len(flag)}.json"
+        assert main(["remesh", str(knight), "--grid", "icosphere:4", "-o", str(out),
+                     "--report", str(rep)] + flag) == 0
+        report = json.loads(rep.read_text())
+        assert report["genus"] == 0 and report["closed"]
+        counts[bool(flag)] = report["normal_flips"]
+        assert ("normal_fix" in report) is not bool(flag)
+        assert f"{report['normal_flips']} faces facing backwards" in capsys.readouterr().out
+    assert counts[True] > 0 and counts[False] == 0

@@ -1,0 +1,483 @@
+"""Repair a pulled-back sphere triangulation where its faces fold over.
+
+A triangulation of the sphere pulled back through a bijective map is closed,
+manifold and genus 0, but a coarse new triangle whose corners land on
+different sides of a thin or sharply folded part of the surface can face
+backwards: its normal opposes the original surface's normal where it lies
+(the face of the original mesh under its centroid on the sphere, the measure
+of :func:`remesh.normal_flips`).  :func:`fix_normals` repairs such faces
+locally, on the sphere, so that the sphere triangulation stays an embedding
+and the pulled-back mesh stays closed, manifold and genus 0:
+
+1. edge flips: the diagonal shared by a backward face and a neighbour is
+   flipped when the new diagonal is not an edge yet, both new triangles are
+   positively wound on the sphere (the two old ones formed a convex
+   quadrilateral there) and both new 3D triangles agree with the original
+   surface; every flip removes at least one backward face and adds none;
+2. relocation: a corner of a backward face moves inside its star on the
+   sphere (towards a star face's centroid or far side) when that makes more
+   faces of the star agree, every star face staying positively wound;
+3. refinement: the longest 3D edge of each backward face that neither can
+   repair (and of the long faces around it) is split on its sphere arc at
+   the point that halves its pulled-back length (both triangles sharing it
+   become two), the new vertex pulled back through the map; then flips and
+   moves again.
+
+This is a heuristic: it stops after ``max_rounds`` refinements and reports
+the backward faces left (on maps with long thin slivers, such as the
+progressive map of the scorpion, some remain).
+
+All steps are vectorised over the backward faces and repeated a bounded
+number of rounds.  The faces are held wound outward *on the sphere*; the
+caller reverses them for an inward-wound original.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .pull_back import interpolate
+
+__all__ = ["fix_normals"]
+
+_NEXT = np.array([1, 2, 0])
+_PREV = np.array([2, 0, 1])
+# a new sphere triangle must have det[a, b, c] above this (unit vectors; the
+# determinant is about twice the triangle's area)
+_MIN_DET = 1e-15
+
+
+def _agree(V0, F0, orientation, locator, P, X, T):
+    """Cosine between each triangle ``T`` (of ``X``) and the original normal.
+
+    ``T`` holds vertex indices wound outward on the sphere ``P``; the normal
+    of the original face under the triangle's sphere centroid is the
+    reference (wound as the original: ``orientation``).  Positive means the
+    triangle faces the same way as the surface; ``<= 0`` is a normal flip.
+    """
+    if len(T) == 0:
+        return np.empty(0)
+    c = P[T].sum(axis=1)
+    c /= np.linalg.norm(c, axis=1)[:, None]
+    face, _ = locator.locate(c)
+    tri = V0[F0[face]]
+    n0 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) * orientation
+    a, b, cc = X[T[:, 0]], X[T[:, 1]], X[T[:, 2]]
+    n1 = np.cross(b - a, cc - a)
+    den = np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
+    dot = np.einsum("ij,ij->i", n0, n1)
+    return np.where(den > 0, dot / np.where(den > 0, den, 1.0), 0.0)
+
+
+def _sphere_det(P, T):
+    a, b, c = P[T[:, 0]], P[T[:, 1]], P[T[:, 2]]
+    return np.einsum("ij,ij->i", a, np.cross(b, c))
+
+
+def _min_angle(X, T):
+    """Smallest interior angle (radians) of each 3D triangle."""
+    e = [X[T[:, (k + 1) % 3]] - X[T[:, k]] for k in range(3)]
+    L = [np.linalg.norm(x, axis=1) for x in e]
+    out = np.full(len(T), np.pi)
+    for k in range(3):
+        u, w = e[k], -e[(k + 2) % 3]
+        den = L[k] * L[(k + 2) % 3]
+        cosang = np.einsum("ij,ij->i", u, w) / np.where(den > 0, den, 1.0)
+        ang = np.where(den > 0, np.arccos(np.clip(cosang, -1.0, 1.0)), 0.0)
+        out = np.minimum(out, ang)
+    return out
+
+
+def _half_edges(G, n):
+    """Keys of the half-edges ``3 f + k`` (``G[f, k] -> G[f, k+1]``), twins."""
+    a = G.ravel()
+    b = G[:, _NEXT].ravel()
+    key = a * n + b
+    order = np.argsort(key, kind="stable")
+    skey = key[order]
+    pos = np.searchsorted(skey, b * n + a)
+    twin = order[np.minimum(pos, len(key) - 1)]
+    return key, skey, twin
+
+
+def _match(fa, fb, score, m):
+    """Pick candidates so that no face is touched by two: best score wins.
+
+    Candidate ``i`` touches faces ``fa[i]`` and ``fb[i]``; it is kept when it
+    has the best (score, then lowest index) rank among all candidates
+    touching either of its faces.  The best candidate overall is always kept.
+    """
+    rank = np.empty(len(score), dtype=np.int64)
+    rank[np.lexsort((np.arange(len(score)), -score))] = np.arange(len(score))
+    best = np.full(m, len(score), dtype=np.int64)
+    np.minimum.at(best, fa, rank)
+    np.minimum.at(best, fb, rank)
+    return np.flatnonzero((best[fa] == rank) & (best[fb] == rank))
+
+
+def _flip_round(ctx, G, good, faces, *, improve=False, min_gain=1e-3):
+    """Flip edges of ``faces``: those that repair a backward face, and (with
+    ``improve``) those that raise the smallest 3D angle of the two triangles
+    by more than ``min_gain`` radians without adding a backward face.
+
+    A flip is allowed only when the new diagonal is not an edge yet and both
+    new triangles are positively wound on the sphere (the quadrilateral is
+    convex there, so the sphere triangulation stays an embedding).  Flips
+    touching disjoint faces are applied together; the best one wins where
+    they compete.  Returns the new faces, their agreement and the number of
+    flips of each kind.
+    """
+    P, X = ctx["P"], ctx["X"]
+    n = len(P)
+    if len(faces) == 0:
+        return G, good, 0, 0
+    key, skey, twin = _half_edges(G, n)
+    h = (3 * faces[:, None] + np.arange(3)).ravel()
+    t = twin[h]
+    h = np.unique(np.minimum(h, t))
+    t = twin[h]
+    f, k = h // 3, h % 3
+    g, kt = t // 3, t % 3
+    if not improve:
+        keep = ~good[f] | ~good[g]
+        f, k, g, kt = f[keep], k[keep], g[keep], kt[keep]
+    a, b, c = G[f, k], G[f, _NEXT[k]], G[f, _PREV[k]]
+    d = G[g, _PREV[kt]]
+    # the new diagonal c-d must not be an edge already
+    pos = np.searchsorted(skey, c * n + d)
+    exists = skey[np.minimum(pos, len(skey) - 1)] == c * n + d
+    T1 = np.stack([c, a, d], axis=1)
+    T2 = np.stack([d, b, c], axis=1)
+    ok = ~exists & (c != d)
+    ok &= (_sphere_det(P, T1) > _MIN_DET) & (_sphere_det(P, T2) > _MIN_DET)
+    sel = np.flatnonzero(ok)
+    if len(sel) == 0:
+        return G, good, 0, 0
+    g1 = _agree(*ctx["orig"], P, X, T1[sel]) > 0
+    g2 = _agree(*ctx["orig"], P, X, T2[sel]) > 0
+    new_angle = np.minimum(_min_angle(X, T1[sel]), _min_angle(X, T2[sel]))
+    old_bad = (~good[f[sel]]).astype(int) + (~good[g[sel]])
+    repair = g1 & g2 & (old_bad > 0)
+    gain = np.zeros(len(sel))
+    if improve:
+        old_angle = np.minimum(_min_angle(X, G[f[sel]]), _min_angle(X, G[g[sel]]))
+        new_bad = (~g1).astype(int) + (~g2)
+        gain = new_angle - old_angle
+        better = (new_bad <= old_bad) & (gain > min_gain)
+    else:
+        better = np.zeros(len(sel), dtype=bool)
+    use = repair | better
+    sel, g1, g2, new_angle, repair, gain = (x[use] for x in
+                                            (sel, g1, g2, new_angle, repair, gain))
+    if len(sel) == 0:
+        return G, good, 0, 0
+    # repairs first (by the angle they leave), then improvements by gain
+    score = np.where(repair, 10.0 + new_angle, gain)
+    pick = _match(f[sel], g[sel], score, len(G))
+    keep = sel[pick]
+    # two flips must not create the same new edge
+    lo, hi = np.minimum(c[keep], d[keep]), np.maximum(c[keep], d[keep])
+    _, first = np.unique(lo * n + hi, return_index=True)
+    first = np.sort(first)
+    keep, pick = keep[first], pick[first]
+    G = G.copy()
+    good = good.copy()
+    G[f[keep]] = T1[keep]
+    G[g[keep]] = T2[keep]
+    good[f[keep]] = g1[pick]
+    good[g[keep]] = g2[pick]
+    nrep = int(np.sum(repair[pick]))
+    return G, good, nrep, len(keep) - nrep
+
+
+def _near(G, faces, n):
+    """Faces sharing a vertex with ``faces``."""
+    mark = np.zeros(n, dtype=bool)
+    mark[G[faces].ravel()] = True
+    return np.flatnonzero(mark[G].any(axis=1))
+
+
+def _relocate_round(ctx, G, good, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85)):
+    """Move corners of backward faces inside their star on the sphere.
+
+    Candidate positions lie on the segments from the vertex towards the
+    centroid of each face of its star and towards the midpoint of the far
+    side of that face (on the sphere); a candidate is valid when every face
+    of the star stays positively wound on the sphere, and it is taken when
+    it makes more faces of the star agree with the surface (ties: the
+    largest smallest 3D angle).  Vertices moved together share no face.
+    This is local untangling by vertex relocation (Freitag and Plassmann,
+    "Local optimization-based simplicial mesh untangling and improvement",
+    IJNME 2000), with the count of agreeing faces as the objective.
+    Returns the new agreement and the number of vertices moved.
+    """
+    from .pull_back import interpolate
+
+    P, X = ctx["P"], ctx["X"]
+    n, m = len(P), len(G)
+    bad = np.flatnonzero(~good)
+    if len(bad) == 0:
+        return good, 0
+    mark = np.zeros(n, dtype=bool)
+    mark[G[bad].ravel()] = True
+    fi, ci = np.nonzero(mark[G])
+    vv = G[fi, ci]
+    o = np.argsort(vv, kind="stable")
+    fi, ci, vv = fi[o], ci[o], vv[o]
+    verts, first, val = np.unique(vv, return_index=True, return_counts=True)
+    gid = np.repeat(np.arange(len(verts)), val)          # group of each incidence
+    # candidates: towards each star face's centroid and far side midpoint
+    a = G[fi, (ci + 1) % 3]
+    b = G[fi, (ci + 2) % 3]
+    pv = P[vv]
+    cen = pv + P[a] + P[b]
+    cen /= np.linalg.norm(cen, axis=1)[:, None]
+    mid = P[a] + P[b]
+    mid /= np.linalg.norm(mid, axis=1)[:, None]
+    st = np.asarray(steps)
+    tgt = np.concatenate([cen, mid])
+    src = np.concatenate([pv, pv])
+    cg = np.concatenate([gid, gid])
+    cand = (src[:, None, :] * (1 - st)[None, :, None]
+            + tgt[:, None, :] * st[None, :, None]).reshape(-1, 3)
+    cand /= np.linalg.norm(cand, axis=1)[:, None]
+    cg = np.repeat(cg, len(st))
+    oc = np.argsort(cg, kind="stable")
+    cand, cg = cand[oc], cg[oc]
+    # every (candidate, star face) pair
+    reps = val[cg]
+    pc = np.repeat(np.arange(len(cand)), reps)
+    off = np.arange(len(pc)) - np.repeat(np.cumsum(reps) - reps, reps)
+    inc = first[cg[pc]] + off                            # incidence index
+    tri = G[fi[inc]].copy()
+    Pt = P[tri]
+    Pt[np.arange(len(pc)), ci[inc]] = cand[pc]
+    det = np.einsum("ij,ij->i", Pt[:, 0], np.cross(Pt[:, 1], Pt[:, 2]))
+    valid = np.ones(len(cand), dtype=bool)
+    np.logical_and.at(valid, pc, det > _MIN_DET)
+    face, bary = ctx["locator"].locate(cand)
+    V0, F0, orientation, locator = ctx["orig"]
+    xc = interpolate(V0, F0, face, bary)
+    Xt = X[tri]
+    Xt[np.arange(len(pc)), ci[inc]] = xc[pc]
+    # agreement of each moved star face
+    c = Pt.sum(axis=1)
+    c /= np.linalg.norm(c, axis=1)[:, None]
+    f0, _ = locator.locate(c)
+    t0 = V0[F0[f0]]
+    n0 = np.cross(t0[:, 1] - t0[:, 0], t0[:, 2] - t0[:, 0]) * orientation
+    n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0])
+    dot = np.einsum("ij,ij->i", n0, n1)
+    ok = dot > 0
+    den = np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
+    cosv = np.where(den > 0, dot / np.where(den > 0, den, 1.0), 0.0)
+    ngood = np.bincount(pc, weights=ok, minlength=len(cand))
+    neg = np.bincount(pc, weights=np.minimum(cosv, 0.0), minlength=len(cand))
+    e = [np.linalg.norm(Xt[:, (k + 1) % 3] - Xt[:, k], axis=1) for k in range(3)]
+    ang = np.full(len(pc), np.pi)
+    for k in range(3):
+        u, w = Xt[:, (k + 1) % 3] - Xt[:, k], Xt[:, (k + 2) % 3] - Xt[:, k]
+        den = e[k] * e[(k + 2) % 3]
+        cs = np.einsum("ij,ij->i", u, w) / np.where(den > 0, den, 1.0)
+        ang = np.minimum(ang, np.where(den > 0, np.arccos(np.clip(cs, -1, 1)), 0))
+    minang = np.full(len(cand), np.pi)
+    np.minimum.at(minang, pc, ang)
+    now = np.bincount(gid, weights=good[fi], minlength=len(verts))
+    cur = _agree(V0, F0, orientation, locator, P, X, G[fi])
+    neg0 = np.bincount(gid, weights=np.minimum(cur, 0.0), minlength=len(verts))
+    gain = ngood - now[cg]
+    less = neg - neg0[cg]                   # how much less backward (>= 0 better)
+    better = (gain > 0) | ((gain == 0) & (less > 1e-3))
+    score = np.where(valid & better, gain + 0.5 * np.tanh(less) + 0.01 * minang, -1.0)
+    # best candidate of each vertex
+    best = np.full(len(verts), -1.0)
+    np.maximum.at(best, cg, score)
+    is_best = (score == best[cg]) & (score > 0)
+    pick = np.full(len(verts), -1, dtype=np.int64)
+    idx = np.flatnonzero(is_best)
+    pick[cg[idx[::-1]]] = idx[::-1]                     # lowest index wins
+    movers = np.flatnonzero(pick >= 0)
+    if len(movers) == 0:
+        return good, 0
+    # vertices moved together share no face: the best-scoring one wins
+    sc = best[movers]
+    rank = np.empty(len(movers), dtype=np.int64)
+    rank[np.lexsort((movers, -sc))] = np.arange(len(movers))
+    frank = np.full(m, len(movers), dtype=np.int64)
+    mg = np.full(len(verts), -1, dtype=np.int64)
+    mg[movers] = np.arange(len(movers))
+    sel = mg[gid] >= 0
+    np.minimum.at(frank, fi[sel], rank[mg[gid[sel]]])
+    mine = np.ones(len(movers), dtype=bool)
+    np.logical_and.at(mine, mg[gid[sel]], frank[fi[sel]] == rank[mg[gid[sel]]])
+    movers = movers[mine]
+    k = pick[movers]
+    v = verts[movers]
+    P = P.copy()
+    X = X.copy()
+    P[v] = cand[k]
+    X[v] = xc[k]
+    ctx["P"], ctx["X"] = P, X
+    ctx["face"] = ctx["face"].copy()
+    ctx["bary"] = ctx["bary"].copy()
+    ctx["face"][v] = face[k]
+    ctx["bary"][v] = bary[k]
+    star = np.unique(fi[np.isin(gid, movers)])
+    good = good.copy()
+    good[star] = _agree(V0, F0, orientation, locator, P, X, G[star]) > 0
+    return good, len(v)
+
+
+def _balanced_points(ctx, pa, pb, steps=16):
+    """Point on each sphere arc ``pa -> pb`` halving its pulled-back length.
+
+    The arc is sampled at ``steps`` intervals and pulled back; the sample
+    where the cumulative 3D length of that polyline passes half its total is
+    chosen (interior samples only, so the point is strictly inside the arc).
+    """
+    V0, F0 = ctx["orig"][0], ctx["orig"][1]
+    t = np.linspace(0.0, 1.0, steps + 1)
+    Q = pa[:, None, :] * (1 - t)[None, :, None] + pb[:, None, :] * t[None, :, None]
+    Q /= np.linalg.norm(Q, axis=2)[..., None]
+    q = len(pa)
+    face, bary = ctx["locator"].locate(Q.reshape(-1, 3))
+    Y = interpolate(V0, F0, face, bary).reshape(q, steps + 1, 3)
+    seg = np.linalg.norm(np.diff(Y, axis=1), axis=2)
+    cum = np.cumsum(seg, axis=1)[:, :-1]           # length up to samples 1..steps-1
+    half = 0.5 * seg.sum(axis=1)
+    j = 1 + np.argmin(np.abs(cum - half[:, None]), axis=1)
+    pick = np.arange(q) * (steps + 1) + j
+    return (Q.reshape(-1, 3)[pick], face[pick], bary[pick],
+            Y.reshape(-1, 3)[pick])
+
+
+def _split_round(ctx, G, good):
+    """Split the longest sphere edge of each backward face at its midpoint.
+
+    An edge is split only when no other split in this round touches one of
+    its two faces (the longest edge wins); the rest wait for the next round.
+    Returns the new faces, their agreement and the number of new vertices;
+    ``ctx`` gets the new points.
+    """
+    P, X = ctx["P"], ctx["X"]
+    n = len(P)
+    bad = np.flatnonzero(~good)
+    if len(bad) == 0:
+        return G, good, 0, np.empty(0, dtype=np.int64)
+    _, _, twin = _half_edges(G, n)
+    # with the backward faces, the long faces around them (3D edges above
+    # twice the typical length): refine the coarse region, not only the
+    # faces that happen to face backwards in it
+    ring = _near(G, bad, n)
+    R = G[ring]
+    lr = np.max(np.stack([np.linalg.norm(X[R[:, (k + 1) % 3]] - X[R[:, k]], axis=1)
+                          for k in range(3)], axis=1), axis=1)
+    bad = np.union1d(bad, ring[lr > 2.0 * ctx["h"]])
+    T = G[bad]
+    ln = np.stack([np.linalg.norm(X[T[:, (k + 1) % 3]] - X[T[:, k]], axis=1)
+                   for k in range(3)], axis=1)
+    k = np.argmax(ln, axis=1)
+    h = 3 * bad + k
+    t = twin[h]
+    f, g = h // 3, t // 3
+    kt = t % 3
+    score = ln[np.arange(len(bad)), k]
+    keep = _match(f, g, score, len(G))
+    # a pair of backward faces may both pick their shared edge: split it once
+    lo = np.minimum(h[keep], t[keep])
+    _, first = np.unique(lo, return_index=True)
+    keep = keep[first]
+    f, g, k, kt = f[keep], g[keep], k[keep], kt[keep]
+    a, b, c = G[f, k], G[f, _NEXT[k]], G[f, _PREV[k]]
+    d = G[g, _PREV[kt]]
+    mid, face, bary, xm = _balanced_points(ctx, P[a], P[b])
+    q = n + np.arange(len(keep))
+    ctx["P"] = np.vstack([P, mid])
+    ctx["X"] = np.vstack([ctx["X"], xm])
+    ctx["face"] = np.concatenate([ctx["face"], face])
+    ctx["bary"] = np.vstack([ctx["bary"], bary])
+    G = G.copy()
+    G[f] = np.stack([a, q, c], axis=1)
+    G[g] = np.stack([b, q, d], axis=1)
+    new = np.vstack([np.stack([q, b, c], axis=1), np.stack([q, a, d], axis=1)])
+    G = np.vstack([G, new])
+    touched = np.concatenate([f, g, np.arange(len(G) - len(new), len(G))])
+    good = np.concatenate([good, np.ones(len(new), dtype=bool)])
+    good[touched] = _agree(*ctx["orig"], ctx["P"], ctx["X"], G[touched]) > 0
+    return G, good, len(keep), touched
+
+
+def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
+                max_rounds=12, max_flip_rounds=50, relocate=True):
+    """Repair backward faces of a pulled-back sphere triangulation.
+
+    Parameters
+    ----------
+    V0 : (n, 3) numpy float64 array
+    F0 : (m, 3) numpy int64 array
+        The original mesh (validated).
+    S : (n, 3) numpy float64 array
+        Its bijective spherical map.
+    P : (k, 3) numpy float64 array
+        Points on the unit sphere.
+    G : (l, 3) numpy int64 array
+        Their triangulation, wound outward on the sphere, closed.
+    X : (k, 3) numpy float64 array
+        ``P`` pulled back to the surface; ``face``, ``bary`` where it lies.
+    face : (k,) numpy int64 array
+    bary : (k, 3) numpy float64 array
+    locator : spherical.locate.SphereLocator
+        Built for ``(S, F0)``.
+    orientation : {1, -1}, default: 1
+        Winding of ``F0``.
+    max_rounds : int, default: 12
+        Refinement rounds (each splits edges of the backward faces left,
+        then flips and relocates again); the repair stops earlier when no
+        backward face is left.
+    max_flip_rounds : int, default: 50
+        Flip and relocation rounds after each refinement (every flip or move
+        makes a star agree better, so they stop by themselves well before
+        this bound).
+    relocate : bool, default: True
+        Also move corners of backward faces inside their star on the sphere.
+
+    Returns
+    -------
+    P, G, X, face, bary : numpy arrays
+        The repaired triangulation (``G`` wound outward on the sphere) with
+        the inserted points appended at the end.
+    report : dict
+        ``initial`` (backward faces before), ``flips``, ``moved`` (vertices
+        relocated), ``inserted`` (new vertices), ``rounds`` (refinement
+        rounds used) and ``remaining`` (backward faces left).
+    """
+    ctx = {"P": P, "X": X, "face": face, "bary": bary, "locator": locator,
+           "orig": (V0, F0, orientation, locator)}
+    good = _agree(V0, F0, orientation, locator, P, X, G) > 0
+    ctx["h"] = float(np.median(np.linalg.norm(X[G[:, 1]] - X[G[:, 0]], axis=1)))
+    report = {"initial": int(np.sum(~good)), "flips": 0, "moved": 0,
+              "inserted": 0, "rounds": 0, "remaining": 0}
+    rounds = 0
+    touched = np.empty(0, dtype=np.int64)
+    while True:
+        for _ in range(max_flip_rounds):
+            bad = np.flatnonzero(~good)
+            G, good, nr, _ = _flip_round(ctx, G, good, bad)
+            active = _near(G, np.concatenate([np.flatnonzero(~good), touched]),
+                           len(ctx["P"]))
+            G, good, nr2, ni = _flip_round(ctx, G, good, active, improve=True)
+            report["flips"] += nr + nr2 + ni
+            nm = 0
+            if relocate and not good.all():
+                good, nm = _relocate_round(ctx, G, good)
+                report["moved"] += nm
+            if nr + nr2 + ni + nm == 0:
+                break
+        if good.all() or rounds >= max_rounds:
+            break
+        rounds += 1
+        G, good, ns, touched = _split_round(ctx, G, good)
+        report["inserted"] += ns
+    report["rounds"] = rounds
+    report["remaining"] = int(np.sum(~good))
+    return ctx["P"], G, ctx["X"], ctx["face"], ctx["bary"], report
