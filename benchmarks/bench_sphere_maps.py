@@ -227,9 +227,15 @@ HEAD = ("| mesh | vertices | faces | method | used | seconds | cpu s | flipped |
 SEP = "|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"
 
 
+def _secs(x):
+    """Seconds: three significant digits below 1 s (small meshes are compared
+    to the peer at the millisecond level), two decimals above."""
+    return f"{x:.3g}" if x < 1 else f"{x:.2f}"
+
+
 def format_row(r):
     return (f"| {r['mesh']} | {r['vertices']} | {r['faces']} | {r['method']} | "
-            f"{r['used']} | {r['seconds']:.2f} | {r['cpu']:.2f} | "
+            f"{r['used']} | {_secs(r['seconds'])} | {_secs(r['cpu'])} | "
             f"{_fmt(r['flipped'], 'd')} | {_fmt(r['collapsed'], 'd')} | "
             f"{_fmt(r['conf_mean'], '.5f')} | {_fmt(r['conf_max'], '.3g')} | "
             f"{_fmt(r['log_area'], '.3f')} | {_fmt(r['max_area'], '.3g')} | "
