@@ -408,7 +408,8 @@ def _split_round(ctx, G, good):
 
 
 def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
-                max_rounds=12, max_flip_rounds=50, relocate=True):
+                max_rounds=12, max_flip_rounds=10, relocate=True, patience=3,
+                max_insert=0.25):
     """Repair backward faces of a pulled-back sphere triangulation.
 
     Parameters
@@ -434,12 +435,17 @@ def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
         Refinement rounds (each splits edges of the backward faces left,
         then flips and relocates again); the repair stops earlier when no
         backward face is left.
-    max_flip_rounds : int, default: 50
+    max_flip_rounds : int, default: 10
         Flip and relocation rounds after each refinement (every flip or move
         makes a star agree better, so they stop by themselves well before
         this bound).
     relocate : bool, default: True
         Also move corners of backward faces inside their star on the sphere.
+    patience : int, default: 3
+        Stop when this many refinement rounds in a row found no state with
+        fewer backward faces than the best one.
+    max_insert : float, default: 0.25
+        Stop refining once the inserted points exceed this fraction of ``P``.
 
     Returns
     -------
@@ -448,8 +454,10 @@ def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
         the inserted points appended at the end.
     report : dict
         ``initial`` (backward faces before), ``flips``, ``moved`` (vertices
-        relocated), ``inserted`` (new vertices), ``rounds`` (refinement
-        rounds used) and ``remaining`` (backward faces left).
+        relocated; both counted over all rounds), ``rounds`` (refinement
+        rounds run), ``kept_round`` (the round whose state is returned: the
+        one with the fewest backward faces), ``inserted`` (its new vertices)
+        and ``remaining`` (its backward faces).
     """
     ctx = {"P": P, "X": X, "face": face, "bary": bary, "locator": locator,
            "orig": (V0, F0, orientation, locator)}
@@ -458,6 +466,8 @@ def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
     report = {"initial": int(np.sum(~good)), "flips": 0, "moved": 0,
               "inserted": 0, "rounds": 0, "remaining": 0}
     rounds = 0
+    n0 = len(P)
+    best = None
     touched = np.empty(0, dtype=np.int64)
     while True:
         for _ in range(max_flip_rounds):
@@ -473,11 +483,20 @@ def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
                 report["moved"] += nm
             if nr + nr2 + ni + nm == 0:
                 break
-        if good.all() or rounds >= max_rounds:
+        nbad = int(np.sum(~good))
+        if best is None or nbad < best[0]:
+            # refinement can also make things worse (new long faces around
+            # a split): the state with the fewest backward faces is returned
+            # (the steps never modify arrays in place, so references do)
+            best = (nbad, rounds, ctx["P"], G, ctx["X"], ctx["face"], ctx["bary"])
+        if (nbad == 0 or rounds >= max_rounds or rounds - best[1] >= patience
+                or len(ctx["P"]) - n0 > max_insert * n0):
             break
         rounds += 1
         G, good, ns, touched = _split_round(ctx, G, good)
-        report["inserted"] += ns
+    nbad, kept, P, G, X, face, bary = best
     report["rounds"] = rounds
-    report["remaining"] = int(np.sum(~good))
-    return ctx["P"], G, ctx["X"], ctx["face"], ctx["bary"], report
+    report["kept_round"] = kept
+    report["inserted"] = int(len(P) - n0)
+    report["remaining"] = nbad
+    return P, G, X, face, bary, report
