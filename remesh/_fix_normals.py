@@ -18,7 +18,7 @@ and the pulled-back mesh stays closed, manifold and genus 0:
    sphere (towards a star face's centroid or far side) when that makes more
    faces of the star agree, every star face staying positively wound;
 3. refinement: the longest 3D edge of each backward face that neither can
-   repair (and of the long faces around it) is split on its sphere arc at
+   repair is split on its sphere arc at
    the point that halves its pulled-back length (both triangles sharing it
    become two), the new vertex pulled back through the map; then flips and
    moves again.
@@ -365,14 +365,8 @@ def _split_round(ctx, G, good):
     if len(bad) == 0:
         return G, good, 0, np.empty(0, dtype=np.int64)
     _, _, twin = _half_edges(G, n)
-    # with the backward faces, the long faces around them (3D edges above
-    # twice the typical length): refine the coarse region, not only the
-    # faces that happen to face backwards in it
-    ring = _near(G, bad, n)
-    R = G[ring]
-    lr = np.max(np.stack([np.linalg.norm(X[R[:, (k + 1) % 3]] - X[R[:, k]], axis=1)
-                          for k in range(3)], axis=1), axis=1)
-    bad = np.union1d(bad, ring[lr > 2.0 * ctx["h"]])
+    # only the backward faces: splitting the long faces around them too
+    # (tried) spreads new long faces and stalls the repair on the scorpion
     T = G[bad]
     ln = np.stack([np.linalg.norm(X[T[:, (k + 1) % 3]] - X[T[:, k]], axis=1)
                    for k in range(3)], axis=1)
@@ -408,7 +402,7 @@ def _split_round(ctx, G, good):
 
 
 def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
-                max_rounds=12, max_flip_rounds=10, relocate=True, patience=3,
+                max_rounds=30, max_flip_rounds=10, relocate=True, patience=6,
                 max_insert=0.25):
     """Repair backward faces of a pulled-back sphere triangulation.
 
@@ -431,7 +425,7 @@ def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
         Built for ``(S, F0)``.
     orientation : {1, -1}, default: 1
         Winding of ``F0``.
-    max_rounds : int, default: 12
+    max_rounds : int, default: 30
         Refinement rounds (each splits edges of the backward faces left,
         then flips and relocates again); the repair stops earlier when no
         backward face is left.
@@ -441,7 +435,7 @@ def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
         this bound).
     relocate : bool, default: True
         Also move corners of backward faces inside their star on the sphere.
-    patience : int, default: 3
+    patience : int, default: 6
         Stop when this many refinement rounds in a row found no state with
         fewer backward faces than the best one.
     max_insert : float, default: 0.25
@@ -462,7 +456,6 @@ def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
     ctx = {"P": P, "X": X, "face": face, "bary": bary, "locator": locator,
            "orig": (V0, F0, orientation, locator)}
     good = _agree(V0, F0, orientation, locator, P, X, G) > 0
-    ctx["h"] = float(np.median(np.linalg.norm(X[G[:, 1]] - X[G[:, 0]], axis=1)))
     report = {"initial": int(np.sum(~good)), "flips": 0, "moved": 0,
               "inserted": 0, "rounds": 0, "remaining": 0}
     rounds = 0

@@ -24,7 +24,7 @@ def _curvature_density(V, F, strength):
 
 def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
                     curvature_strength=4.0, uniform_fraction=0.05,
-                    fix_normals=True, max_rounds=12, quality=True, samples=20000):
+                    fix_normals=True, max_rounds=30, quality=True, samples=20000):
     """Remesh a surface by a Delaunay triangulation of points on the sphere.
 
     Parameters
@@ -55,7 +55,7 @@ def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
         original surface where they lie) by edge flips and local refinement
         on the sphere, see :func:`remesh.sphere_triangulation_remesh`; the
         triangulation is then Delaunay except near the repaired places.
-    max_rounds : int, default: 12
+    max_rounds : int, default: 30
         Refinement rounds of the repair.
     quality : bool, default: True
     samples : int, default: 20000

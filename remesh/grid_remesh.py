@@ -35,7 +35,7 @@ def normal_flips(V, F, S, Vn, Fn, Sn, *, orientation=1, locator=None):
 
 
 def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True,
-                                samples=20000, max_rounds=12, _check=None):
+                                samples=20000, max_rounds=30, _check=None):
     """Pull a triangulation ``(P, G)`` of the unit sphere back to the surface.
 
     Parameters
@@ -60,7 +60,7 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
         Compute the quality report (distances need a few hundred ms).
     samples : int, default: 20000
         Area samples for the distance measures.
-    max_rounds : int, default: 12
+    max_rounds : int, default: 30
         Refinement rounds of the repair (each one splits the longest edge of
         every backward face that no edge flip could repair).
 
@@ -104,7 +104,7 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
 
 
 def grid_remesh(V, F, S, *, grid="icosphere", level=5, rows=32, cols=64,
-                fix_normals=True, max_rounds=12, quality=True, samples=20000):
+                fix_normals=True, max_rounds=30, quality=True, samples=20000):
     """Remesh a surface with icosphere or UV-sphere connectivity.
 
     The grid's vertices on the unit sphere are located in the spherical map
