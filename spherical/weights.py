@@ -73,15 +73,22 @@ def _assemble(I, J, w, n, *, keep_zeros=False):
 def _assemble_symmetric(a, b, w, n, *, keep_zeros=False):
     """Symmetric matrix with ``w`` added at ``(a, b)`` and at ``(b, a)``.
 
-    The upper triangle is assembled (duplicates summed), then added to its
-    transpose: half the entries of assembling both triangles at once."""
+    The upper triangle is assembled (duplicates summed), then mirrored: half
+    the entries of assembling both triangles at once.  The mirror is an
+    assembly of the upper entries and their transposes, not ``U + U.T``:
+    sparse addition drops entries that sum to zero, which ``keep_zeros``
+    must keep (an edge whose two opposite angles are right angles)."""
     off = a != b
     if not off.all():
         a, b, w = a[off], b[off], w[off]
     lo, hi = np.minimum(a, b), np.maximum(a, b)
-    U = sp.csr_matrix((w, (lo, hi)), shape=(n, n))
+    U = sp.coo_matrix((w, (lo, hi)), shape=(n, n)).tocsr()
     U.sum_duplicates()
-    W = (U + U.T).tocsr()
+    C = U.tocoo()
+    W = sp.csr_matrix((np.concatenate([C.data, C.data]),
+                       (np.concatenate([C.row, C.col]), np.concatenate([C.col, C.row]))),
+                      shape=(n, n))
+    W.sum_duplicates()  # none left: this only sorts each row
     if not keep_zeros:
         W.eliminate_zeros()
     return W

@@ -12,6 +12,7 @@ from spherical import errors
 from spherical.io import read_mesh
 from spherical.topology import unique_edges
 from spherical.weights import (
+    clamped_cotangent_weights,
     cotangent_weights,
     laplacian,
     mean_value_weights,
@@ -179,3 +180,19 @@ def test_clamped_cotangent_weights_are_positive_symmetric_and_cotangent_elsewher
     assert np.allclose(W.data[~big], floor)
     with pytest.raises(errors.MeshError, match="floor must be a positive number"):
         clamped_cotangent_weights(V, F, floor=0)
+
+
+def test_clamped_weights_keep_edges_whose_cotangents_cancel():
+    # on a box every diagonal has two right angles opposite it: its cotangent
+    # weight is exactly 0, and the clamped weights must still raise it to the
+    # floor (a Tutte map needs a positive weight on every edge)
+    box = trimesh.creation.box()
+    V, F = np.asarray(box.vertices), np.asarray(box.faces)
+    W = clamped_cotangent_weights(V, F)
+    U = uniform_weights(F, len(V))
+    assert W.nnz == U.nnz
+    assert np.array_equal(W.indptr, U.indptr) and np.array_equal(W.indices, U.indices)
+    assert (W.data > 0).all()
+    assert abs(W - W.T).max() == 0
+    C = cotangent_weights(V, F)
+    assert C.nnz < U.nnz  # the plain cotangent weights drop the zero ones
