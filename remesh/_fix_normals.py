@@ -57,13 +57,18 @@ def _agree(V0, F0, orientation, locator, P, X, T):
     """
     if len(T) == 0:
         return np.empty(0)
-    c = P[T].sum(axis=1)
+    return _agree_corners(V0, F0, orientation, locator, P[T], X[T])
+
+
+def _agree_corners(V0, F0, orientation, locator, Pt, Xt):
+    """:func:`_agree` of triangles given by their corners, ``(k, 3, 3)``
+    arrays on the sphere (``Pt``) and on the surface (``Xt``)."""
+    c = Pt.sum(axis=1)
     c /= np.linalg.norm(c, axis=1)[:, None]
     face, _ = locator.locate(c)
     tri = V0[F0[face]]
     n0 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) * orientation
-    a, b, cc = X[T[:, 0]], X[T[:, 1]], X[T[:, 2]]
-    n1 = np.cross(b - a, cc - a)
+    n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0])
     den = np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
     dot = np.einsum("ij,ij->i", n0, n1)
     return np.where(den > 0, dot / np.where(den > 0, den, 1.0), 0.0)
@@ -76,9 +81,14 @@ def _sphere_det(P, T):
 
 def _min_angle(X, T):
     """Smallest interior angle (radians) of each 3D triangle."""
-    e = [X[T[:, (k + 1) % 3]] - X[T[:, k]] for k in range(3)]
+    return _min_angle_corners(X[T])
+
+
+def _min_angle_corners(Xt):
+    """:func:`_min_angle` of triangles given by their corners ``(k, 3, 3)``."""
+    e = [Xt[:, (k + 1) % 3] - Xt[:, k] for k in range(3)]
     L = [np.linalg.norm(x, axis=1) for x in e]
-    out = np.full(len(T), np.pi)
+    out = np.full(len(Xt), np.pi)
     for k in range(3):
         u, w = e[k], -e[(k + 2) % 3]
         den = L[k] * L[(k + 2) % 3]
@@ -211,8 +221,6 @@ def _relocate_round(ctx, G, good, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85)):
     IJNME 2000), with the count of agreeing faces as the objective.
     Returns the new agreement and the number of vertices moved.
     """
-    from .pull_back import interpolate
-
     P, X = ctx["P"], ctx["X"]
     n, m = len(P), len(G)
     bad = np.flatnonzero(~good)
@@ -261,27 +269,11 @@ def _relocate_round(ctx, G, good, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85)):
     Xt = X[tri]
     Xt[np.arange(len(pc)), ci[inc]] = xc[pc]
     # agreement of each moved star face
-    c = Pt.sum(axis=1)
-    c /= np.linalg.norm(c, axis=1)[:, None]
-    f0, _ = locator.locate(c)
-    t0 = V0[F0[f0]]
-    n0 = np.cross(t0[:, 1] - t0[:, 0], t0[:, 2] - t0[:, 0]) * orientation
-    n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0])
-    dot = np.einsum("ij,ij->i", n0, n1)
-    ok = dot > 0
-    den = np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
-    cosv = np.where(den > 0, dot / np.where(den > 0, den, 1.0), 0.0)
-    ngood = np.bincount(pc, weights=ok, minlength=len(cand))
+    cosv = _agree_corners(V0, F0, orientation, locator, Pt, Xt)
+    ngood = np.bincount(pc, weights=cosv > 0, minlength=len(cand))
     neg = np.bincount(pc, weights=np.minimum(cosv, 0.0), minlength=len(cand))
-    e = [np.linalg.norm(Xt[:, (k + 1) % 3] - Xt[:, k], axis=1) for k in range(3)]
-    ang = np.full(len(pc), np.pi)
-    for k in range(3):
-        u, w = Xt[:, (k + 1) % 3] - Xt[:, k], Xt[:, (k + 2) % 3] - Xt[:, k]
-        den = e[k] * e[(k + 2) % 3]
-        cs = np.einsum("ij,ij->i", u, w) / np.where(den > 0, den, 1.0)
-        ang = np.minimum(ang, np.where(den > 0, np.arccos(np.clip(cs, -1, 1)), 0))
     minang = np.full(len(cand), np.pi)
-    np.minimum.at(minang, pc, ang)
+    np.minimum.at(minang, pc, _min_angle_corners(Xt))
     now = np.bincount(gid, weights=good[fi], minlength=len(verts))
     cur = _agree(V0, F0, orientation, locator, P, X, G[fi])
     neg0 = np.bincount(gid, weights=np.minimum(cur, 0.0), minlength=len(verts))
@@ -352,12 +344,14 @@ def _balanced_points(ctx, pa, pb, steps=16):
 
 
 def _split_round(ctx, G, good):
-    """Split the longest sphere edge of each backward face at its midpoint.
+    """Split the longest 3D edge of each backward face.
 
-    An edge is split only when no other split in this round touches one of
-    its two faces (the longest edge wins); the rest wait for the next round.
-    Returns the new faces, their agreement and the number of new vertices;
-    ``ctx`` gets the new points.
+    The new vertex is the point of the edge's sphere arc that halves its
+    pulled-back length (:func:`_balanced_points`).  An edge is split only
+    when no other split in this round touches one of its two faces (the
+    longest edge wins); the rest wait for the next round.  Returns the new
+    faces, their agreement, the number of new vertices and the faces
+    touched; ``ctx`` gets the new points.
     """
     P, X = ctx["P"], ctx["X"]
     n = len(P)
@@ -401,7 +395,7 @@ def _split_round(ctx, G, good):
     return G, good, len(keep), touched
 
 
-def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
+def fix_normals(V0, F0, P, G, X, face, bary, *, locator, orientation=1,
                 max_rounds=30, max_flip_rounds=10, relocate=True, patience=6,
                 max_insert=0.25):
     """Repair backward faces of a pulled-back sphere triangulation.
@@ -411,8 +405,6 @@ def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
     V0 : (n, 3) numpy float64 array
     F0 : (m, 3) numpy int64 array
         The original mesh (validated).
-    S : (n, 3) numpy float64 array
-        Its bijective spherical map.
     P : (k, 3) numpy float64 array
         Points on the unit sphere.
     G : (l, 3) numpy int64 array
@@ -422,7 +414,7 @@ def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
     face : (k,) numpy int64 array
     bary : (k, 3) numpy float64 array
     locator : spherical.locate.SphereLocator
-        Built for ``(S, F0)``.
+        Built for ``(S, F0)``, ``S`` the original's bijective spherical map.
     orientation : {1, -1}, default: 1
         Winding of ``F0``.
     max_rounds : int, default: 30
@@ -430,9 +422,8 @@ def fix_normals(V0, F0, S, P, G, X, face, bary, *, locator, orientation=1,
         then flips and relocates again); the repair stops earlier when no
         backward face is left.
     max_flip_rounds : int, default: 10
-        Flip and relocation rounds after each refinement (every flip or move
-        makes a star agree better, so they stop by themselves well before
-        this bound).
+        At most this many flip and relocation rounds after each refinement
+        (they stop earlier when a round changes nothing).
     relocate : bool, default: True
         Also move corners of backward faces inside their star on the sphere.
     patience : int, default: 6

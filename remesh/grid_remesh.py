@@ -87,7 +87,7 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
     X, face, bary = pb.points, pb.face, pb.bary
     fix = None
     if fix_normals:
-        P, G, X, face, bary, fix = _fix(V0, F0, S, P, G, X, face, bary,
+        P, G, X, face, bary, fix = _fix(V0, F0, P, G, X, face, bary,
                                         locator=loc,
                                         orientation=check.orientation,
                                         max_rounds=max_rounds)

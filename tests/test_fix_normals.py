@@ -76,7 +76,7 @@ def test_refinement_keeps_an_embedding(knight):
     P, G = icosphere(4)
     pb = pull_back(V, F, S, P, locator=loc)
     P2, G2, X2, face2, bary2, rep = fix_module.fix_normals(
-        V, F, S, P, G, pb.points, pb.face, pb.bary, locator=loc,
+        V, F, P, G, pb.points, pb.face, pb.bary, locator=loc,
         max_rounds=3, max_flip_rounds=0, relocate=False)
     assert rep["inserted"] > 0 and rep["rounds"] >= 1
     assert len(P2) == len(P) + rep["inserted"]
