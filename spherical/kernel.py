@@ -166,8 +166,8 @@ def _chebyshev(N, d, x0, *, stop_at_zero=False):
         x, r = res.x[:3], float(res.x[3])
         if stop_at_zero and r <= 0:
             sub = d[active] - N[active] @ x
-            near = active[sub <= r + 10 * _TOL]
-            return x, r, near[np.argsort(d[near] - N[near] @ x)]
+            near = np.flatnonzero(sub <= r + 10 * _TOL)
+            return x, r, active[near[np.argsort(sub[near])]]
         margin = d - N @ x
         outside = margin < r - _TOL
         outside[active] = False  # within the solver's tolerance there
