@@ -67,23 +67,29 @@ def unique_edges(F, *, n_vertices=None, halfedges=None):
     H = directed_edges(F) if halfedges is None else halfedges
     lo = np.minimum(H[:, 0], H[:, 1])
     hi = np.maximum(H[:, 0], H[:, 1])
-    if len(H) == 0 or n >= 2**31:
+    return _unique_pairs(lo, hi, n)
+
+
+def _unique_pairs(lo, hi, n, *, inverse=True):
+    """Unique rows of ``(lo, hi)`` (indices below ``n``), sorted, with counts
+    and, if asked, the index of each input pair among them (else None)."""
+    if len(lo) == 0 or n >= 2**31:
         key = lo * n + hi
-        ukey, inverse, count = np.unique(key, return_inverse=True, return_counts=True)
-        E = np.stack([ukey // n, ukey % n], axis=1)
-        return E, count, inverse.ravel()
-    # a sparse matrix of the (lo, hi) pairs does the grouping: COO to CSR is
-    # a counting sort and each row is short, about 3 times faster than
-    # sorting the 3m keys (np.unique); its entries, in row-major order, are
-    # the sorted unique edges
+        ukey, inv, count = np.unique(key, return_inverse=True, return_counts=True)
+        return np.stack([ukey // n, ukey % n], axis=1), count, inv.ravel()
+    # a sparse matrix of the pairs does the grouping: COO to CSR is a
+    # counting sort and each row is short, about 3 times faster than sorting
+    # the keys (np.unique); its entries, in row-major order, are the sorted
+    # unique pairs
     A = sp.csr_matrix((np.ones(len(lo), dtype=np.int64), (lo, hi)), shape=(n, n))
     A.sum_duplicates()
     count = A.data.astype(np.int64)
     rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(A.indptr))
     E = np.stack([rows, A.indices.astype(np.int64)], axis=1)
+    if not inverse:
+        return E, count, None
     A.data = np.arange(len(count), dtype=np.int64)
-    inverse = np.asarray(A[lo, hi]).ravel().astype(np.int64)
-    return E, count, inverse
+    return E, count, np.asarray(A[lo, hi]).ravel().astype(np.int64)
 
 
 def face_components(F, *, halfedge_edge=None):

@@ -19,7 +19,7 @@ import scipy.sparse.linalg as spla
 from . import errors
 from .metrics import _collapsed_mask, _triple, collapsed_faces, flipped_faces
 from .mobius import MobiusInfo, _normalize, inverse_stereographic
-from .topology import unique_edges
+from .topology import _unique_pairs, unique_edges
 from .validate import validate_mesh
 from ._sparse import lu_solver, spd_solver
 from .weights import (
@@ -191,12 +191,7 @@ def _edge_graph(V, E, lab=None, k=None):
                      axis=1) / cnt[:, None]
         pairs = np.sort(lab[E], axis=1)
         pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-        # unique cluster pairs by a sparse matrix (a counting sort)
-        A = sp.csr_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
-                          shape=(k, k))
-        A.sum_duplicates()
-        pairs = np.stack([np.repeat(np.arange(k), np.diff(A.indptr)),
-                          A.indices.astype(np.int64)], axis=1)
+        pairs = _unique_pairs(pairs[:, 0], pairs[:, 1], k, inverse=False)[0]
     length = np.linalg.norm(P[pairs[:, 0]] - P[pairs[:, 1]], axis=1)
     G = sp.csr_matrix((length, (pairs[:, 0], pairs[:, 1])), shape=(k, k))
     return G + G.T
