@@ -69,10 +69,10 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
     Remesh
         The new mesh is wound like the original (reversed if the original
         is wound inward).  With ``fix_normals`` the report has
-        ``normal_fix``: ``initial`` (backward faces before the repair),
-        ``flips``, ``inserted`` (new vertices), ``rounds`` and ``remaining``
-        (backward faces left; ``normal_flips`` counts them again, on the
-        final mesh).
+        ``normal_fix``, the repair's own report (``initial`` backward faces,
+        ``remaining`` ones, ``inserted`` vertices, ... see
+        :func:`remesh._fix_normals.fix_normals`); ``normal_flips`` counts the
+        remaining ones again, independently, on the final mesh.
     """
     from spherical.locate import SphereLocator
 
