@@ -158,6 +158,7 @@ def boundary_crossings(UV, F):
 
 
 def _orient(p, q, r):
+    """Twice the signed area of the triangles ``p, q, r`` (arrays (..., 2))."""
     return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (
         q[..., 1] - p[..., 1]
     ) * (r[..., 0] - p[..., 0])

@@ -18,6 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from cutting.atlas import _orient
 from spherical.errors import ArrayShapeError, MeshError, MethodError
 from spherical.topology import directed_edges, face_components, unique_edges
 from spherical.validate import check_arrays
@@ -68,12 +69,6 @@ class ChartRemesh(Remesh):
 def _first(idx, k=_SHOW):
     idx = np.asarray(idx).ravel()
     return ", ".join(str(int(i)) for i in idx[:k]) + (", ..." if len(idx) > k else "")
-
-
-def _orient(a, b, c):
-    """Twice the signed area of the triangles ``a, b, c`` (arrays (..., 2))."""
-    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (
-        b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
 
 
 # ---------------------------------------------------------------------------
