@@ -21,10 +21,12 @@ alike, and the best time is kept.
 ``--scale`` maps the corpus bunny subdivided twice with
 ``trimesh.remesh.subdivide`` (about 480k vertices) with ``auto`` and times one
 factorisation and solve of its cotangent Laplacian (three vertices pinned, two
-right-hand sides, as in the single-triangle map) by ``cholespy`` (sparse
-Cholesky, CHOLMOD) and ``scipy.sparse.linalg.splu``; each measurement runs in
-its own subprocess, which reports its peak resident memory; cholespy and
-``auto`` alternate three times and the best of each is kept (splu runs once).
+right-hand sides, as in the single-triangle map) by ``pypardiso`` (MKL
+PARDISO, multithreaded; when installed: the ``fast`` extra), ``cholespy``
+(sparse Cholesky, CHOLMOD) and ``scipy.sparse.linalg.splu``; the ratio is
+taken against the fastest.  Each measurement runs in its own subprocess,
+which reports its peak resident memory; the solvers and ``auto`` alternate
+three times and the best of each is kept (splu runs once).
 
 Usage::
 
@@ -301,6 +303,14 @@ def _measure(kind, corpus):
             solver = CholeskySolverD(len(idx), rows, cols, data, MatrixType.COO)
             x = np.zeros_like(rhs)
             solver.solve(rhs, x)
+        elif kind == "pardiso":
+            from pypardiso.pardiso_wrapper import PyPardisoSolver
+
+            U = sp.triu(A).tocsr()  # PARDISO's SPD mode reads the upper triangle
+            U.sort_indices()
+            t0, c0 = time.perf_counter(), time.process_time()
+            solver = PyPardisoSolver(mtype=2)
+            x = solver.solve(U, rhs)
         else:
             Acsc = sp.csc_matrix(A)
             t0, c0 = time.perf_counter(), time.process_time()
@@ -317,7 +327,15 @@ def run_scale(corpus, repeat=3):
     load on a shared machine does not decide the ratio), splu runs once."""
     _bunny_x2(corpus)  # build the cached mesh once, outside the measurements
     best = {}
-    plan = ["splu"] + ["cholespy", "auto"] * max(1, int(repeat))
+    kinds = ["cholespy", "auto"]
+    try:
+        from pypardiso.pardiso_wrapper import PyPardisoSolver
+
+        PyPardisoSolver(mtype=2)
+        kinds.insert(1, "pardiso")
+    except (ImportError, OSError):
+        print("pypardiso is not installed: no PARDISO row", flush=True)
+    plan = ["splu"] + kinds * max(1, int(repeat))
     for kind in plan:
         proc = subprocess.run(
             [sys.executable, str(Path(__file__).resolve()), "--corpus", str(corpus),
@@ -332,7 +350,7 @@ def run_scale(corpus, repeat=3):
         if old is None or ("error" in old and "error" not in r) or (
                 "error" not in r and r["seconds"] < old["seconds"]):
             best[kind] = r
-    rows = [best[k] for k in ("cholespy", "splu", "auto")]
+    rows = [best[k] for k in ("pardiso", "cholespy", "splu", "auto") if k in best]
     ok = {r["kind"]: r for r in rows if "error" not in r}
     lines = ["| measurement | vertices | seconds | cpu s | peak RSS MB | note |",
              "|---|---:|---:|---:|---:|---|"]
@@ -345,7 +363,7 @@ def run_scale(corpus, repeat=3):
                 f"factor + solve, residual {r['residual']:.1e}")
         lines.append(f"| {r['kind']} | {r['vertices']} | {r['seconds']:.2f} | "
                      f"{r['cpu']:.2f} | {r['peak_rss_mb']:.0f} | {note} |")
-    solvers = [ok[k] for k in ("cholespy", "splu") if k in ok]
+    solvers = [ok[k] for k in ("pardiso", "cholespy", "splu") if k in ok]
     if "auto" in ok and solvers:
         best = min(solvers, key=lambda r: r["seconds"])
         lines.append("")

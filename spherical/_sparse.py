@@ -1,13 +1,19 @@
 """Sparse direct solvers shared by the methods: factor once, solve many.
 
-``spd_solver`` factors a sparse symmetric positive definite matrix with
-CHOLMOD through cholespy (a runtime dependency) and falls back to SuperLU
-when cholespy cannot be imported; ``lu_solver`` is SuperLU for general
-matrices.  Both return a function ``solve(b)`` for ``b`` of shape ``(k,)``
-or ``(k, r)``.
+``spd_solver`` factors a sparse symmetric positive definite matrix: small
+systems with SuperLU in symmetric mode, mid-sized ones with CHOLMOD through
+cholespy (a runtime dependency), large ones with MKL PARDISO through
+pypardiso when it is installed (the optional ``fast`` extra; multithreaded,
+about three times faster than CHOLMOD at 480k unknowns on two cores), else
+CHOLMOD; SuperLU is the last resort when neither imports.  ``lu_solver`` is
+SuperLU for general matrices.  Both return a function ``solve(b)`` for
+``b`` of shape ``(k,)`` or ``(k, r)``.
 """
 
 from __future__ import annotations
+
+import os
+import sys
 
 import numpy as np
 import scipy.sparse as sp
@@ -64,30 +70,98 @@ def _small_spd_solver(A, step):
     return solve
 
 
-def spd_solver(A, *, step="sparse solve"):
-    """Cholesky factorisation of a sparse SPD matrix; returns ``solve(b)``.
+# above this size PARDISO (two threads here) beats CHOLMOD through cholespy
+# (single-threaded): 41k unknowns 0.48 s against 0.51 s, igea 134k 0.83 s
+# against 1.76 s, bunny x2 477k 2.4 s against 7.2 s, 1.8M 10.9 s against
+# 60 s; below it PARDISO's set-up (about 0.2 s) dominates
+_LARGE = 40000
 
-    Only the lower triangle of ``A`` is read.  Raises
-    :class:`~spherical.errors.MethodError` naming ``step`` when the matrix is
-    not positive definite.
-    """
-    n = A.shape[0]
-    if n <= _SMALL:
-        return _small_spd_solver(A, step)
+
+def _not_spd(step, n, exc):
+    return errors.MethodError(
+        f"{step}: sparse Cholesky factorisation of the {n} x {n} system failed "
+        f"({exc}); the matrix is not positive definite"
+    )
+
+
+class _PardisoFactor:
+    """A PARDISO factorisation (real SPD, upper triangle in CSR) that frees
+    MKL's memory for it when it is garbage collected."""
+
+    def __init__(self, solver, U):
+        self._solver, self._U = solver, U
+
+    def __call__(self, b):
+        b = np.asarray(b, dtype=np.float64)
+        if b.ndim == 1:
+            return self._solver.solve(self._U, np.ascontiguousarray(b))
+        # one right-hand side at a time: PARDISO's multi-RHS solve is several
+        # times slower per column (477k unknowns: 0.6 s for two, 0.13 s for one)
+        X = np.empty_like(b)
+        for j in range(b.shape[1]):
+            X[:, j] = self._solver.solve(self._U, np.ascontiguousarray(b[:, j]))
+        return X
+
+    def __del__(self):
+        try:
+            self._solver.free_memory(everything=True)
+        except Exception:  # pragma: no cover - interpreter shutdown
+            pass
+
+
+def _point_pypardiso_to_mkl():
+    """Set ``PYPARDISO_MKL_RT`` (pypardiso's documented setting) to the MKL
+    runtime installed next to Python, when it is unset: otherwise pypardiso
+    searches the whole ``sys.prefix`` tree for it on import and again for
+    every solver (0.4 s each in a virtual environment)."""
+    if os.environ.get("PYPARDISO_MKL_RT"):
+        return
+    import glob
+    import site
+
+    for base in (sys.prefix, site.USER_BASE or ""):
+        for pattern in ("lib/libmkl_rt.so*", "lib/libmkl_rt*.dylib",
+                        "Library/bin/mkl_rt*.dll"):
+            found = sorted(glob.glob(os.path.join(base, pattern)), key=len)
+            if found:
+                os.environ["PYPARDISO_MKL_RT"] = found[0]
+                return
+
+
+def _pardiso_solver(C, step):
+    """PARDISO on the lower triangle ``C`` (CSC, sorted); None when pypardiso
+    or its MKL runtime is not installed."""
+    _point_pypardiso_to_mkl()
+    try:
+        from pypardiso.pardiso_wrapper import PyPardisoError, PyPardisoSolver
+
+        solver = PyPardisoSolver(mtype=2)  # real symmetric positive definite
+    except (ImportError, OSError):
+        return None
+    n = C.shape[0]
+    # the lower triangle in CSC is the upper triangle in CSR: same arrays
+    U = sp.csr_matrix((C.data, C.indices, C.indptr), shape=C.shape)
+    try:
+        solver.factorize(U)
+    except (PyPardisoError, ValueError) as exc:
+        solver.free_memory(everything=True)
+        raise _not_spd(step, n, exc) from exc
+    return _PardisoFactor(solver, U)
+
+
+def _cholmod_solver(C, step):
+    """CHOLMOD through cholespy on the lower triangle ``C`` (CSC, sorted);
+    None when cholespy is not installed."""
     try:
         from cholespy import CholeskySolverD, MatrixType
     except ImportError:  # pragma: no cover - cholespy is a dependency
-        return lu_solver(A, step=step)
-    C = sp.tril(sp.csr_matrix(A)).tocsc()
-    C.sort_indices()
+        return None
+    n = C.shape[0]
     try:
         solver = CholeskySolverD(n, C.indptr.astype(np.int32), C.indices.astype(np.int32),
                                  C.data.astype(np.float64), MatrixType.CSC)
     except (RuntimeError, ValueError) as exc:
-        raise errors.MethodError(
-            f"{step}: sparse Cholesky factorisation of the {n} x {n} system failed "
-            f"({exc}); the matrix is not positive definite"
-        ) from exc
+        raise _not_spd(step, n, exc) from exc
 
     def solve(b):
         b = np.asarray(b, dtype=np.float64)
@@ -97,4 +171,31 @@ def spd_solver(A, *, step="sparse solve"):
         solver.solve(B, X)
         return X[:, 0] if one else X
 
+    return solve
+
+
+def spd_solver(A, *, step="sparse solve", backend=None):
+    """Cholesky factorisation of a sparse SPD matrix; returns ``solve(b)``.
+
+    Only the lower triangle of ``A`` is read.  ``backend`` (``"superlu"``,
+    ``"cholmod"`` or ``"pardiso"``) forces one; by default the size decides
+    (see the module docstring).  Raises :class:`~spherical.errors.MethodError`
+    naming ``step`` when the matrix is not positive definite.
+    """
+    n = A.shape[0]
+    if backend is None:
+        backend = "superlu" if n <= _SMALL else "pardiso" if n > _LARGE else "cholmod"
+    if backend not in ("superlu", "cholmod", "pardiso"):
+        raise ValueError(f"unknown backend {backend!r}")
+    if backend == "superlu":
+        return _small_spd_solver(A, step)
+    C = sp.tril(sp.csr_matrix(A)).tocsc()
+    C.sort_indices()
+    if C.dtype != np.float64:
+        C = C.astype(np.float64)
+    solve = _pardiso_solver(C, step) if backend == "pardiso" else None
+    if solve is None:
+        solve = _cholmod_solver(C, step)
+    if solve is None:  # pragma: no cover - neither is installed
+        return lu_solver(A, step=step)
     return solve

@@ -230,6 +230,90 @@ def _signed_volume(V, F, normals=None):
     return float(np.einsum("ij,ij->i", a - center, normals).sum() / 6.0)
 
 
+def _geometry(V, F, rep, info, problems, zero_area_tol):
+    """Zero-area faces, signed volume and orientation, into ``info`` and
+    ``problems`` (``rep``: faces that repeat an index, reported already)."""
+    diag = info["bbox_diagonal"]
+    # zero-area faces
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    normals = np.cross(b - a, c - a)
+    dbl = np.linalg.norm(normals, axis=1)
+    zero = np.flatnonzero(dbl <= 2.0 * zero_area_tol * diag * diag)
+    zero = np.setdiff1d(zero, rep)
+    info["zero_area_faces"] = int(len(zero))
+    if len(zero):
+        problems.append((
+            errors.DegenerateFaceError,
+            f"degenerate faces: {len(zero)} faces have zero area, first at "
+            f"faces {_first(zero)} (face {int(zero[0])} = "
+            f"{F[zero[0]].tolist()}); collapse or remove them",
+            zero,
+        ))
+
+    vol = _signed_volume(V, F, normals)
+    info["signed_volume"] = vol
+    if info["inconsistent_edges"] == 0 and info["closed"]:
+        info["orientation"] = "outward" if vol > 0 else "inward"
+    elif info["inconsistent_edges"]:
+        info["orientation"] = "inconsistent"
+    else:
+        info["orientation"] = "outward" if vol > 0 else "inward"
+
+
+def _sphere_fast_path(V, F, rep, info, zero_area_tol):
+    """The analysis of a mesh that is a closed, edge-manifold, consistently
+    oriented, connected surface of Euler characteristic 2 with every vertex
+    used, from one grouping of its half-edges; None when any of that fails
+    (the full analysis then finds and words the problems).
+
+    Every half-edge ``(i, j)`` appears once and so does its reverse ``(j,
+    i)``: each edge has two faces traversing it in opposite directions (no
+    boundary, no non-manifold edge, consistent orientation).  Faces are
+    edge-connected, every vertex starts a half-edge and ``n - m / 2 = 2``, so
+    no vertex joins two fans (see the full analysis) and, with more than two
+    faces, no two faces repeat a vertex set (same winding repeats a
+    half-edge; opposite winding makes a closed two-face component).
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    n, m = len(V), len(F)
+    if m <= 2 or len(rep) or n >= 2**31 or (3 * m) % 2:
+        return None
+    if n - m // 2 != 2:  # Euler characteristic n - 3m/2 + m
+        return None
+    # half-edge h = 3 f + c runs from F[f, c] to F[f, (c + 1) % 3]
+    tail = F.ravel()
+    head = F[:, [1, 2, 0]].ravel()
+    ids = np.arange(3 * m, dtype=np.int64)
+    A = sp.csr_matrix((ids, (tail, head)), shape=(n, n))
+    A.sum_duplicates()
+    if A.nnz != 3 * m or not np.all(np.diff(A.indptr) > 0):
+        return None  # a repeated half-edge, or a vertex that starts none
+    At = A.T.tocsr()  # the reverses, in the same (row, column) order if present
+    At.sort_indices()
+    if not (np.array_equal(A.indptr, At.indptr)
+            and np.array_equal(A.indices, At.indices)):
+        return None
+    twin = np.empty(3 * m, dtype=np.int64)
+    twin[A.data] = At.data
+    G = sp.csr_matrix((np.ones(3 * m, dtype=np.int8), (ids // 3, twin // 3)),
+                      shape=(m, m))
+    if connected_components(G, directed=False)[0] != 1:
+        return None
+    info.update(
+        degenerate_faces=0, duplicate_faces=0, n_edges=3 * m // 2,
+        non_manifold_edges=0, components=1, boundary_edges=0,
+        boundary_loops=0, closed=True, inconsistent_edges=0,
+        unreferenced_vertices=0, non_manifold_vertices=0, manifold=True,
+        euler=2, genus=0,
+    )
+    problems = []
+    _geometry(V, F, rep, info, problems, zero_area_tol)
+    info["problems"] = problems
+    return info
+
+
 def _analyse(V, F, *, zero_area_tol=1e-12):
     """All facts about a mesh with valid arrays; problems as (class, message)."""
     n, m = len(V), len(F)
@@ -243,6 +327,9 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
     rep = np.flatnonzero(
         (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])
     )
+    fast = _sphere_fast_path(V, F, rep, info, zero_area_tol)
+    if fast is not None:
+        return fast
     info["degenerate_faces"] = int(len(rep))
     if len(rep):
         problems.append((
@@ -404,30 +491,7 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
             unref,
         ))
 
-    # zero-area faces
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    normals = np.cross(b - a, c - a)
-    dbl = np.linalg.norm(normals, axis=1)
-    zero = np.flatnonzero(dbl <= 2.0 * zero_area_tol * diag * diag)
-    zero = np.setdiff1d(zero, rep)
-    info["zero_area_faces"] = int(len(zero))
-    if len(zero):
-        problems.append((
-            errors.DegenerateFaceError,
-            f"degenerate faces: {len(zero)} faces have zero area, first at "
-            f"faces {_first(zero)} (face {int(zero[0])} = "
-            f"{F[zero[0]].tolist()}); collapse or remove them",
-            zero,
-        ))
-
-    vol = _signed_volume(V, F, normals)
-    info["signed_volume"] = vol
-    if info["inconsistent_edges"] == 0 and info["closed"]:
-        info["orientation"] = "outward" if vol > 0 else "inward"
-    elif info["inconsistent_edges"]:
-        info["orientation"] = "inconsistent"
-    else:
-        info["orientation"] = "outward" if vol > 0 else "inward"
+    _geometry(V, F, rep, info, problems, zero_area_tol)
     info["problems"] = problems
     return info
 

@@ -22,15 +22,37 @@ def _laplacian(level):
     return (L + 1e-3 * sp.eye(len(V))).tocsc()
 
 
-@pytest.mark.parametrize("level, small", [(3, True), (6, False)])
-def test_spd_solver_solves_both_paths(level, small):
+def _have_pardiso():
+    try:
+        import pypardiso
+
+        pypardiso.PyPardisoSolver(mtype=2)
+    except (ImportError, OSError):
+        return False
+    return True
+
+
+_BACKENDS = ["superlu", "cholmod",
+             pytest.param("pardiso", marks=pytest.mark.skipif(
+                 not _have_pardiso(), reason="pypardiso (the fast extra) not installed"))]
+
+
+@pytest.mark.parametrize("level, backend", [(3, "superlu"), (5, "cholmod"), (6, "pardiso")])
+def test_spd_solver_picks_the_backend_by_size(level, backend):
+    n = _laplacian(level).shape[0]
+    picked = "superlu" if n <= _sparse._SMALL else "pardiso" if n > _sparse._LARGE else "cholmod"
+    assert picked == backend
+
+
+@pytest.mark.parametrize("backend", _BACKENDS)
+@pytest.mark.parametrize("level", [3, 6])
+def test_spd_solver_solves_with_every_backend(level, backend):
     A = _laplacian(level)
-    assert (A.shape[0] <= _sparse._SMALL) is small
     rng = np.random.default_rng(0)
     B = rng.normal(size=(A.shape[0], 2))
     # only the lower triangle is read: garbage above the diagonal is ignored
     junk = 7.0 * sp.triu(A, k=1)
-    solve = _sparse.spd_solver(sp.tril(A) + junk)
+    solve = _sparse.spd_solver(sp.tril(A) + junk, backend=backend)
     X = solve(B)
     assert np.abs(A @ X - B).max() < 1e-8 * np.abs(B).max()
     x = solve(B[:, 0])
@@ -38,8 +60,14 @@ def test_spd_solver_solves_both_paths(level, small):
     assert np.allclose(x, X[:, 0])
 
 
+@pytest.mark.parametrize("backend", _BACKENDS)
 @pytest.mark.parametrize("level", [3, 6])
-def test_spd_solver_refuses_an_indefinite_matrix(level):
+def test_spd_solver_refuses_an_indefinite_matrix(level, backend):
     A = _laplacian(level) - 0.5 * sp.eye(_laplacian(level).shape[0])
     with pytest.raises(errors.MethodError, match="positive definite"):
-        _sparse.spd_solver(A, step="test")
+        _sparse.spd_solver(A, step="test", backend=backend)
+
+
+def test_spd_solver_names_an_unknown_backend():
+    with pytest.raises(ValueError, match="unknown backend"):
+        _sparse.spd_solver(_laplacian(1), backend="umfpack")

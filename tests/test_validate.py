@@ -227,3 +227,77 @@ def test_corpus_good_meshes_validate(corpus, name):
     check = validate_mesh(V, F)
     assert check.orientation == 1
     assert len(check.V) - check.n_edges + len(check.F) == 2
+
+
+# --- the fast path for valid spheres ------------------------------------------
+
+
+def _two_spheres_sharing_two_vertices():
+    # closed, edge-manifold, consistently oriented, vertex-connected and of
+    # Euler characteristic 2 (two spheres, 4, minus two merged vertices), but
+    # two face components: the fast path must not take it
+    V, F = ico(1)
+    V2 = np.vstack([V, V[2:] + [3.0, 0.0, 0.0]])
+    F2 = np.vstack([F, np.where(F >= 2, F - 2 + len(V), F)])
+    return V2, F2
+
+
+def _pillow():
+    # two triangles on the same three vertices, opposite windings
+    return np.eye(3), np.array([[0, 1, 2], [0, 2, 1]])
+
+
+def _analyses(V, F, monkeypatch):
+    import importlib
+
+    val = importlib.import_module("spherical.validate")
+    V, F = check_arrays(V, F)
+    fast = val._analyse(V, F)
+    with monkeypatch.context() as mp:
+        mp.setattr(val, "_sphere_fast_path", lambda *a, **k: None)
+        full = val._analyse(V, F)
+    return fast, full
+
+
+def _same(fast, full):
+    def plain(info):
+        out = {k: v for k, v in info.items() if k != "problems"}
+        out["problems"] = [(c.__name__, m) for c, m, _ in info["problems"]]
+        return out
+
+    assert plain(fast) == plain(full)
+
+
+GENERATED_BAD = [_two_spheres_sharing_two_vertices, _pillow]
+
+
+@pytest.mark.parametrize("make", GENERATED_BAD, ids=lambda f: f.__name__)
+def test_fast_path_declines_lookalikes_of_a_sphere(make, monkeypatch):
+    fast, full = _analyses(*make(), monkeypatch)
+    _same(fast, full)
+    assert fast["problems"], "these meshes are not valid spheres"
+
+
+@pytest.mark.parametrize("name", [n for n, _, _ in BAD] + [
+    "good/bumpy.off", "good/spot.obj", "good/horse.ply", "good/decimated-knight.off"])
+def test_fast_path_agrees_with_the_full_analysis_on_the_corpus(corpus, name, monkeypatch):
+    V, F = read_mesh(corpus(name))
+    fast, full = _analyses(V, F, monkeypatch)
+    _same(fast, full)
+    assert (not fast["problems"]) == name.startswith("good/")
+
+
+def test_fast_path_agrees_on_the_built_problems(monkeypatch):
+    # the hand-built problems of the tests above, and inward winding
+    V, F = ico(2)
+    cases = [(V, F), (V, F[:, ::-1])]
+    F2 = F.copy()
+    F2[5] = F2[5, ::-1]
+    cases.append((V, F2))  # inconsistent orientation
+    cases.append((V, np.delete(F, [0, 7], axis=0)))  # open
+    cases.append((np.vstack([V, V + 5.0]), np.vstack([F, F + len(V)])))  # components
+    Vz = V.copy()
+    Vz[F[3, 2]] = 0.5 * (Vz[F[3, 0]] + Vz[F[3, 1]])  # a zero-area face
+    cases.append((Vz, F))
+    for V_, F_ in cases:
+        _same(*_analyses(V_, F_, monkeypatch))
