@@ -304,13 +304,19 @@ def _measure(kind, corpus):
             x = np.zeros_like(rhs)
             solver.solve(rhs, x)
         elif kind == "pardiso":
+            from spherical._sparse import _point_pypardiso_to_mkl
+
+            _point_pypardiso_to_mkl()  # spares the baseline pypardiso's library search
             from pypardiso.pardiso_wrapper import PyPardisoSolver
 
             U = sp.triu(A).tocsr()  # PARDISO's SPD mode reads the upper triangle
             U.sort_indices()
             t0, c0 = time.perf_counter(), time.process_time()
             solver = PyPardisoSolver(mtype=2)
-            x = solver.solve(U, rhs)
+            solver.factorize(U)
+            # one column at a time: PARDISO's two-column solve is slower
+            x = np.stack([solver.solve(U, np.ascontiguousarray(rhs[:, j]))
+                          for j in range(rhs.shape[1])], axis=1)
         else:
             Acsc = sp.csc_matrix(A)
             t0, c0 = time.perf_counter(), time.process_time()

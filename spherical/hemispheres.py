@@ -18,6 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import errors
+from ._geom import double_areas
 from .boundary import boundary_loop, map_to_circle
 from .metrics import collapsed_faces, flipped_faces
 from .mobius import MobiusInfo, _normalize, inverse_stereographic
@@ -246,8 +247,7 @@ def split_hemispheres(V, F, *, fraction=0.5):
     p, q = _far_pair(V, F)
     u = _harmonic(V, F, p, q)
     uf = u[F].mean(axis=1)
-    area = 0.5 * np.linalg.norm(
-        np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+    area = 0.5 * double_areas(V, F)
     order = np.argsort(uf, kind="stable")
     cum = np.cumsum(area[order]) / area.sum()
     for frac in (fraction, fraction - 0.05, fraction + 0.05, fraction - 0.1,
@@ -408,8 +408,7 @@ def _hemispheres_attempt(check, V, F, side, weights, normalize, repair):
     _, hgt = face_orientation(S, F)
     flipped = flipped_faces(S, F)
     collapsed = collapsed_faces(S, F)
-    area = 0.5 * np.linalg.norm(
-        np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+    area = 0.5 * double_areas(V, F)
     warnings = list(check.warnings)
     if len(flipped) or len(collapsed):
         warnings.append(

@@ -23,6 +23,7 @@ from scipy.optimize import linprog
 from scipy.spatial import HalfspaceIntersection, QhullError
 
 from . import errors
+from ._geom import cross
 from .validate import validate_mesh
 
 __all__ = ["Kernel", "kernel", "kernel_map", "is_star_shaped"]
@@ -102,7 +103,7 @@ def _frame(V):
 def _planes(Vn, Fo):
     """Unit outward normals ``N`` and offsets ``d``: inside is ``N @ x < d``."""
     a, b, c = Vn[Fo[:, 0]], Vn[Fo[:, 1]], Vn[Fo[:, 2]]
-    N = np.cross(b - a, c - a)
+    N = cross(b - a, c - a)
     length = np.linalg.norm(N, axis=1)
     N /= length[:, None]
     d = np.einsum("ij,ij->i", N, a)
@@ -115,7 +116,7 @@ def _cheap_candidates(Vn, a, b, c, area):
     fc = (a + b + c) / 3.0
     area_centroid = (area[:, None] * fc).sum(axis=0) / area.sum()
     # signed volumes of the tetrahedra (origin, a, b, c)
-    vol = np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+    vol = np.einsum("ij,ij->i", a, cross(b, c)) / 6.0
     total = vol.sum()
     cands = [vertex_centroid, area_centroid]
     if abs(total) > 1e-300:
@@ -276,7 +277,7 @@ def _volume_centroid(P, T):
     """Volume and centroid of a closed outward triangulated polytope."""
     o = P.mean(axis=0)
     a, b, c = P[T[:, 0]] - o, P[T[:, 1]] - o, P[T[:, 2]] - o
-    vol = np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+    vol = np.einsum("ij,ij->i", a, cross(b, c)) / 6.0
     volume = float(vol.sum())
     if not volume > 0:
         raise errors.MethodError(
@@ -407,7 +408,7 @@ def _project_checked(check, center):
     Y = check.V - center
     S = Y / np.linalg.norm(Y, axis=1)[:, None]
     F = check.F
-    det = np.einsum("ij,ij->i", S[F[:, 0]], np.cross(S[F[:, 1]], S[F[:, 2]]))
+    det = np.einsum("ij,ij->i", S[F[:, 0]], cross(S[F[:, 1]], S[F[:, 2]]))
     flipped = np.flatnonzero(det * check.orientation <= 0)
     return S, flipped
 

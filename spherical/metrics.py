@@ -65,6 +65,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import errors
+from ._geom import cross, norms
 from .validate import check_arrays
 
 __all__ = [
@@ -183,7 +184,7 @@ def _check_SF(S, F, *, finite=True):
 def _triple(S, F):
     """``det[a, b, c]`` per face, as ``a . ((b - a) x (c - a))``, and the cross."""
     a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
-    cr = np.cross(b - a, c - a)
+    cr = cross(b - a, c - a)
     return np.einsum("ij,ij->i", a, cr), cr
 
 
@@ -201,9 +202,9 @@ def _upper_jacobians(V, F, S, orientation):
     f2 = S[F[:, 2]] - q0
     L1 = np.sqrt(np.einsum("ij,ij->i", e1, e1))
     M1 = np.sqrt(np.einsum("ij,ij->i", f1, f1))
-    c3 = np.linalg.norm(np.cross(e1, e2), axis=1)  # 2 * 3D area
-    crs = np.cross(f1, f2)
-    cs = np.linalg.norm(crs, axis=1)  # 2 * chordal area
+    c3 = norms(cross(e1, e2))  # 2 * 3D area
+    crs = cross(f1, f2)
+    cs = norms(crs)  # 2 * chordal area
     t = orientation * np.einsum("ij,ij->i", q0, crs)
     with np.errstate(divide="ignore", invalid="ignore"):
         # source frame: x along e1, normal = orientation * winding normal

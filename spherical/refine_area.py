@@ -92,6 +92,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import errors
+from ._geom import double_areas
 from .metrics import _triple
 from .validate import MeshCheck, check_sphere_points, validate_mesh
 
@@ -501,8 +502,7 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
     F = check.F_outward
     V = check.V
     n, m = len(V), len(F)
-    a3 = 0.5 * np.linalg.norm(
-        np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
+    a3 = 0.5 * double_areas(V, F)
     w = a3 / a3.sum()
     with np.errstate(divide="ignore"):
         log_w = np.log(w)

@@ -31,6 +31,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import errors
+from ._geom import cross, norms
 from .metrics import _triple
 from .validate import validate_mesh
 
@@ -222,7 +223,7 @@ def _level_operator(V, F_level, n):
     act = np.flatnonzero(deg > 0)
     P = (sp.diags(1.0 / np.where(deg > 0, deg, 1.0)) @ W).tocsr()[act]
     a, b, c = V[F_level[:, 0]], V[F_level[:, 1]], V[F_level[:, 2]]
-    ar = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    ar = 0.5 * norms(cross(b - a, c - a))
     m = _vertex_masses(F_level, n, ar)[act]
     return P, act, m / m.sum()
 
@@ -312,7 +313,7 @@ def _relax_checked(check, *, weights="uniform", max_sweeps=2000, tol=1e-6,
     check_every = max(1, int(check_every))
     V, F, o = check.V, check.F, check.orientation
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    area = 0.5 * norms(cross(b - a, c - a))
     coarse_sweeps = 0
     if schedule == "multires":
         S, coarse_sweeps = _multires_start(check, level_sweeps=int(level_sweeps),
@@ -371,12 +372,12 @@ def _relax_checked(check, *, weights="uniform", max_sweeps=2000, tol=1e-6,
     try:
         for sweep in range(1, int(max_sweeps) + 1):
             T = step(S)
-            norms = np.linalg.norm(T, axis=1)
-            if np.any(norms < 1e-300):
+            tnorm = np.linalg.norm(T, axis=1)
+            if np.any(tnorm < 1e-300):
                 raise errors.MethodError(
                     f"relax: a vertex's neighbours cancel out at sweep {sweep}"
                 )
-            T /= norms[:, None]
+            T /= tnorm[:, None]
             center = float(np.linalg.norm(T.mean(axis=0)))
             if recenter_every > 0 and sweep % recenter_every == 0:
                 T, _, mu, _ = _normalize(T, masses)

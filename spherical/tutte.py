@@ -21,8 +21,10 @@ from .metrics import _collapsed_mask, _triple, collapsed_faces, flipped_faces
 from .mobius import MobiusInfo, _normalize, inverse_stereographic
 from .topology import _unique_pairs, unique_edges
 from .validate import validate_mesh
+from ._geom import double_areas
 from ._sparse import lu_solver, spd_solver
 from .weights import (
+    _clamped_cotangent_halfedges,
     clamped_cotangent_weights,
     cotangent_weights,
     laplacian,
@@ -172,9 +174,7 @@ def _map_check(S, F):
 
 
 def _face_areas(V, F):
-    return 0.5 * np.linalg.norm(
-        np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1
-    )
+    return 0.5 * double_areas(V, F)
 
 
 _COARSE_ABOVE = 2000  # vertices; larger meshes use a clustered graph ...
@@ -427,7 +427,12 @@ def tutte_map(V, F, *, weights="mean_value", face=None, normalize=True,
     return res if return_info else res.S
 
 
-def _weights(V, F, kind):
+def _weights(V, F, kind, topo=None):
+    """Edge weights ``kind``; ``topo = (F0, halfedges)``, the faces a
+    validation grouped (``F`` or ``F`` reversed: the weights are the same)
+    and their :class:`~spherical.validate.HalfEdges`, spares the assembly."""
+    if kind == "clamped_cotangent" and topo is not None and topo[1] is not None:
+        return _clamped_cotangent_halfedges(V, topo[0], topo[1])
     if kind == "mean_value":
         return mean_value_weights(V, F)
     if kind == "uniform":
@@ -567,9 +572,9 @@ def tutte_disc(V, F, b, bc, *, weights="mean_value", refine=3):
     return D + org
 
 
-def _planar(V, F, f, kind, *, refine=3, mass=None):
+def _planar(V, F, f, kind, *, refine=3, mass=None, topo=None):
     """Planar map of ``F`` minus face ``f`` onto its triangle; (D, origin, res)."""
-    W = _weights(V, F, kind)
+    W = _weights(V, F, kind, topo)
     if mass is None:
         mass = _vertex_area(V, F)
     a, b, c = (int(i) for i in F[f])
@@ -828,9 +833,10 @@ def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True,
     return best
 
 
-def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8):
+def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
+             topo=None):
     """One removed face and one weighting: the map and its check."""
-    D, _, res = _planar(V, F, f, weights, refine=refine, mass=mass)
+    D, _, res = _planar(V, F, f, weights, refine=refine, mass=mass, topo=topo)
     S = _lift(D, mass)
     info = None
     m = mass / mass.sum()
@@ -840,7 +846,7 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8):
     n_reweight = 0
     W_used = None
     if reweight and len(collapsed_faces(S, F)):
-        out = _reweighted(V, F, f, _weights(V, F, weights), mass,
+        out = _reweighted(V, F, f, _weights(V, F, weights, topo), mass,
                           normalize=normalize, refine=refine, max_iter=int(reweight),
                           repair=repair, symmetric=weights in _SYMMETRIC)
         if out is not None:
@@ -853,7 +859,7 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8):
         n_bad0 = n_bad = int(((det <= 0) | (hgt <= COLLAPSE_TOL)).sum())
         if n_bad:
             W = W_used if W_used is not None else _weights(
-                V, F, weights if weights != "cotangent" else "mean_value")
+                V, F, weights if weights != "cotangent" else "mean_value", topo)
             S, _ = _repair(S, F, W)
             n_bad = int(_bad_faces(S, F).sum())
         if n_bad:
@@ -942,7 +948,8 @@ def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True
     tried = []
     for f, w in plan:
         r = _attempt(V, F, f, w, mass, normalize=normalize, refine=refine,
-                     repair=repair, reweight=reweight)
+                     repair=repair, reweight=reweight,
+                     topo=(check.F, check.halfedges))
         tried.append(f"face {f}, weights={w!r}: {r.flipped} flipped, "
                      f"{r.collapsed} collapsed")
         if best is None or (r.flipped, r.collapsed) < (best.flipped, best.collapsed):

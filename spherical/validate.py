@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import errors
+from ._geom import cross, norms
 from .topology import (
     directed_edges,
     edge_loops,
@@ -22,7 +23,7 @@ from .topology import (
 )
 
 __all__ = ["check_arrays", "check_sphere_points", "mesh_info", "validate_mesh",
-           "MeshCheck"]
+           "MeshCheck", "HalfEdges"]
 
 _SHOW = 5  # how many offending indices a message lists
 
@@ -182,6 +183,38 @@ def check_sphere_points(S, *, n=None, name="S", tol=1e-6):
     return Sc / r[:, None]
 
 
+@dataclass(frozen=True)
+class HalfEdges:
+    """The half-edges of a closed, edge-manifold, consistently oriented mesh.
+
+    Half-edge ``h = 3 f + c`` runs from ``F[f, c]`` to ``F[f, (c + 1) % 3]``.
+    ``indptr`` and ``indices`` are the CSR pattern of the directed edge
+    graph (row: tail, column: head, sorted), which is also the pattern of
+    every symmetric edge-weight matrix of the mesh; ``slot`` is the half-edge
+    at each CSR entry and ``twin[h]`` the half-edge running the other way.
+    """
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    slot: np.ndarray
+    twin: np.ndarray
+
+    def matrix(self, values):
+        """The sparse matrix with ``values[h]`` at (tail, head) of each ``h``."""
+        import scipy.sparse as sp
+
+        n = len(self.indptr) - 1
+        return sp.csr_matrix((np.asarray(values)[self.slot], self.indices.copy(),
+                              self.indptr.copy()), shape=(n, n))
+
+    def edges(self):
+        """The unique edges ``(i, j)``, ``i < j``, sorted (as ``unique_edges``)."""
+        n = len(self.indptr) - 1
+        rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(self.indptr))
+        up = self.indices > rows
+        return np.stack([rows[up], self.indices[up].astype(np.int64)], axis=1)
+
+
 @dataclass
 class MeshCheck:
     """A validated closed genus-0 mesh and the facts found while checking it.
@@ -203,6 +236,9 @@ class MeshCheck:
         Length of the bounding-box diagonal.
     warnings : list of str
         Things a user should know that are not errors (inward winding).
+    halfedges : HalfEdges or None
+        The half-edges of ``F`` grouped by the check, for methods to reuse
+        (None on a check built by hand).
     """
 
     V: np.ndarray
@@ -212,6 +248,7 @@ class MeshCheck:
     n_edges: int
     bbox_diagonal: float
     warnings: list = field(default_factory=list)
+    halfedges: "HalfEdges | None" = field(default=None, repr=False)
 
     @property
     def F_outward(self):
@@ -225,7 +262,7 @@ def _signed_volume(V, F, normals=None):
     the tetrahedron ``(o, a, b, c)``'s determinant)."""
     a = V[F[:, 0]]
     if normals is None:
-        normals = np.cross(V[F[:, 1]] - a, V[F[:, 2]] - a)
+        normals = cross(V[F[:, 1]] - a, V[F[:, 2]] - a)
     center = V.mean(axis=0)
     return float(np.einsum("ij,ij->i", a - center, normals).sum() / 6.0)
 
@@ -236,8 +273,8 @@ def _geometry(V, F, rep, info, problems, zero_area_tol):
     diag = info["bbox_diagonal"]
     # zero-area faces
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    normals = np.cross(b - a, c - a)
-    dbl = np.linalg.norm(normals, axis=1)
+    normals = cross(b - a, c - a)
+    dbl = norms(normals)
     zero = np.flatnonzero(dbl <= 2.0 * zero_area_tol * diag * diag)
     zero = np.setdiff1d(zero, rep)
     info["zero_area_faces"] = int(len(zero))
@@ -301,6 +338,8 @@ def _sphere_fast_path(V, F, rep, info, zero_area_tol):
                       shape=(m, m))
     if connected_components(G, directed=False)[0] != 1:
         return None
+    info["_halfedges"] = HalfEdges(indptr=A.indptr, indices=A.indices,
+                                   slot=A.data, twin=twin)
     info.update(
         degenerate_faces=0, duplicate_faces=0, n_edges=3 * m // 2,
         non_manifold_edges=0, components=1, boundary_edges=0,
@@ -527,6 +566,7 @@ def mesh_info(V, F):
 
 def _public_info(info):
     """The analysis with its problems as ``{"error", "message"}`` dicts."""
+    info.pop("_halfedges", None)
     info["problems"] = [
         {"error": cls.__name__, "message": msg} for cls, msg, _ in info["problems"]
     ]
@@ -599,4 +639,5 @@ def _check_from(V, F, info):
         n_edges=info["n_edges"],
         bbox_diagonal=info["bbox_diagonal"],
         warnings=warnings,
+        halfedges=info.get("_halfedges"),
     )

@@ -12,6 +12,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import errors
+from ._geom import cross, norms
 
 __all__ = [
     "uniform_weights",
@@ -190,7 +191,7 @@ def _cotangent(V, F, *, keep_zeros=False):
     n = len(V)
     P, e_next, e_prev = _corner_geometry(V, F)
     # twice the face area: the same |e_next x e_prev| at every corner
-    cr = np.linalg.norm(np.cross(e_next[0], e_prev[0]), axis=1)
+    cr = norms(cross(e_next[0], e_prev[0]))
     bad = np.flatnonzero(cr <= 0.0)
     if len(bad):
         raise errors.DegenerateFaceError(
@@ -254,6 +255,47 @@ def clamped_cotangent_weights(V, F, *, floor=1e-2):
     pos = W.data[W.data > 0]
     ref = float(np.median(pos)) if len(pos) else 1.0
     W.data = np.maximum(W.data, float(floor) * ref)
+    return W
+
+
+def _halfedge_cotangents(V, F):
+    """Half the cotangent of the corner opposite each half-edge ``3 f + c``
+    (from ``F[f, c]`` to ``F[f, (c + 1) % 3]``: the corner ``(c + 2) % 3``),
+    and twice each face's area."""
+    P0, P1, P2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    u, v, w = P1 - P0, P2 - P1, P0 - P2  # the edges opposite corners 2, 0, 1
+    cx = u[:, 1] * w[:, 2] - u[:, 2] * w[:, 1]
+    cy = u[:, 2] * w[:, 0] - u[:, 0] * w[:, 2]
+    cz = u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]
+    cr = np.sqrt(cx * cx + cy * cy + cz * cz)
+    half = -0.5 / np.where(cr > 0, cr, np.nan)
+    out = np.empty((len(F), 3))
+    out[:, 0] = np.einsum("ij,ij->i", v, w) * half  # corner 2, opposite u
+    out[:, 1] = np.einsum("ij,ij->i", w, u) * half  # corner 0, opposite v
+    out[:, 2] = np.einsum("ij,ij->i", u, v) * half  # corner 1, opposite w
+    return out.ravel(), cr
+
+
+def _clamped_cotangent_halfedges(V, F, halfedges, *, floor=1e-2):
+    """:func:`clamped_cotangent_weights` of a validated mesh from its
+    :class:`~spherical.validate.HalfEdges` (grouped from this ``F``): each
+    entry is the sum over the edge's two half-edges, gathered into the
+    pattern the validation already sorted, with no assembly."""
+    ch, cr = _halfedge_cotangents(V, F)
+    bad = np.flatnonzero(~(cr > 0.0))
+    if len(bad):
+        raise errors.DegenerateFaceError(
+            f"cotangent weights: {len(bad)} faces have zero area, first at face "
+            f"{int(bad[0])}; remove or collapse them",
+            indices=bad[:5],
+        )
+    he = halfedges.slot
+    W = halfedges.matrix(ch)
+    W.data += ch[halfedges.twin[he]]
+    pos = W.data[W.data > 0]
+    ref = float(np.median(pos)) if len(pos) else 1.0
+    np.maximum(W.data, float(floor) * ref, out=W.data)
+    W.has_sorted_indices = True
     return W
 
 

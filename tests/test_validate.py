@@ -261,7 +261,8 @@ def _analyses(V, F, monkeypatch):
 
 def _same(fast, full):
     def plain(info):
-        out = {k: v for k, v in info.items() if k != "problems"}
+        out = {k: v for k, v in info.items()
+               if k != "problems" and not k.startswith("_")}
         out["problems"] = [(c.__name__, m) for c, m, _ in info["problems"]]
         return out
 
