@@ -680,6 +680,12 @@ def distortion_summary(V, F, S, *, orientation=1, tol=1e-12):
     orientation = _check_orientation(orientation)
     tol = _check_tol(tol)
     V, F, S = _check_VFS(V, F, S)
+    return _distortion_summary(V, F, S, orientation, tol)
+
+
+def _distortion_summary(V, F, S, orientation, tol=1e-12):
+    """:func:`distortion_summary` on arrays already checked (float64 and
+    int64, indices in range, finite)."""
     d, t = _distortion(V, F, S, orientation, tol)
     omega = _solid_angles(S, F, num=orientation * t)
     ok = d.valid

@@ -9,6 +9,7 @@ from the map itself, never taken from the method's word.
 from __future__ import annotations
 
 import os
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -270,14 +271,12 @@ def _as_arrays(mesh):
         from .io import read_mesh
 
         return read_mesh(mesh)
-    try:
-        import trimesh
-    except ImportError:  # pragma: no cover - trimesh is a dependency
-        trimesh = None
-    if trimesh is not None and isinstance(mesh, trimesh.Trimesh):
-        return np.asarray(mesh.vertices), np.asarray(mesh.faces)
     if isinstance(mesh, (tuple, list)) and len(mesh) == 2:
         return mesh[0], mesh[1]
+    # a Trimesh exists only once trimesh is imported (importing it costs 0.2 s)
+    trimesh = sys.modules.get("trimesh")
+    if trimesh is not None and isinstance(mesh, trimesh.Trimesh):
+        return np.asarray(mesh.vertices), np.asarray(mesh.faces)
     raise errors.ArrayShapeError(
         "mesh must be a file path, a trimesh.Trimesh or a (V, F) pair, "
         f"found {type(mesh).__name__}"
@@ -368,7 +367,7 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
 
 
 def _finish(check: MeshCheck, S, chosen, requested, options, info, seconds, t_valid):
-    from .metrics import distortion_summary
+    from .metrics import _distortion_summary
 
     norms = np.linalg.norm(S, axis=1)
     if not np.all(np.isfinite(S)) or np.max(np.abs(norms - 1.0)) > 1e-9:
@@ -376,7 +375,8 @@ def _finish(check: MeshCheck, S, chosen, requested, options, info, seconds, t_va
             f"method {chosen!r} returned points that are not unit vectors "
             f"(largest | |s| - 1 | = {np.nanmax(np.abs(norms - 1.0)):.3g})"
         )
-    summary = distortion_summary(check.V, check.F, S, orientation=check.orientation)
+    # the arrays are checked: V and F by the validation, S just above
+    summary = _distortion_summary(check.V, check.F, S, check.orientation)
     warnings = list(check.warnings)
     flips = int(summary["flipped"])
     collapsed = int(summary["collapsed"])

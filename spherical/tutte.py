@@ -197,7 +197,7 @@ def _edge_graph(V, E, lab=None, k=None):
     return G + G.T
 
 
-def _eccentricity(V, F, n_tips, area):
+def _eccentricity(V, F, n_tips, area, edges=None):
     """Approximate eccentricity of each vertex: largest graph distance to tips.
 
     Tips are chosen by farthest-point sampling with edge-graph distances.
@@ -217,11 +217,13 @@ def _eccentricity(V, F, n_tips, area):
             span = key.max(axis=0) + 1
             key = (key[:, 0] * span[1] + key[:, 1]) * span[2] + key[:, 2]
             _, lab = np.unique(key, return_inverse=True)
+    if edges is None:
+        edges = (unique_edges(F, n_vertices=n)[0] if lab is None else
+                 np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]))
     if lab is None:
-        G = _edge_graph(V, unique_edges(F, n_vertices=n)[0])
+        G = _edge_graph(V, edges)
     else:  # the clustered graph dedupes the cluster pairs itself
-        E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-        G = _edge_graph(V, E, lab, int(lab.max()) + 1)
+        G = _edge_graph(V, edges, lab, int(lab.max()) + 1)
     k = G.shape[0]
     n_t = int(min(n_tips, k))
     dmin = dijkstra(G, directed=False, indices=0)
@@ -239,7 +241,7 @@ def _eccentricity(V, F, n_tips, area):
     return ecc if lab is None else ecc[lab]
 
 
-def choose_face(V, F, *, n_tips=None, k=1, _area=None):
+def choose_face(V, F, *, n_tips=None, k=1, _area=None, _edges=None):
     """Choose the face to remove: a large, regular face in the fattest part.
 
     Parameters
@@ -272,7 +274,7 @@ def choose_face(V, F, *, n_tips=None, k=1, _area=None):
     if n_tips is None:
         n_tips = 12 if len(V) <= 10000 else 24
     area = _face_areas(V, F) if _area is None else _area
-    ecc = _eccentricity(V, F, n_tips, area)
+    ecc = _eccentricity(V, F, n_tips, area, _edges)
     ecc_f = ecc[F].mean(axis=1)
     sq = (
         np.sum((V[F[:, 1]] - V[F[:, 0]]) ** 2, axis=1)
@@ -922,8 +924,9 @@ def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True
     m = len(F)
     area = _face_areas(V, F)
     if face is None:
+        edges = None if check.halfedges is None else check.halfedges.edges()
         faces = choose_face(V, F, k=max(1, int(max_attempts) // 2) if fallback else 1,
-                            _area=area)
+                            _area=area, _edges=edges)
         faces = np.atleast_1d(faces).tolist()
     else:
         if isinstance(face, (bool, np.bool_)) or not isinstance(face, (int, np.integer)):
