@@ -178,8 +178,9 @@ def spd_solver(A, *, step="sparse solve", backend=None):
     """Cholesky factorisation of a sparse SPD matrix; returns ``solve(b)``.
 
     Only the lower triangle of ``A`` is read.  ``backend`` (``"superlu"``,
-    ``"cholmod"`` or ``"pardiso"``) forces one; by default the size decides
-    (see the module docstring).  Raises :class:`~spherical.errors.MethodError`
+    ``"cholmod"`` or ``"pardiso"``) asks for one; by default the size decides
+    (see the module docstring).  PARDISO falls back to CHOLMOD when pypardiso
+    is not installed; ``solve.backend`` names the solver that factored.  Raises :class:`~spherical.errors.MethodError`
     naming ``step`` when the matrix is not positive definite.
     """
     n = A.shape[0]
@@ -188,14 +189,25 @@ def spd_solver(A, *, step="sparse solve", backend=None):
     if backend not in ("superlu", "cholmod", "pardiso"):
         raise ValueError(f"unknown backend {backend!r}")
     if backend == "superlu":
-        return _small_spd_solver(A, step)
+        solve = _small_spd_solver(A, step)
+        solve.backend = "superlu"
+        return solve
     C = sp.tril(sp.csr_matrix(A)).tocsc()
     C.sort_indices()
     if C.dtype != np.float64:
         C = C.astype(np.float64)
     solve = _pardiso_solver(C, step) if backend == "pardiso" else None
-    if solve is None:
-        solve = _cholmod_solver(C, step)
-    if solve is None:  # pragma: no cover - neither is installed
-        return lu_solver(A, step=step)
-    return solve
+    if solve is not None:
+        solve.backend = "pardiso"
+        return solve
+    solve = _cholmod_solver(C, step)
+    if solve is not None:
+        solve.backend = "cholmod"
+        return solve
+    lu = lu_solver(A, step=step)  # pragma: no cover - neither is installed
+
+    def solve(b):  # pragma: no cover
+        return lu(b)
+
+    solve.backend = "superlu"  # pragma: no cover
+    return solve  # pragma: no cover

@@ -92,6 +92,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from . import errors
+from ._geom import cross as _cross
 from ._geom import double_areas
 from .metrics import _triple
 from .validate import MeshCheck, check_sphere_points, validate_mesh
@@ -170,12 +171,6 @@ class RefineResult:
 # --------------------------------------------------------------------------
 # geometry helpers (checked arrays, outward faces)
 # --------------------------------------------------------------------------
-
-
-def _cross(a, b):
-    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
 
 
 def _dot(a, b):

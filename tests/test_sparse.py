@@ -39,9 +39,14 @@ _BACKENDS = ["superlu", "cholmod",
 
 @pytest.mark.parametrize("level, backend", [(3, "superlu"), (5, "cholmod"), (6, "pardiso")])
 def test_spd_solver_picks_the_backend_by_size(level, backend):
-    n = _laplacian(level).shape[0]
-    picked = "superlu" if n <= _sparse._SMALL else "pardiso" if n > _sparse._LARGE else "cholmod"
-    assert picked == backend
+    # icospheres of 642, 10242 and 40962 vertices against the two thresholds
+    A = _laplacian(level)
+    solve = _sparse.spd_solver(A)
+    if backend == "pardiso" and not _have_pardiso():
+        backend = "cholmod"  # the fallback without the fast extra
+    assert solve.backend == backend
+    b = np.ones(A.shape[0])
+    assert np.abs(A @ solve(b) - b).max() < 1e-8
 
 
 @pytest.mark.parametrize("backend", _BACKENDS)
@@ -53,6 +58,7 @@ def test_spd_solver_solves_with_every_backend(level, backend):
     # only the lower triangle is read: garbage above the diagonal is ignored
     junk = 7.0 * sp.triu(A, k=1)
     solve = _sparse.spd_solver(sp.tril(A) + junk, backend=backend)
+    assert solve.backend == backend
     X = solve(B)
     assert np.abs(A @ X - B).max() < 1e-8 * np.abs(B).max()
     x = solve(B[:, 0])
@@ -71,3 +77,16 @@ def test_spd_solver_refuses_an_indefinite_matrix(level, backend):
 def test_spd_solver_names_an_unknown_backend():
     with pytest.raises(ValueError, match="unknown backend"):
         _sparse.spd_solver(_laplacian(1), backend="umfpack")
+
+
+def test_pardiso_falls_back_to_cholmod_without_pypardiso(monkeypatch):
+    import sys
+
+    # a None entry in sys.modules makes the import raise ImportError
+    monkeypatch.setitem(sys.modules, "pypardiso", None)
+    monkeypatch.setitem(sys.modules, "pypardiso.pardiso_wrapper", None)
+    A = _laplacian(3)
+    solve = _sparse.spd_solver(A, backend="pardiso")
+    assert solve.backend == "cholmod"
+    b = np.arange(A.shape[0], dtype=np.float64)
+    assert np.abs(A @ solve(b) - b).max() < 1e-8 * np.abs(b).max()
