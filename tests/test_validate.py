@@ -302,3 +302,43 @@ def test_fast_path_agrees_on_the_built_problems(monkeypatch):
     cases.append((Vz, F))
     for V_, F_ in cases:
         _same(*_analyses(V_, F_, monkeypatch))
+
+
+def _corruptions(V, F, rng):
+    """Small random edits of a valid sphere, most of them invalid."""
+    n, m = len(V), len(F)
+    f, g = (int(x) for x in rng.choice(m, 2, replace=False))
+    i, j = (int(x) for x in rng.choice(n, 2, replace=False))
+    F_rot = np.roll(F, int(rng.integers(1, 3)), axis=1)  # same faces, other corners
+    perm = rng.permutation(n)
+    inv = np.empty(n, dtype=np.int64)
+    inv[perm] = np.arange(n)
+    merged = np.where(F == j, i, F)
+    yield "valid, rotated corners", V, F_rot
+    yield "valid, vertices renumbered", V[perm], inv[F]
+    yield "valid, faces shuffled", V, F[rng.permutation(m)]
+    yield "one face removed", V, np.delete(F, f, axis=0)
+    yield "one face repeated", V, np.vstack([F, F[f]])
+    yield "one face repeated reversed", V, np.vstack([F, F[f, ::-1]])
+    yield "one face reversed", V, np.vstack([np.delete(F, f, axis=0), F[f, ::-1]])
+    yield "two vertices merged", V, merged
+    yield "an extra vertex", np.vstack([V, V[:1] + 1.0]), F
+    yield "two faces swapped a corner", V, np.vstack([
+        np.delete(F, [f, g], axis=0), [F[f, 0], F[g, 1], F[f, 2]], [F[g, 0], F[f, 1], F[g, 2]]])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_fast_path_agrees_on_random_edits(seed, monkeypatch):
+    rng = np.random.default_rng(seed)
+    V, F = ico(int(rng.integers(1, 4)))
+    for what, V_, F_ in _corruptions(V, F, rng):
+        try:
+            fast, full = _analyses(V_, F_, monkeypatch)
+        except errors.MeshError:
+            continue  # an array-level problem (check_arrays) raises before either
+        _same(fast, full)
+        if what.startswith("valid"):
+            assert not fast["problems"], what
+            assert "_halfedges" in fast, f"{what}: the fast path was not taken"
+        else:
+            assert fast["problems"], what
