@@ -237,8 +237,9 @@ def _run_auto(check, *, progress=False):
                           f"{info['kernel_relative_inradius']:.3g} of the "
                           "bounding-box diagonal")
         return S, info
+    # refine=1 only if the unrefined map is not bijective (lazy_refine)
     S, info = _run_tutte(check, weights="clamped_cotangent", reweight=0,
-                         fallback=False, refine=1)
+                         fallback=False, refine=1, lazy_refine=True)
     # the Tutte map counts its own flipped and collapsed faces with the
     # metrics functions; _finish counts them again, independently, for the report
     flips, collapsed = info["tutte"]["flipped"], info["tutte"]["collapsed"]

@@ -449,7 +449,7 @@ def _weights(V, F, kind, topo=None):
 
 
 def _solve_fixed(W, b, bc, mass, *, refine=3, step="tutte_map", active=None,
-                 symmetric=False):
+                 symmetric=False, more=False):
     """Solve ``laplacian(W) x = 0`` on the free rows, ``x[b] = bc``.
 
     One sparse factorisation for both coordinates (Cholesky when
@@ -458,7 +458,9 @@ def _solve_fixed(W, b, bc, mass, *, refine=3, step="tutte_map", active=None,
     coordinates relative to a local origin (the ``mass``-weighted centre of
     the free vertices), where densely packed vertices keep their precision.
     Returns ``(D, origin, residual)`` with ``x = D + origin``; vertices
-    outside ``active`` (default: all) are NaN.
+    outside ``active`` (default: all) are NaN.  ``more``: also returns
+    ``again(k)``, which continues with ``k`` more refinement steps on the
+    same factorisation and returns a new ``(D, origin, residual)``.
     """
     n = W.shape[0]
     L = laplacian(W)
@@ -475,19 +477,25 @@ def _solve_fixed(W, b, bc, mass, *, refine=3, step="tutte_map", active=None,
         )
     mw = mass[idx]
     org = (mw @ x) / mw.sum() if mw.sum() > 0 else x.mean(axis=0)
-    d = x - org
     db = bc - org
-    for _ in range(max(int(refine), 0)):
+
+    def refined(d, k):
+        for _ in range(max(int(k), 0)):
+            r = Wib @ db - A @ d
+            if not np.any(r):
+                break
+            d = d + solve(r)
         r = Wib @ db - A @ d
-        if not np.any(r):
-            break
-        d = d + solve(r)
-    r = Wib @ db - A @ d
-    res = float(np.abs(r).max()) if len(r) else 0.0
-    D = np.full((n, bc.shape[1]), np.nan)
-    D[idx] = d
-    D[b] = db
-    return D, org, res
+        res = float(np.abs(r).max()) if len(r) else 0.0
+        D = np.full((n, bc.shape[1]), np.nan)
+        D[idx] = d
+        D[b] = db
+        return D, org, res
+
+    D, org, res = refined(x - org, refine)
+    if not more:
+        return D, org, res
+    return D, org, res, lambda k: refined(D[idx], k)
 
 
 def _vertex_area(V, F, area=None):
@@ -574,8 +582,9 @@ def tutte_disc(V, F, b, bc, *, weights="mean_value", refine=3):
     return D + org
 
 
-def _planar(V, F, f, kind, *, refine=3, mass=None, topo=None):
-    """Planar map of ``F`` minus face ``f`` onto its triangle; (D, origin, res)."""
+def _planar(V, F, f, kind, *, refine=3, mass=None, topo=None, more=False):
+    """Planar map of ``F`` minus face ``f`` onto its triangle; (D, origin, res)
+    and, with ``more``, the refiner of :func:`_solve_fixed`."""
     W = _weights(V, F, kind, topo)
     if mass is None:
         mass = _vertex_area(V, F)
@@ -585,7 +594,7 @@ def _planar(V, F, f, kind, *, refine=3, mass=None, topo=None):
     ang = np.pi / 2 + 2.0 * np.pi * np.arange(3) / 3.0
     corner = np.stack([np.cos(ang), np.sin(ang)], axis=1)
     return _solve_fixed(W, np.array([a, c, b]), corner, mass,
-                        refine=refine, symmetric=kind in _SYMMETRIC)
+                        refine=refine, symmetric=kind in _SYMMETRIC, more=more)
 
 
 def _lift(D, mass):
@@ -836,15 +845,35 @@ def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True,
 
 
 def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
-             topo=None):
-    """One removed face and one weighting: the map and its check."""
-    D, _, res = _planar(V, F, f, weights, refine=refine, mass=mass, topo=topo)
-    S = _lift(D, mass)
-    info = None
+             topo=None, lazy_refine=False):
+    """One removed face and one weighting: the map and its check.
+
+    ``lazy_refine``: the ``refine`` steps run only when the map without
+    them has a flipped or collapsed face (they cannot change a map that is
+    already bijective by more than round-off, and cost a solve each).
+    """
     m = mass / mass.sum()
-    if normalize:
+
+    def lifted(D):
+        S = _lift(D, mass)
+        if not normalize:
+            return S, None
         S, it, mu, mu0 = _normalize(S, m)
-        info = MobiusInfo(iterations=it, center_norm=mu, initial_center_norm=mu0)
+        return S, MobiusInfo(iterations=it, center_norm=mu, initial_center_norm=mu0)
+
+    chk = None
+    if lazy_refine and refine > 0:
+        D, _, res, again = _planar(V, F, f, weights, refine=0, mass=mass, topo=topo,
+                                   more=True)
+        S, info = lifted(D)
+        chk = _map_check(S, F)
+        if len(chk[0]) or len(chk[1]):
+            D, _, res = again(refine)
+            S, info = lifted(D)
+            chk = None
+    else:
+        D, _, res = _planar(V, F, f, weights, refine=refine, mass=mass, topo=topo)
+        S, info = lifted(D)
     n_reweight = 0
     W_used = None
     if reweight and len(collapsed_faces(S, F)):
@@ -853,9 +882,11 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
                           repair=repair, symmetric=weights in _SYMMETRIC)
         if out is not None:
             S, res, info, n_reweight, W_used = out
+            chk = None
     repaired = 0
     polar = None
-    chk = _map_check(S, F)
+    if chk is None:
+        chk = _map_check(S, F)
     if repair:
         det, hgt = chk[3], chk[4]
         n_bad0 = n_bad = int(((det <= 0) | (hgt <= COLLAPSE_TOL)).sum())
@@ -913,8 +944,9 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
 
 def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True,
                        refine=3, repair=True, reweight=8, fallback=True,
-                       max_attempts=4):
-    """:func:`tutte_map` on a validated mesh (a :class:`MeshCheck`)."""
+                       max_attempts=4, lazy_refine=False):
+    """:func:`tutte_map` on a validated mesh (a :class:`MeshCheck`);
+    ``lazy_refine``: see :func:`_attempt`."""
     if weights not in _WEIGHTS:
         raise errors.MeshError(
             f"unknown weights {weights!r}: choose one of {', '.join(_WEIGHTS)}"
@@ -952,7 +984,7 @@ def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True
     for f, w in plan:
         r = _attempt(V, F, f, w, mass, normalize=normalize, refine=refine,
                      repair=repair, reweight=reweight,
-                     topo=(check.F, check.halfedges))
+                     topo=(check.F, check.halfedges), lazy_refine=lazy_refine)
         tried.append(f"face {f}, weights={w!r}: {r.flipped} flipped, "
                      f"{r.collapsed} collapsed")
         if best is None or (r.flipped, r.collapsed) < (best.flipped, best.collapsed):
