@@ -38,6 +38,7 @@ _SAFE_INTERIOR = 1e-3
 _LP_BOX = 2.0
 # Planes added per cutting-plane round and the starting number of planes.
 _LP_START = 256
+_SAMPLE = 8192  # planes of the sampled first test of ``decide`` (auto)
 _LP_ADD = 512
 _LP_MAX_ROUNDS = 200
 # Tolerance of the LP and of the plane tests, normalised units.
@@ -344,6 +345,21 @@ def _candidates(check):
     return mid, diag, N, d, cands[best], float(margins[best])
 
 
+def _refute_on_a_sample(check):
+    """Raise NotStarShaped when the planes of every k-th face (about
+    ``_SAMPLE`` of them) already leave no interior point: their intersection
+    contains the kernel, so an empty one proves the mesh is not star-shaped
+    without the planes of all faces (a third of ``auto``'s kernel test on
+    the 954k-face bunny).  Returns quietly otherwise."""
+    F = check.F_outward
+    faces = np.arange(0, len(F), max(1, len(F) // _SAMPLE))
+    mid, diag, Vn = _frame(check.V)
+    N, d, *_ = _planes(Vn, F[faces])
+    x, r, worst = _chebyshev(N, d, Vn.mean(axis=0), stop_at_zero=True)
+    if r <= 0:
+        raise _not_star_error(r, faces[worst], bound=True)
+
+
 def _kernel_checked(check, *, min_inradius=1e-6, decide=False):
     """:func:`kernel` on a mesh already validated (a :class:`MeshCheck`).
 
@@ -352,6 +368,8 @@ def _kernel_checked(check, *, min_inradius=1e-6, decide=False):
     bound); used by ``--method auto``.
     """
     min_inradius = _check_min_inradius(min_inradius)
+    if decide and len(check.F) > 4 * _SAMPLE:
+        _refute_on_a_sample(check)
     mid, diag, N, d, cand, margin = _candidates(check)
     if margin >= max(_SAFE_INTERIOR, min_inradius):
         interior = cand

@@ -386,3 +386,36 @@ def test_auto_decision_stops_early_with_a_true_bound(corpus, name):
         kernel_module._kernel_checked(check, decide=True)
     assert exact.value.inradius <= early.value.inradius <= 0
     assert len(early.value.indices) > 0
+
+
+def test_auto_decision_refutes_a_large_mesh_on_sampled_planes(corpus, monkeypatch):
+    # above 4 * _SAMPLE faces the planes of every k-th face are tried first;
+    # on the horse they already prove it is not star-shaped, so the planes
+    # of all faces (``_candidates``) are never built
+    V, F = read_mesh(corpus("good/horse.ply"))
+    check = validate_mesh(V, F)
+    assert len(check.F) > 4 * kernel_module._SAMPLE
+
+    def no_full_planes(check):
+        raise AssertionError("the sampled planes should have decided")
+
+    monkeypatch.setattr(kernel_module, "_candidates", no_full_planes)
+    with pytest.raises(errors.NotStarShaped, match="at least") as early:
+        kernel_module._kernel_checked(check, decide=True)
+    # the violation found on the sample is a true lower bound of the exact one
+    assert -0.381 - 2e-3 <= early.value.inradius <= 0
+
+
+def test_auto_decision_keeps_a_large_star_shaped_mesh():
+    # a perturbed icosphere of 81,920 faces: the sample refutes nothing and
+    # the full test returns the kernel, as without ``decide``
+    m = trimesh.creation.icosphere(subdivisions=6)
+    V = np.asarray(m.vertices, dtype=np.float64)
+    F = np.asarray(m.faces, dtype=np.int64)
+    rng = np.random.default_rng(3)
+    V = V * (1.0 + 0.05 * rng.standard_normal(len(V)))[:, None]
+    check = validate_mesh(V, F)
+    assert len(check.F) > 4 * kernel_module._SAMPLE
+    a = kernel_module._kernel_checked(check, decide=True)
+    b = kernel_module._kernel_checked(check)
+    assert a.relative_inradius == pytest.approx(b.relative_inradius)
