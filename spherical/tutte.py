@@ -189,9 +189,11 @@ def _edge_graph(V, E, lab=None, k=None):
         cnt = np.bincount(lab, minlength=k).astype(np.float64)
         P = np.stack([np.bincount(lab, weights=V[:, c], minlength=k) for c in range(3)],
                      axis=1) / cnt[:, None]
-        pairs = np.sort(lab[E], axis=1)
-        pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-        pairs = _unique_pairs(pairs[:, 0], pairs[:, 1], k, inverse=False)[0]
+        la, lb = lab[E[:, 0]], lab[E[:, 1]]
+        keep = la != lb
+        la, lb = la[keep], lb[keep]
+        pairs = _unique_pairs(np.minimum(la, lb), np.maximum(la, lb), k,
+                              inverse=False)[0]
     length = np.linalg.norm(P[pairs[:, 0]] - P[pairs[:, 1]], axis=1)
     G = sp.csr_matrix((length, (pairs[:, 0], pairs[:, 1])), shape=(k, k))
     return G + G.T
@@ -275,12 +277,13 @@ def choose_face(V, F, *, n_tips=None, k=1, _area=None, _edges=None):
         n_tips = 12 if len(V) <= 10000 else 24
     area = _face_areas(V, F) if _area is None else _area
     ecc = _eccentricity(V, F, n_tips, area, _edges)
-    ecc_f = ecc[F].mean(axis=1)
-    sq = (
-        np.sum((V[F[:, 1]] - V[F[:, 0]]) ** 2, axis=1)
-        + np.sum((V[F[:, 2]] - V[F[:, 1]]) ** 2, axis=1)
-        + np.sum((V[F[:, 0]] - V[F[:, 2]]) ** 2, axis=1)
-    )
+    ecc_f = (ecc[F[:, 0]] + ecc[F[:, 1]] + ecc[F[:, 2]]) / 3.0
+    P0, P1, P2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+
+    def sq_len(d):  # the sum of squares in np.sum's order, without its overhead
+        return d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]
+
+    sq = sq_len(P1 - P0) + sq_len(P2 - P1) + sq_len(P0 - P2)
     quality = 4.0 * np.sqrt(3.0) * area / sq
     good = (quality >= np.quantile(quality, 0.5)) & (area >= np.quantile(area, 0.5))
     if not good.any():
@@ -290,14 +293,16 @@ def choose_face(V, F, *, n_tips=None, k=1, _area=None, _edges=None):
         return int(np.argmin(score))
     order = np.argsort(score, kind="stable")
     order = order[np.isfinite(score[order])]
-    cen = V[F].mean(axis=1)
     gap = 0.05 * float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
     chosen = [int(order[0])]
+    cen = [V[F[order[0]]].mean(axis=0)]
     for f in order[1:]:
         if len(chosen) >= k:
             break
-        if np.min(np.linalg.norm(cen[chosen] - cen[f], axis=1)) > gap:
+        c = V[F[f]].mean(axis=0)
+        if np.min(np.linalg.norm(np.array(cen) - c, axis=1)) > gap:
             chosen.append(int(f))
+            cen.append(c)
     return np.asarray(chosen, dtype=np.int64)
 
 
