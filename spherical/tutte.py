@@ -876,6 +876,7 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
             D, _, res = again(refine)
             S, info = lifted(D)
             chk = None
+        del again  # frees the factorisation
     else:
         D, _, res = _planar(V, F, f, weights, refine=refine, mass=mass, topo=topo)
         S, info = lifted(D)
