@@ -244,6 +244,36 @@ def format_row(r):
             f"{r['note']} |")
 
 
+def compact_table(rows, methods):
+    """The rows as one line per mesh and one column per method; each cell:
+    flipped/collapsed, conformal mean, mean abs log area ratio, seconds (and
+    the map returned when it differs from the method asked); "n/a" where a
+    method does not apply (the kernel map on a mesh that is not star-shaped)."""
+    meshes = list(dict.fromkeys(r["mesh"] for r in rows))
+    faces = {r["mesh"]: r["faces"] for r in rows}
+    cell = {(r["mesh"], r["method"]): r for r in rows}
+    out = ["Each cell: flipped/collapsed, conformal (area-weighted mean), mean abs "
+           "log area ratio, wall seconds (map returned, if different)", "",
+           "| mesh | faces | " + " | ".join(methods) + " |",
+           "|---|---:|" + "---|" * len(methods)]
+    for name in meshes:
+        cells = []
+        for meth in methods:
+            r = cell.get((name, meth))
+            if r is None:
+                cells.append("n/a")
+            elif r["flipped"] is None:
+                err = r["note"]
+                cells.append("error (zero double area)" if "double area" in err
+                             else err[:60])
+            else:
+                used = "" if r["used"] in (meth, "lapy") else f" ({r['used']})"
+                cells.append(f"{r['flipped']}/{r['collapsed']}, {r['conf_mean']:.5f}, "
+                             f"{r['log_area']:.3f}, {_secs(r['seconds'])} s{used}")
+        out.append(f"| {name} | {faces[name]} | " + " | ".join(cells) + " |")
+    return out
+
+
 # --- scale ------------------------------------------------------------------------
 
 
@@ -438,6 +468,7 @@ def main(argv=None):
     lines = header + [HEAD, SEP]
     print(HEAD, flush=True)
     print(SEP, flush=True)
+    rows = []
     for name, get in cases:
         V, F = get()
         if args.quick and len(F) > QUICK_MAX_FACES:
@@ -451,7 +482,11 @@ def main(argv=None):
                 continue
             line = format_row(r)
             lines.append(line)
+            rows.append(r)
             print(line, flush=True)
+    compact = compact_table(rows, methods)
+    lines += [""] + compact
+    print("\n" + "\n".join(compact))
     load = os.getloadavg()
     lines += ["", f"load average at end: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"]
     print(lines[-1])
