@@ -3,9 +3,9 @@
 ``spd_solver`` factors a sparse symmetric positive definite matrix: small
 systems with SuperLU in symmetric mode, mid-sized ones with CHOLMOD through
 cholespy (a runtime dependency), large ones with MKL PARDISO through
-pypardiso when it is installed (the optional ``fast`` extra; multithreaded,
-about three times faster than CHOLMOD at 480k unknowns on two cores), else
-CHOLMOD; SuperLU is the last resort when neither imports.  ``lu_solver`` is
+pypardiso when it is installed (the optional ``fast`` extra; multithreaded:
+two to four times faster than CHOLMOD from 10k to 480k unknowns on two
+cores), else CHOLMOD; SuperLU is the last resort when neither imports.  ``lu_solver`` is
 SuperLU for general matrices.  Both return a function ``solve(b)`` for
 ``b`` of shape ``(k,)`` or ``(k, r)``.
 """
@@ -36,10 +36,11 @@ def lu_solver(A, *, step="sparse solve"):
     return lu.solve
 
 
-# below this size SuperLU in symmetric mode (minimum degree on A + A^T, no
+# up to this size SuperLU in symmetric mode (minimum degree on A + A^T, no
 # pivoting) factors faster than CHOLMOD through cholespy, whose set-up
-# dominates small systems (spot, 2,930 vertices: 5.7 ms against 11 ms); above
-# it CHOLMOD's ordering wins by far (igea, 134k: 1.4 s against 4.9 s)
+# dominates small systems (spot, 2,930 vertices: 7.6 ms against 10.2 ms for
+# factor + solve); above it CHOLMOD's ordering wins by far (igea, 134k:
+# 1.3 s against 6.2 s) and PARDISO more so (below)
 _SMALL = 10000
 
 
@@ -70,11 +71,12 @@ def _small_spd_solver(A, step):
     return solve
 
 
-# above this size PARDISO (two threads here) beats CHOLMOD through cholespy
-# (single-threaded): 41k unknowns 0.48 s against 0.51 s, igea 134k 0.83 s
-# against 1.76 s, bunny x2 477k 2.4 s against 7.2 s, 1.8M 10.9 s against
-# 60 s; below it PARDISO's set-up (about 0.2 s) dominates
-_LARGE = 40000
+# above _SMALL PARDISO (two threads here) is the fastest: factor + two
+# one-column solves of the Tutte system (benchmarks/bench_solvers.py) take,
+# SuperLU / CHOLMOD / PARDISO, 0.0505 / 0.0585 / 0.0264 s at 10k unknowns,
+# 0.172 / 0.177 / 0.081 s at 30k (bunny), 6.24 / 1.33 / 0.48 s at 134k
+# (igea), - / 7.2 / 1.8 s at 477k; from 2.5k to 8k SuperLU and PARDISO are
+# within 10% of each other, below that SuperLU or CHOLMOD win
 
 
 def _not_spd(step, n, exc):
@@ -185,7 +187,8 @@ def spd_solver(A, *, step="sparse solve", backend=None):
     """
     n = A.shape[0]
     if backend is None:
-        backend = "superlu" if n <= _SMALL else "pardiso" if n > _LARGE else "cholmod"
+        # above _SMALL: PARDISO, or CHOLMOD when pypardiso is not installed
+        backend = "superlu" if n <= _SMALL else "pardiso"
     if backend not in ("superlu", "cholmod", "pardiso"):
         raise ValueError(f"unknown backend {backend!r}")
     if backend == "superlu":

@@ -37,9 +37,9 @@ _BACKENDS = ["superlu", "cholmod",
                  not _have_pardiso(), reason="pypardiso (the fast extra) not installed"))]
 
 
-@pytest.mark.parametrize("level, backend", [(3, "superlu"), (5, "cholmod"), (6, "pardiso")])
+@pytest.mark.parametrize("level, backend", [(3, "superlu"), (5, "pardiso")])
 def test_spd_solver_picks_the_backend_by_size(level, backend):
-    # icospheres of 642, 10242 and 40962 vertices against the two thresholds
+    # icospheres of 642 and 10242 vertices on both sides of the threshold
     A = _laplacian(level)
     solve = _sparse.spd_solver(A)
     if backend == "pardiso" and not _have_pardiso():
