@@ -438,9 +438,9 @@ def solid_angles(S, F):
 
 def _solid_angles(S, F, num=None):
     a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
-    la = np.linalg.norm(a, axis=1)
-    lb = np.linalg.norm(b, axis=1)
-    lc = np.linalg.norm(c, axis=1)
+    # each point's norm once (the same numbers as per corner)
+    length = np.linalg.norm(S, axis=1)
+    la, lb, lc = length[F[:, 0]], length[F[:, 1]], length[F[:, 2]]
     if num is None:
         num = _triple(S, F)[0]
     den = (
