@@ -334,8 +334,10 @@ def _sphere_fast_path(V, F, rep, info, zero_area_tol):
         return None
     twin = np.empty(3 * m, dtype=np.int64)
     twin[A.data] = At.data
-    G = sp.csr_matrix((np.ones(3 * m, dtype=np.int8), (ids // 3, twin // 3)),
-                      shape=(m, m))
+    # face f's neighbours are the faces of its half-edges' twins: row f of
+    # the face graph is entries 3f..3f+2, with no assembly (it is symmetric)
+    G = sp.csr_matrix((np.ones(3 * m, dtype=np.int8), twin // 3,
+                       np.arange(0, 3 * m + 1, 3)), shape=(m, m))
     if connected_components(G, directed=False)[0] != 1:
         return None
     info["_halfedges"] = HalfEdges(indptr=A.indptr, indices=A.indices,
