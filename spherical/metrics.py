@@ -188,7 +188,7 @@ def _triple(S, F):
     return np.einsum("ij,ij->i", a, cr), cr
 
 
-def _upper_jacobians(V, F, S, orientation):
+def _upper_jacobians(V, F, S, orientation, c3=None):
     """Entries of the upper-triangular J = [[j11, j12], [0, j22]] and areas.
 
     Returns j11, j12, j22, A3 (3D areas), As (chordal areas), t (orientation
@@ -202,7 +202,8 @@ def _upper_jacobians(V, F, S, orientation):
     f2 = S[F[:, 2]] - q0
     L1 = np.sqrt(np.einsum("ij,ij->i", e1, e1))
     M1 = np.sqrt(np.einsum("ij,ij->i", f1, f1))
-    c3 = norms(cross(e1, e2))  # 2 * 3D area
+    if c3 is None:
+        c3 = norms(cross(e1, e2))  # 2 * 3D area
     crs = cross(f1, f2)
     cs = norms(crs)  # 2 * chordal area
     t = orientation * np.einsum("ij,ij->i", q0, crs)
@@ -571,10 +572,11 @@ def distortion(V, F, S, *, orientation=1, tol=1e-12):
     return _distortion(V, F, S, orientation, tol)[0]
 
 
-def _distortion(V, F, S, orientation, tol):
-    """:func:`distortion` on checked arrays; also returns orientation * det[a, b, c]."""
+def _distortion(V, F, S, orientation, tol, double_areas=None):
+    """:func:`distortion` on checked arrays; also returns orientation * det[a, b, c]
+    (``double_areas``: ``|(b - a) x (c - a)|`` of the 3D faces, if known)."""
     m = len(F)
-    j11, j12, j22, A3, As, t = _upper_jacobians(V, F, S, orientation)
+    j11, j12, j22, A3, As, t = _upper_jacobians(V, F, S, orientation, double_areas)
     s1, s2, det = _svd_upper(j11, j12, j22)
     sum3, sums = float(A3.sum()), float(As.sum())
     collapsed = _collapsed_mask(S, F, tol, cs=2.0 * As)
@@ -683,10 +685,10 @@ def distortion_summary(V, F, S, *, orientation=1, tol=1e-12):
     return _distortion_summary(V, F, S, orientation, tol)
 
 
-def _distortion_summary(V, F, S, orientation, tol=1e-12):
+def _distortion_summary(V, F, S, orientation, tol=1e-12, double_areas=None):
     """:func:`distortion_summary` on arrays already checked (float64 and
-    int64, indices in range, finite)."""
-    d, t = _distortion(V, F, S, orientation, tol)
+    int64, indices in range, finite); ``double_areas`` as in :func:`_distortion`."""
+    d, t = _distortion(V, F, S, orientation, tol, double_areas)
     omega = _solid_angles(S, F, num=orientation * t)
     ok = d.valid
     w = d.area3d[ok]

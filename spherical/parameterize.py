@@ -377,7 +377,8 @@ def _finish(check: MeshCheck, S, chosen, requested, options, info, seconds, t_va
             f"(largest | |s| - 1 | = {np.nanmax(np.abs(norms - 1.0)):.3g})"
         )
     # the arrays are checked: V and F by the validation, S just above
-    summary = _distortion_summary(check.V, check.F, S, check.orientation)
+    summary = _distortion_summary(check.V, check.F, S, check.orientation,
+                                  double_areas=check.double_areas)
     warnings = list(check.warnings)
     flips = int(summary["flipped"])
     collapsed = int(summary["collapsed"])

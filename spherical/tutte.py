@@ -440,11 +440,13 @@ def tutte_map(V, F, *, weights="mean_value", face=None, normalize=True,
 
 
 def _weights(V, F, kind, topo=None):
-    """Edge weights ``kind``; ``topo = (F0, halfedges)``, the faces a
-    validation grouped (``F`` or ``F`` reversed: the weights are the same)
-    and their :class:`~spherical.validate.HalfEdges`, spares the assembly."""
+    """Edge weights ``kind``; ``topo = (F0, halfedges, double_areas)``, the
+    faces a validation grouped (``F`` or ``F`` reversed: the weights are the
+    same), their :class:`~spherical.validate.HalfEdges` and twice their
+    areas as it measured them (or None), spares the assembly."""
     if kind == "clamped_cotangent" and topo is not None and topo[1] is not None:
-        return _clamped_cotangent_halfedges(V, topo[0], topo[1])
+        return _clamped_cotangent_halfedges(V, topo[0], topo[1],
+                                            double_areas=topo[2])
     if kind == "mean_value":
         return mean_value_weights(V, F)
     if kind == "uniform":
@@ -965,7 +967,9 @@ def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True
     V = check.V
     F = check.F_outward
     m = len(F)
-    area = _face_areas(V, F)
+    # F's faces are check.F's, maybe reversed: the same areas
+    area = (_face_areas(V, F) if check.double_areas is None
+            else 0.5 * check.double_areas)
     if face is None:
         edges = None if check.halfedges is None else check.halfedges.edges()
         faces = choose_face(V, F, k=max(1, int(max_attempts) // 2) if fallback else 1,
@@ -995,7 +999,8 @@ def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True
     for f, w in plan:
         r = _attempt(V, F, f, w, mass, normalize=normalize, refine=refine,
                      repair=repair, reweight=reweight,
-                     topo=(check.F, check.halfedges), lazy_refine=lazy_refine)
+                     topo=(check.F, check.halfedges, check.double_areas),
+                     lazy_refine=lazy_refine)
         tried.append(f"face {f}, weights={w!r}: {r.flipped} flipped, "
                      f"{r.collapsed} collapsed")
         if best is None or (r.flipped, r.collapsed) < (best.flipped, best.collapsed):

@@ -239,6 +239,9 @@ class MeshCheck:
     halfedges : HalfEdges or None
         The half-edges of ``F`` grouped by the check, for methods to reuse
         (None on a check built by hand).
+    double_areas : (m,) numpy float64 array or None
+        Twice the area of each face, ``|(b - a) x (c - a)|`` over ``F``, as
+        the check measured it (None on a check built by hand).
     """
 
     V: np.ndarray
@@ -249,6 +252,7 @@ class MeshCheck:
     bbox_diagonal: float
     warnings: list = field(default_factory=list)
     halfedges: "HalfEdges | None" = field(default=None, repr=False)
+    double_areas: "np.ndarray | None" = field(default=None, repr=False)
 
     @property
     def F_outward(self):
@@ -275,6 +279,7 @@ def _geometry(V, F, rep, info, problems, zero_area_tol):
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     normals = cross(b - a, c - a)
     dbl = norms(normals)
+    info["_double_areas"] = dbl
     zero = np.flatnonzero(dbl <= 2.0 * zero_area_tol * diag * diag)
     zero = np.setdiff1d(zero, rep)
     info["zero_area_faces"] = int(len(zero))
@@ -569,6 +574,7 @@ def mesh_info(V, F):
 def _public_info(info):
     """The analysis with its problems as ``{"error", "message"}`` dicts."""
     info.pop("_halfedges", None)
+    info.pop("_double_areas", None)
     info["problems"] = [
         {"error": cls.__name__, "message": msg} for cls, msg, _ in info["problems"]
     ]
@@ -642,4 +648,5 @@ def _check_from(V, F, info):
         bbox_diagonal=info["bbox_diagonal"],
         warnings=warnings,
         halfedges=info.get("_halfedges"),
+        double_areas=info.get("_double_areas"),
     )

@@ -258,16 +258,14 @@ def clamped_cotangent_weights(V, F, *, floor=1e-2):
     return W
 
 
-def _halfedge_cotangents(V, F):
+def _halfedge_cotangents(V, F, cr=None):
     """Half the cotangent of the corner opposite each half-edge ``3 f + c``
     (from ``F[f, c]`` to ``F[f, (c + 1) % 3]``: the corner ``(c + 2) % 3``),
-    and twice each face's area."""
+    and twice each face's area (``cr`` when the caller has it)."""
     P0, P1, P2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     u, v, w = P1 - P0, P2 - P1, P0 - P2  # the edges opposite corners 2, 0, 1
-    cx = u[:, 1] * w[:, 2] - u[:, 2] * w[:, 1]
-    cy = u[:, 2] * w[:, 0] - u[:, 0] * w[:, 2]
-    cz = u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]
-    cr = np.sqrt(cx * cx + cy * cy + cz * cz)
+    if cr is None:
+        cr = norms(cross(u, w))
     half = -0.5 / np.where(cr > 0, cr, np.nan)
     out = np.empty((len(F), 3))
     out[:, 0] = np.einsum("ij,ij->i", v, w) * half  # corner 2, opposite u
@@ -276,12 +274,13 @@ def _halfedge_cotangents(V, F):
     return out.ravel(), cr
 
 
-def _clamped_cotangent_halfedges(V, F, halfedges, *, floor=1e-2):
+def _clamped_cotangent_halfedges(V, F, halfedges, *, floor=1e-2, double_areas=None):
     """:func:`clamped_cotangent_weights` of a validated mesh from its
     :class:`~spherical.validate.HalfEdges` (grouped from this ``F``): each
     entry is the sum over the edge's two half-edges, gathered into the
-    pattern the validation already sorted, with no assembly."""
-    ch, cr = _halfedge_cotangents(V, F)
+    pattern the validation already sorted, with no assembly; ``double_areas``
+    as the validation measured them (the same numbers)."""
+    ch, cr = _halfedge_cotangents(V, F, double_areas)
     bad = np.flatnonzero(~(cr > 0.0))
     if len(bad):
         raise errors.DegenerateFaceError(
