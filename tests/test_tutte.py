@@ -272,3 +272,24 @@ def test_tutte_falls_back_to_the_progressive_map(monkeypatch):
     assert res.report["flips"] == 0 and res.report["collapsed"] == 0
     # without fallback the map comes back as it is
     assert tutte_map(V, F, fallback=False, return_info=True).method == "tutte"
+
+
+@pytest.mark.parametrize("name, refined", [
+    ("good/spot.obj", False),  # bijective without refinement: no refine solve
+    ("good/decimated-knight.off", True),  # one flipped face first: refined
+])
+def test_lazy_refinement_refines_only_a_map_that_needs_it(corpus, name, refined):
+    import importlib
+
+    tm = importlib.import_module("spherical.tutte")
+    check = validate_mesh(*read_mesh(corpus(name)))
+    opts = dict(weights="clamped_cotangent", reweight=0, fallback=False)
+    lazy = tm._tutte_map_checked(check, refine=1, lazy_refine=True, **opts)
+    # the same computation as the eager map with the refinement that ran
+    eager = tm._tutte_map_checked(check, refine=1 if refined else 0, **opts)
+    np.testing.assert_array_equal(lazy.S, eager.S)
+    assert lazy.flipped == 0 and lazy.collapsed == 0
+    assert len(flipped_faces(lazy.S, check.F_outward)) == 0
+    if refined:  # and the map without refinement is not bijective here
+        raw = tm._tutte_map_checked(check, refine=0, repair=False, **opts)
+        assert raw.flipped + raw.collapsed > 0
