@@ -188,24 +188,31 @@ def cotangent_weights(V, F):
 def _cotangent(V, F, *, keep_zeros=False):
     V = _vertices(V)
     F = _faces(F, len(V))
-    n = len(V)
-    P, e_next, e_prev = _corner_geometry(V, F)
-    # twice the face area: the same |e_next x e_prev| at every corner
-    cr = norms(cross(e_next[0], e_prev[0]))
-    bad = np.flatnonzero(cr <= 0.0)
+    ch, cr = _halfedge_cotangents(V, F)
+    _require_area(cr)
+    # each half-edge's cotangent at (tail, head); assembly sums the two sides
+    return _assemble_symmetric(F.ravel(), F[:, [1, 2, 0]].ravel(), ch, len(V),
+                               keep_zeros=keep_zeros)
+
+
+def _require_area(cr):
+    """Raise DegenerateFaceError for faces of zero doubled area ``cr``."""
+    bad = np.flatnonzero(~(cr > 0.0))
     if len(bad):
         raise errors.DegenerateFaceError(
             f"cotangent weights: {len(bad)} faces have zero area, first at face "
             f"{int(bad[0])}; remove or collapse them",
             indices=bad[:5],
         )
-    half = 0.5 / cr
-    # the cotangent at corner c weighs the edge opposite it
-    cot = np.concatenate([np.einsum("ij,ij->i", e_next[c], e_prev[c]) * half
-                          for c in range(3)])
-    a = np.concatenate([F[:, 1], F[:, 2], F[:, 0]])
-    b = np.concatenate([F[:, 2], F[:, 0], F[:, 1]])
-    return _assemble_symmetric(a, b, cot, n, keep_zeros=keep_zeros)
+
+
+def _clamp(W, floor):
+    """Raise every entry of ``W`` to ``floor`` times the median positive one
+    (in place; ``W`` is returned)."""
+    pos = W.data[W.data > 0]
+    ref = float(np.median(pos)) if len(pos) else 1.0
+    np.maximum(W.data, float(floor) * ref, out=W.data)
+    return W
 
 
 def clamped_cotangent_weights(V, F, *, floor=1e-2):
@@ -251,11 +258,7 @@ def clamped_cotangent_weights(V, F, *, floor=1e-2):
     if not isinstance(floor, (int, float, np.floating)) or not floor > 0:
         raise errors.MeshError(f"floor must be a positive number, found {floor!r}")
     # every edge keeps its entry, even where the cotangents cancel exactly
-    W = _cotangent(V, F, keep_zeros=True)
-    pos = W.data[W.data > 0]
-    ref = float(np.median(pos)) if len(pos) else 1.0
-    W.data = np.maximum(W.data, float(floor) * ref)
-    return W
+    return _clamp(_cotangent(V, F, keep_zeros=True), floor)
 
 
 def _halfedge_cotangents(V, F, cr=None):
@@ -281,21 +284,11 @@ def _clamped_cotangent_halfedges(V, F, halfedges, *, floor=1e-2, double_areas=No
     pattern the validation already sorted, with no assembly; ``double_areas``
     as the validation measured them (the same numbers)."""
     ch, cr = _halfedge_cotangents(V, F, double_areas)
-    bad = np.flatnonzero(~(cr > 0.0))
-    if len(bad):
-        raise errors.DegenerateFaceError(
-            f"cotangent weights: {len(bad)} faces have zero area, first at face "
-            f"{int(bad[0])}; remove or collapse them",
-            indices=bad[:5],
-        )
-    he = halfedges.slot
+    _require_area(cr)
     W = halfedges.matrix(ch)
-    W.data += ch[halfedges.twin[he]]
-    pos = W.data[W.data > 0]
-    ref = float(np.median(pos)) if len(pos) else 1.0
-    np.maximum(W.data, float(floor) * ref, out=W.data)
+    W.data += ch[halfedges.twin[halfedges.slot]]
     W.has_sorted_indices = True
-    return W
+    return _clamp(W, floor)
 
 
 def mean_value_weights(V, F):
