@@ -1,13 +1,13 @@
 """Sparse direct solvers shared by the methods: factor once, solve many.
 
-``spd_solver`` factors a sparse symmetric positive definite matrix: small
-systems with SuperLU in symmetric mode, mid-sized ones with CHOLMOD through
-cholespy (a runtime dependency), large ones with MKL PARDISO through
-pypardiso when it is installed (the optional ``fast`` extra; multithreaded:
-two to four times faster than CHOLMOD from 10k to 480k unknowns on two
-cores), else CHOLMOD; SuperLU is the last resort when neither imports.  ``lu_solver`` is
-SuperLU for general matrices.  Both return a function ``solve(b)`` for
-``b`` of shape ``(k,)`` or ``(k, r)``.
+``spd_solver`` factors a sparse symmetric positive definite matrix: systems
+of up to ``_SMALL`` unknowns with SuperLU in symmetric mode, larger ones with
+MKL PARDISO through pypardiso when it is installed (the optional ``fast``
+extra; multithreaded: two to four times faster than CHOLMOD from 10k to 480k
+unknowns on two cores), else with CHOLMOD through cholespy (a runtime
+dependency); SuperLU is the last resort when neither imports.
+``lu_solver`` is SuperLU for general matrices.  Both return a function
+``solve(b)`` for ``b`` of shape ``(k,)`` or ``(k, r)``.
 """
 
 from __future__ import annotations
@@ -69,14 +69,6 @@ def _small_spd_solver(A, step):
         return lu.solve(np.asarray(b, dtype=np.float64))
 
     return solve
-
-
-# above _SMALL PARDISO (two threads here) is the fastest: factor + two
-# one-column solves of the Tutte system (benchmarks/bench_solvers.py) take,
-# SuperLU / CHOLMOD / PARDISO, 0.0505 / 0.0585 / 0.0264 s at 10k unknowns,
-# 0.172 / 0.177 / 0.081 s at 30k (bunny), 6.24 / 1.33 / 0.48 s at 134k
-# (igea), - / 7.2 / 1.8 s at 477k; from 2.5k to 8k SuperLU and PARDISO are
-# within 10% of each other, below that SuperLU or CHOLMOD win
 
 
 def _not_spd(step, n, exc):
@@ -176,14 +168,23 @@ def _cholmod_solver(C, step):
     return solve
 
 
+# above _SMALL PARDISO (two threads here) is the fastest: factor + two
+# one-column solves of the Tutte system (benchmarks/bench_solvers.py) take,
+# SuperLU / CHOLMOD / PARDISO, 0.0505 / 0.0585 / 0.0264 s at 10k unknowns,
+# 0.172 / 0.177 / 0.081 s at 30k (bunny), 6.24 / 1.33 / 0.48 s at 134k
+# (igea), - / 7.2 / 1.8 s at 477k; from 2.5k to 8k SuperLU and PARDISO are
+# within 10% of each other, below that SuperLU or CHOLMOD win
+
+
 def spd_solver(A, *, step="sparse solve", backend=None):
     """Cholesky factorisation of a sparse SPD matrix; returns ``solve(b)``.
 
     Only the lower triangle of ``A`` is read.  ``backend`` (``"superlu"``,
     ``"cholmod"`` or ``"pardiso"``) asks for one; by default the size decides
     (see the module docstring).  PARDISO falls back to CHOLMOD when pypardiso
-    is not installed; ``solve.backend`` names the solver that factored.  Raises :class:`~spherical.errors.MethodError`
-    naming ``step`` when the matrix is not positive definite.
+    is not installed; ``solve.backend`` names the solver that factored.
+    Raises :class:`~spherical.errors.MethodError` naming ``step`` when the
+    matrix is not positive definite.
     """
     n = A.shape[0]
     if backend is None:

@@ -439,14 +439,14 @@ def tutte_map(V, F, *, weights="mean_value", face=None, normalize=True,
     return res if return_info else res.S
 
 
-def _weights(V, F, kind, topo=None):
-    """Edge weights ``kind``; ``topo = (F0, halfedges, double_areas)``, the
-    faces a validation grouped (``F`` or ``F`` reversed: the weights are the
-    same), their :class:`~spherical.validate.HalfEdges` and twice their
-    areas as it measured them (or None), spares the assembly."""
-    if kind == "clamped_cotangent" and topo is not None and topo[1] is not None:
-        return _clamped_cotangent_halfedges(V, topo[0], topo[1],
-                                            double_areas=topo[2])
+def _weights(V, F, kind, check=None):
+    """Edge weights ``kind``; ``check``, the validation of the mesh (whose
+    ``F`` is this ``F`` or ``F`` reversed: the weights are the same), spares
+    the assembly with the half-edges and areas it measured."""
+    if (kind == "clamped_cotangent" and check is not None
+            and check.halfedges is not None):
+        return _clamped_cotangent_halfedges(V, check.F, check.halfedges,
+                                            double_areas=check.double_areas)
     if kind == "mean_value":
         return mean_value_weights(V, F)
     if kind == "uniform":
@@ -594,10 +594,10 @@ def tutte_disc(V, F, b, bc, *, weights="mean_value", refine=3):
     return D + org
 
 
-def _planar(V, F, f, kind, *, refine=3, mass=None, topo=None, more=False):
+def _planar(V, F, f, kind, *, refine=3, mass=None, check=None, more=False):
     """Planar map of ``F`` minus face ``f`` onto its triangle; (D, origin, res)
     and, with ``more``, the refiner of :func:`_solve_fixed`."""
-    W = _weights(V, F, kind, topo)
+    W = _weights(V, F, kind, check)
     if mass is None:
         mass = _vertex_area(V, F)
     a, b, c = (int(i) for i in F[f])
@@ -857,12 +857,14 @@ def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True,
 
 
 def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
-             topo=None, lazy_refine=False):
+             check=None, lazy_refine=False):
     """One removed face and one weighting: the map and its check.
 
-    ``lazy_refine``: the ``refine`` steps run only when the map without
-    them has a flipped or collapsed face (they cannot change a map that is
-    already bijective by more than round-off, and cost a solve each).
+    ``check``: the mesh's validation, whose half-edges and areas the weights
+    reuse (see :func:`_weights`).  ``lazy_refine``: the ``refine`` steps run
+    only when the map without them has a flipped or collapsed face (they
+    cannot change a map that is already bijective by more than round-off,
+    and cost a solve each).
     """
     m = mass / mass.sum()
 
@@ -875,8 +877,8 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
 
     chk = None
     if lazy_refine and refine > 0:
-        D, _, res, again = _planar(V, F, f, weights, refine=0, mass=mass, topo=topo,
-                                   more=True)
+        D, _, res, again = _planar(V, F, f, weights, refine=0, mass=mass,
+                                   check=check, more=True)
         S, info = lifted(D)
         chk = _map_check(S, F)
         if len(chk[0]) or len(chk[1]):
@@ -885,12 +887,12 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
             chk = None
         del again  # frees the factorisation
     else:
-        D, _, res = _planar(V, F, f, weights, refine=refine, mass=mass, topo=topo)
+        D, _, res = _planar(V, F, f, weights, refine=refine, mass=mass, check=check)
         S, info = lifted(D)
     n_reweight = 0
     W_used = None
     if reweight and len(collapsed_faces(S, F)):
-        out = _reweighted(V, F, f, _weights(V, F, weights, topo), mass,
+        out = _reweighted(V, F, f, _weights(V, F, weights, check), mass,
                           normalize=normalize, refine=refine, max_iter=int(reweight),
                           repair=repair, symmetric=weights in _SYMMETRIC)
         if out is not None:
@@ -905,7 +907,7 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
         n_bad0 = n_bad = int(((det <= 0) | (hgt <= COLLAPSE_TOL)).sum())
         if n_bad:
             W = W_used if W_used is not None else _weights(
-                V, F, weights if weights != "cotangent" else "mean_value", topo)
+                V, F, weights if weights != "cotangent" else "mean_value", check)
             S, _ = _repair(S, F, W)
             n_bad = int(_bad_faces(S, F).sum())
         if n_bad:
@@ -999,8 +1001,7 @@ def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True
     for f, w in plan:
         r = _attempt(V, F, f, w, mass, normalize=normalize, refine=refine,
                      repair=repair, reweight=reweight,
-                     topo=(check.F, check.halfedges, check.double_areas),
-                     lazy_refine=lazy_refine)
+                     check=check, lazy_refine=lazy_refine)
         tried.append(f"face {f}, weights={w!r}: {r.flipped} flipped, "
                      f"{r.collapsed} collapsed")
         if best is None or (r.flipped, r.collapsed) < (best.flipped, best.collapsed):
