@@ -181,11 +181,13 @@ def _check_SF(S, F, *, finite=True):
 # --------------------------------------------------------------------------
 
 
-def _triple(S, F):
-    """``det[a, b, c]`` per face, as ``a . ((b - a) x (c - a))``, and the cross."""
+def _triple(S, F, *, corners=False):
+    """``det[a, b, c]`` per face, as ``a . ((b - a) x (c - a))``, and the
+    cross; with ``corners``, also ``(a, b, c)``."""
     a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
     cr = cross(b - a, c - a)
-    return np.einsum("ij,ij->i", a, cr), cr
+    det = np.einsum("ij,ij->i", a, cr)
+    return (det, cr, (a, b, c)) if corners else (det, cr)
 
 
 def _upper_jacobians(V, F, S, orientation, c3=None):

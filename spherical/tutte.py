@@ -17,11 +17,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from . import errors
-from .metrics import _collapsed_mask, collapsed_faces, flipped_faces
+from .metrics import _collapsed_mask, _triple, collapsed_faces, flipped_faces
 from .mobius import MobiusInfo, _normalize, inverse_stereographic
 from .topology import _unique_pairs, unique_edges
 from .validate import validate_mesh
-from ._geom import cross, double_areas
+from ._geom import double_areas
 from ._sparse import lu_solver, spd_solver
 from .weights import (
     _clamped_cotangent_halfedges,
@@ -153,14 +153,9 @@ def face_orientation(S, F):
 
 def _orientation(S, F):
     """``face_orientation`` and twice the chordal area of every face."""
-    # the same numbers as metrics._triple and three squared edge lengths,
-    # from one gather of the corners
-    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
-    ab, ac = b - a, c - a
-    n = cross(ab, ac)
-    det = np.einsum("ij,ij->i", a, n)
+    det, n, (a, b, c) = _triple(S, F, corners=True)  # one gather of the corners
     dbl = np.linalg.norm(n, axis=1)
-    cb = c - b
+    ab, ac, cb = b - a, c - a, c - b
     longest = np.sqrt(np.maximum(np.maximum(
         np.einsum("ij,ij->i", ab, ab), np.einsum("ij,ij->i", cb, cb)),
         np.einsum("ij,ij->i", ac, ac)))

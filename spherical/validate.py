@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import errors
-from ._geom import cross, norms
+from ._geom import face_normals, norms
 from .topology import (
     directed_edges,
     edge_loops,
@@ -266,7 +266,7 @@ def _signed_volume(V, F, normals=None):
     the tetrahedron ``(o, a, b, c)``'s determinant)."""
     a = V[F[:, 0]]
     if normals is None:
-        normals = cross(V[F[:, 1]] - a, V[F[:, 2]] - a)
+        normals = face_normals(V, F)
     center = V.mean(axis=0)
     return float(np.einsum("ij,ij->i", a - center, normals).sum() / 6.0)
 
@@ -276,8 +276,7 @@ def _geometry(V, F, rep, info, problems, zero_area_tol):
     ``problems`` (``rep``: faces that repeat an index, reported already)."""
     diag = info["bbox_diagonal"]
     # zero-area faces
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    normals = cross(b - a, c - a)
+    normals = face_normals(V, F)
     dbl = norms(normals)
     info["_double_areas"] = dbl
     zero = np.flatnonzero(dbl <= 2.0 * zero_area_tol * diag * diag)
