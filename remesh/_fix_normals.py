@@ -75,8 +75,12 @@ def _agree_corners(V0, F0, orientation, locator, Pt, Xt):
 
 
 def _sphere_det(P, T):
-    a, b, c = P[T[:, 0]], P[T[:, 1]], P[T[:, 2]]
-    return np.einsum("ij,ij->i", a, np.cross(b, c))
+    return _sphere_det_corners(P[T])
+
+
+def _sphere_det_corners(Pt):
+    """``det[a, b, c]`` of triangles given by their corners ``(k, 3, 3)``."""
+    return np.einsum("ij,ij->i", Pt[:, 0], np.cross(Pt[:, 1], Pt[:, 2]))
 
 
 def _min_angle(X, T):
@@ -113,16 +117,30 @@ def _half_edges(G, n):
 def _match(fa, fb, score, m):
     """Pick candidates so that no face is touched by two: best score wins.
 
-    Candidate ``i`` touches faces ``fa[i]`` and ``fb[i]``; it is kept when it
-    has the best (score, then lowest index) rank among all candidates
-    touching either of its faces.  The best candidate overall is always kept.
+    Candidate ``i`` touches faces ``fa[i]`` and ``fb[i]``; see
+    :func:`_match_touching`.
     """
-    rank = np.empty(len(score), dtype=np.int64)
-    rank[np.lexsort((np.arange(len(score)), -score))] = np.arange(len(score))
-    best = np.full(m, len(score), dtype=np.int64)
-    np.minimum.at(best, fa, rank)
-    np.minimum.at(best, fb, rank)
-    return np.flatnonzero((best[fa] == rank) & (best[fb] == rank))
+    i = np.arange(len(score))
+    return _match_touching(np.concatenate([i, i]), np.concatenate([fa, fb]),
+                           score, m)
+
+
+def _match_touching(cand, faces, score, m):
+    """Candidates that touch no face another, better one touches.
+
+    Candidate ``cand[j]`` touches face ``faces[j]`` (any number of faces per
+    candidate); a candidate is kept when it has the best (score, then lowest
+    index) rank among all candidates touching any of its faces.  The best
+    candidate overall is always kept.  Returns the kept indices, ascending.
+    """
+    k = len(score)
+    rank = np.empty(k, dtype=np.int64)
+    rank[np.lexsort((np.arange(k), -score))] = np.arange(k)
+    best = np.full(m, k, dtype=np.int64)
+    np.minimum.at(best, faces, rank[cand])
+    mine = np.ones(k, dtype=bool)
+    np.logical_and.at(mine, cand, best[faces] == rank[cand])
+    return np.flatnonzero(mine)
 
 
 def _flip_round(ctx, G, good, faces, *, improve=False, min_gain=1e-3):
@@ -260,7 +278,7 @@ def _relocate_round(ctx, G, good, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85)):
     tri = G[fi[inc]].copy()
     Pt = P[tri]
     Pt[np.arange(len(pc)), ci[inc]] = cand[pc]
-    det = np.einsum("ij,ij->i", Pt[:, 0], np.cross(Pt[:, 1], Pt[:, 2]))
+    det = _sphere_det_corners(Pt)
     valid = np.ones(len(cand), dtype=bool)
     np.logical_and.at(valid, pc, det > _MIN_DET)
     face, bary = ctx["locator"].locate(cand)
@@ -292,17 +310,10 @@ def _relocate_round(ctx, G, good, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85)):
     if len(movers) == 0:
         return good, 0
     # vertices moved together share no face: the best-scoring one wins
-    sc = best[movers]
-    rank = np.empty(len(movers), dtype=np.int64)
-    rank[np.lexsort((movers, -sc))] = np.arange(len(movers))
-    frank = np.full(m, len(movers), dtype=np.int64)
     mg = np.full(len(verts), -1, dtype=np.int64)
     mg[movers] = np.arange(len(movers))
     sel = mg[gid] >= 0
-    np.minimum.at(frank, fi[sel], rank[mg[gid[sel]]])
-    mine = np.ones(len(movers), dtype=bool)
-    np.logical_and.at(mine, mg[gid[sel]], frank[fi[sel]] == rank[mg[gid[sel]]])
-    movers = movers[mine]
+    movers = movers[_match_touching(mg[gid[sel]], fi[sel], best[movers], m)]
     k = pick[movers]
     v = verts[movers]
     P = P.copy()
