@@ -9,7 +9,8 @@ size threshold ``_SMALL`` picks (SuperLU up to it, PARDISO above, CHOLMOD
 above when pypardiso is missing).  The threshold should sit where the
 fastest backend changes.  Systems up to 50,000 unknowns are timed
 three times (best kept); SuperLU is skipped above 150,000 unknowns (it takes
-tens of seconds there).
+tens of seconds there).  The largest system is the bunny subdivided twice of
+``bench_sphere_maps.py --scale``.
 
 Usage::
 
@@ -20,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import time
 from pathlib import Path
 
@@ -72,11 +72,11 @@ def _cases(corpus, large):
         p = corpus / "good" / name
         if p.exists():
             yield name, read_mesh(p)
-    if large:
-        cache = Path("/tmp") / f"bunny_x2_{os.getuid()}.npz"
-        if cache.exists():
-            d = np.load(cache)
-            yield "bunny x2", (d["V"], d["F"])
+    if large and (corpus / "good" / "bunny_closed.obj").exists():
+        # the scale mesh of bench_sphere_maps (built and cached there)
+        from bench_sphere_maps import _bunny_x2
+
+        yield "bunny x2", _bunny_x2(corpus)
 
 
 def main(argv=None):
