@@ -23,13 +23,9 @@ def _laplacian(level):
 
 
 def _have_pardiso():
-    try:
-        import pypardiso
-
-        pypardiso.PyPardisoSolver(mtype=2)
-    except (ImportError, OSError):
-        return False
-    return True
+    # asking for PARDISO gives CHOLMOD when pypardiso cannot be used
+    solve = _sparse.spd_solver(sp.eye(2, format="csr"), backend="pardiso")
+    return solve.backend == "pardiso"
 
 
 _BACKENDS = ["superlu", "cholmod",
