@@ -7,6 +7,8 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
+
 __all__ = ["register"]
 
 
@@ -149,14 +151,22 @@ def _picture(V0, F0, r, path):
 
     p = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1200, 600))
     p.set_background("white")
+    back = np.asarray(r.report.get("backward_faces", []), dtype=np.int64)
     for col, (V, F, label) in enumerate(((V0, F0, "original"),
                                          (r.V, r.F, "remeshed"))):
         p.subplot(0, col)
         p.add_mesh(_polydata(V, F), color="#d9c7a0", show_edges=True,
                    edge_color="#333333", line_width=0.5)
-        p.add_text(f"{label}: {len(V)} vertices", font_size=10, color="black")
+        text = f"{label}: {len(V)} vertices"
+        if col == 1 and len(back):
+            # the faces that face backwards, drawn over the mesh in red
+            p.add_mesh(_polydata(V, F[back]), color="#d62728", show_edges=True,
+                       edge_color="#333333", line_width=0.5)
+            text += f", {len(back)} facing backwards (red)"
+        p.add_text(text, font_size=10, color="black")
         p.view_isometric()
         p.reset_camera()
+    p.link_views()  # the same camera for both
     p.screenshot(str(path))
     p.close()
 

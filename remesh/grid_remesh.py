@@ -14,12 +14,14 @@ from .quality import remesh_quality
 __all__ = ["grid_remesh", "sphere_triangulation_remesh", "normal_flips"]
 
 
-def normal_flips(V, F, S, Vn, Fn, Sn, *, orientation=1, locator=None):
+def normal_flips(V, F, S, Vn, Fn, Sn, *, orientation=1, locator=None,
+                 return_faces=False):
     """Count new faces whose normal opposes the original surface where they lie.
 
     The centroid of each new face on the sphere is located in the original
     map; the original face there gives the reference normal (wound as the
-    original: ``orientation``).
+    original: ``orientation``).  With ``return_faces``, the indices of those
+    faces of ``Fn`` (ascending) are returned instead of their number.
     """
     from spherical.locate import SphereLocator
 
@@ -31,7 +33,8 @@ def normal_flips(V, F, S, Vn, Fn, Sn, *, orientation=1, locator=None):
     n0 = np.cross(b - a, cc - a)[face] * orientation
     a, b, cc = Vn[Fn[:, 0]], Vn[Fn[:, 1]], Vn[Fn[:, 2]]
     n1 = np.cross(b - a, cc - a) * orientation
-    return int(np.sum(np.einsum("ij,ij->i", n0, n1) <= 0))
+    back = np.einsum("ij,ij->i", n0, n1) <= 0
+    return np.flatnonzero(back) if return_faces else int(np.sum(back))
 
 
 def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True,
@@ -72,7 +75,10 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
         ``normal_fix``, the repair's own report (``initial`` backward faces,
         ``remaining`` ones, ``inserted`` vertices, ... see
         :func:`remesh._fix_normals.fix_normals`); ``normal_flips`` counts the
-        remaining ones again, independently, on the final mesh.
+        remaining ones again, independently, on the final mesh, and
+        ``backward_faces`` lists them (indices into the new ``F``), so that
+        they can be inspected or drawn (``spherical remesh --picture`` draws
+        them red).
     """
     from spherical.locate import SphereLocator
 
@@ -94,10 +100,11 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
     Gn = G if check.orientation > 0 else G[:, ::-1].copy()
     report = {}
     if quality:
-        flips = normal_flips(V0, F0, S, X, Gn, P,
-                             orientation=check.orientation, locator=loc)
-        report = remesh_quality(V0, F0, X, Gn, normal_flips=flips,
+        back = normal_flips(V0, F0, S, X, Gn, P, orientation=check.orientation,
+                            locator=loc, return_faces=True)
+        report = remesh_quality(V0, F0, X, Gn, normal_flips=len(back),
                                 samples=samples)
+        report["backward_faces"] = back.tolist()
     if fix is not None:
         report["normal_fix"] = fix
     return Remesh(V=X, F=Gn, sphere=P, face=face, bary=bary, report=report)

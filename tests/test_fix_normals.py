@@ -50,9 +50,20 @@ def test_repair_removes_the_backward_faces(knight, scheme):
     # the case is real: without the repair some faces face backwards
     assert raw.report["normal_flips"] > 0
     assert "normal_fix" not in raw.report
+    # the report lists them: each one's normal opposes the original face
+    # under its centroid on the sphere, and no other face's does
+    back = np.asarray(raw.report["backward_faces"])
+    assert len(back) == raw.report["normal_flips"]
+    c = raw.sphere[raw.F].sum(axis=1)
+    under, _ = SphereLocator(S, F).locate(c / np.linalg.norm(c, axis=1)[:, None])
+    n0 = np.cross(V[F[under, 1]] - V[F[under, 0]], V[F[under, 2]] - V[F[under, 0]])
+    X = raw.V[raw.F]
+    n1 = np.cross(X[:, 1] - X[:, 0], X[:, 2] - X[:, 0])
+    assert np.array_equal(back, np.flatnonzero(np.einsum("ij,ij->i", n0, n1) <= 0))
     rep = fixed.report
     assert rep["normal_fix"]["initial"] == raw.report["normal_flips"]
     assert rep["normal_flips"] == rep["normal_fix"]["remaining"] == 0
+    assert rep["backward_faces"] == []
     validate_mesh(fixed.V, fixed.F)  # still closed, manifold, genus 0
     assert rep["closed"] and rep["manifold"] and rep["genus"] == 0
     assert len(fixed.V) == len(raw.V) + rep["normal_fix"]["inserted"]

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from PIL import Image
 
 from spherical.cli import main
 from spherical.io import read_mesh
@@ -101,13 +102,21 @@ def test_remesh_invalid_mesh_exit_2(tmp_path, corpus, capsys, scheme):
 def test_remesh_repairs_backward_faces_unless_told_not_to(tmp_path, corpus, capsys):
     knight = corpus("good/decimated-knight.off")
     counts = {}
+    red = {}
     for flag in ([], ["--no-repair"]):
         out, rep = tmp_path / f"k{len(flag)}.ply", tmp_path / f"k{len(flag)}.json"
+        pic = tmp_path / f"k{len(flag)}.png"
         assert main(["remesh", str(knight), "--grid", "icosphere:4", "-o", str(out),
-                     "--report", str(rep)] + flag) == 0
+                     "--report", str(rep), "--picture", str(pic)] + flag) == 0
         report = json.loads(rep.read_text())
+        assert len(report["backward_faces"]) == report["normal_flips"]
+        # the picture draws the backward faces red (the mesh itself is tan)
+        img = np.asarray(Image.open(pic).convert("RGB")).astype(int)
+        red[bool(flag)] = int(np.sum((img[..., 0] > 140) & (img[..., 1] < 90)
+                                     & (img[..., 2] < 90)))
         assert report["genus"] == 0 and report["closed"]
         counts[bool(flag)] = report["normal_flips"]
         assert ("normal_fix" in report) is not bool(flag)
         assert f"{report['normal_flips']} faces facing backwards" in capsys.readouterr().out
     assert counts[True] > 0 and counts[False] == 0
+    assert red[True] > 0 and red[False] == 0
