@@ -334,8 +334,11 @@ def hemispheres_map(V, F, *, weights="mean_value", normalize=True, repair=True,
 
 
 def _hemispheres_map_checked(check, *, weights="mean_value", normalize=True,
-                             repair=True, fallback=True, side=None):
-    """:func:`hemispheres_map` on a validated mesh (a :class:`MeshCheck`)."""
+                             repair=True, fallback=True, side=None,
+                             progressive=True):
+    """:func:`hemispheres_map` on a validated mesh (a :class:`MeshCheck`);
+    ``progressive=False``: with ``fallback``, try the other weights but
+    return the better attempt even when it is not bijective."""
     if weights not in ("mean_value", "uniform", "cotangent"):
         raise errors.MeshError(
             f"unknown weights {weights!r}: choose one of mean_value, uniform, "
@@ -355,7 +358,7 @@ def _hemispheres_map_checked(check, *, weights="mean_value", normalize=True,
         if (r2.flipped, r2.collapsed) < (r.flipped, r.collapsed):
             r = r2
         r.warnings.insert(len(check.warnings), note + f"; kept {r.weights!r}")
-        if not r.ok:
+        if not r.ok and progressive:
             _progressive_instead(check, r)
     return r
 

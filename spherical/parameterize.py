@@ -223,10 +223,15 @@ def _run_auto(check, *, progress=False):
     Cholesky factorisation; harmonic where the cotangent weights are
     positive, so nearly conformal) when it comes out with no flipped and no
     collapsed face, or after area-stretch reweighting when only a few faces
-    (at most 5%) collapsed; otherwise the coarse-to-fine progressive map,
-    which is bijective by construction on meshes where float64 Tutte maps
-    collapse.
+    (at most 5%) collapsed; otherwise the two-hemisphere map when it is
+    bijective (on shapes with many thin limbs, where the clamped cotangent
+    map collapses, it usually is: conformal distortion 2 to 4 on generated
+    creatures whose progressive maps have 200 to 360); otherwise the
+    coarse-to-fine progressive map, which is bijective by construction on
+    meshes where float64 Tutte maps collapse.
     """
+    from .metrics import _distortion_summary
+
     try:
         S, info = _run_kernel(check, decide=True)
     except errors.NotStarShaped as exc:
@@ -258,11 +263,30 @@ def _run_auto(check, *, progress=False):
                                f"faces, none after {info2['tutte']['reweighted']} "
                                "rounds of area-stretch reweighting")
             return S2, info2
+    why = (f"{why}; the clamped cotangent Tutte map had {flips} flipped and "
+           f"{collapsed} collapsed faces in float64")
+    # the two-hemisphere map (with its retry in uniform weights, without its
+    # progressive fallback): cheap, and on shapes with many thin limbs,
+    # where the clamped cotangent map collapses, it is usually bijective and
+    # far less distorted than the progressive map
+    try:
+        S, info = _run_hemispheres(check, progressive=False)
+    except errors.MethodError as exc:
+        hemi = f"the two-hemisphere map failed ({exc})"
+    else:
+        d = _distortion_summary(check.V, check.F, S, check.orientation,
+                                double_areas=check.double_areas)
+        if d["flipped"] == 0 and d["collapsed"] == 0:
+            info["chosen"] = "hemispheres"
+            info["reason"] = (f"{why}; the two-hemisphere map is bijective "
+                              "(conformal distortion "
+                              f"{d['conformal']['mean']:.4g}, area-weighted mean)")
+            return S, info
+        hemi = (f"the two-hemisphere map had {d['flipped']} flipped and "
+                f"{d['collapsed']} collapsed faces")
     S, info = _run_progressive(check, progress=progress)
     info["chosen"] = "progressive"
-    info["reason"] = (f"{why}; the Tutte map had {flips} flipped and {collapsed} "
-                      "collapsed faces in float64, so the coarse-to-fine map "
-                      "was used")
+    info["reason"] = f"{why}, {hemi}, so the coarse-to-fine map was used"
     return S, info
 
 
