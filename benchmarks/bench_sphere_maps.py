@@ -4,7 +4,7 @@ Runs every method of :func:`spherical.parameterize` (``kernel`` where the mesh
 is star-shaped, ``tutte``, ``hemispheres``, ``conformal``, ``progressive``,
 ``auto``) on every good mesh of ``../shared/meshes/good`` and on generated
 non-star-shaped CSG shapes (manifold3d unions of balls and capsules: a
-dumbbell, a hand with five fingers, a spiral of balls), and LaPy's
+dumbbell, a hand with five fingers, a spiral of balls, an octopus), and LaPy's
 ``lapy.conformal.spherical_conformal_map`` (Choi, Lam and Lui's FLASH) when
 ``lapy`` is importable.  Every map, ours and the peer's (normalised to unit
 vectors), is measured with the same functions,
@@ -119,7 +119,32 @@ def spiral():
     return _arrays(man, 0.095)
 
 
-GENERATED = {"gen/dumbbell": dumbbell, "gen/hand": hand, "gen/spiral": spiral}
+def octopus():
+    """A ball with six thin legs (cylinders capped by balls of the same
+    radius), edges refined to 0.1: about 17k faces, on which the clamped
+    cotangent Tutte map collapses in float64 (the octopus of the tests)."""
+    import manifold3d as m3d
+
+    man = m3d.Manifold.sphere(0.8, 24)
+    for i in range(6):
+        a = 2 * np.pi * i / 6
+        p = np.array([0.5 * np.cos(a), 0.5 * np.sin(a), -0.2])
+        q = p + 3.0 * np.array([np.cos(a), np.sin(a), -0.3 + 0.2 * i])
+        d = q - p
+        z = d / np.linalg.norm(d)
+        cyl = m3d.Manifold.cylinder(float(np.linalg.norm(d)), 0.12, 0.12, 12)
+        cyl = cyl.rotate([0.0, float(np.degrees(np.arccos(z[2]))), 0.0])
+        cyl = cyl.rotate([0.0, 0.0, float(np.degrees(np.arctan2(z[1], z[0])))])
+        ball = m3d.Manifold.sphere(0.12, 12)
+        man = (man + cyl.translate(p.tolist()) + ball.translate(p.tolist())
+               + ball.translate(q.tolist()))
+    mesh = man.refine_to_length(0.1).to_mesh()
+    return (np.asarray(mesh.vert_properties[:, :3], dtype=np.float64),
+            np.asarray(mesh.tri_verts, dtype=np.int64))
+
+
+GENERATED = {"gen/dumbbell": dumbbell, "gen/hand": hand, "gen/spiral": spiral,
+             "gen/octopus": octopus}
 
 
 # --- measurements ---------------------------------------------------------------
