@@ -123,25 +123,12 @@ def test_relax_method_reports_its_sweeps():
     assert r.report["flips"] == independent_flips(r.S, F)
 
 
-def _refined_octopus(legs=6, length=3.0, r=0.12, edge=0.1):
-    """A ball with thin legs, refined to short edges (17k faces): dense legs
-    collapse in float64 under the clamped cotangent Tutte map."""
-    import manifold3d as m3d
-    from test_progressive import _capsule
-
-    body = m3d.Manifold.sphere(0.8, 24)
-    for i in range(legs):
-        a = 2 * np.pi * i / legs
-        p = np.array([0.5 * np.cos(a), 0.5 * np.sin(a), -0.2])
-        q = p + length * np.array([np.cos(a), np.sin(a), -0.3 + 0.2 * i])
-        body = body + _capsule(p, q, r)
-    mesh = body.refine_to_length(edge).to_mesh()
-    return (np.asarray(mesh.vert_properties[:, :3], dtype=np.float64),
-            np.asarray(mesh.tri_verts, dtype=np.int64))
-
-
 def test_auto_takes_the_two_hemisphere_map_where_the_tutte_map_collapses():
-    V, F = _refined_octopus()
+    from test_progressive import _octopus
+
+    # refined to short edges (17k faces): the dense legs collapse in float64
+    # under the clamped cotangent Tutte map
+    V, F = _octopus(edge=0.1)
     r = parameterize((V, F))
     reason = r.report["reason"]
     assert r.method == "hemispheres", reason

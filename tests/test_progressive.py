@@ -32,14 +32,17 @@ def _capsule(p, q, r, seg=12):
     ).translate(q)
 
 
-def _octopus(legs=6, length=3.0, r=0.12):
-    """A ball with long thin legs: a shape where Tutte maps crowd badly."""
+def _octopus(legs=6, length=3.0, r=0.12, edge=None):
+    """A ball with long thin legs: a shape where Tutte maps crowd badly
+    (``edge``: refined to edges at most this long)."""
     body = m3d.Manifold.sphere(0.8, 24)
     for i in range(legs):
         a = 2 * np.pi * i / legs
         p = np.array([0.5 * np.cos(a), 0.5 * np.sin(a), -0.2])
         q = p + length * np.array([np.cos(a), np.sin(a), -0.3 + 0.2 * i])
         body = body + _capsule(p, q, r)
+    if edge is not None:
+        body = body.refine_to_length(edge)
     mesh = body.to_mesh()
     return (
         np.asarray(mesh.vert_properties[:, :3], dtype=np.float64),
