@@ -766,7 +766,11 @@ def _sweep(st, F, w, log_w, classes, margin):
         s_det += np.sum(new_d - det[f])
         s_nrm += np.sum(new_n - nrm[f])
         det[f], nrm[f] = new_d, new_n
-    return _state(X, F, w, log_w, det, nrm)
+    # the determinants again with the metrics' own formula: on slivers of a
+    # start with nearly collapsed faces (det ~ 1e-30) the affine update above
+    # and _triple can round to different signs; a sweep that leaves one
+    # face non-positive by _triple's count gets infinite energy (rejected)
+    return _state(X, F, w, log_w)
 
 
 def refine_area(V, F, S, *, iters=40, tol=2e-3, target=0.05, damping=1e-2,

@@ -301,3 +301,22 @@ def test_invalid_mesh_is_rejected():
     V, F = icosphere(1)
     with pytest.raises(errors.MeshError, match="boundary"):
         refine_area(V, F[1:], V)
+
+
+def test_start_with_nearly_collapsed_faces_stays_flip_free():
+    # the clamped cotangent Tutte map of a thin-legged octopus: no flipped
+    # face but 1,788 faces below float64's resolution (det ~ 1e-30); the
+    # sweeps' affine determinant update and the metrics' own formula used to
+    # round slivers there to different signs ("29 faces flipped after
+    # normalisation; please report this mesh")
+    from test_progressive import _octopus
+
+    V, F = _octopus(edge=0.1)
+    S0 = tutte_map(V, F, weights="clamped_cotangent", reweight=0, fallback=False)
+    s0 = _summary(V, F, S0)
+    assert s0["flipped"] == 0 and s0["collapsed"] > 1000
+    r = refine_area(V, F, S0, iters=4, target=0.0, tol=0.0)
+    det, _ = _triple(r.S, F)
+    assert r.flips == 0 and np.all(det > 0)
+    s = _summary(V, F, r.S)
+    assert s["flipped"] == 0 and s["collapsed"] < 0.7 * s0["collapsed"]
