@@ -69,6 +69,8 @@ class HemispheresResult:
     mobius : MobiusInfo or None
         The Möbius normalisation's iterations and final centre.
     warnings : list of str
+    resolved : int
+        Area refinement steps that resolved collapsed faces (``resolve``).
     method : str
         ``"hemispheres"``, or ``"progressive"`` when no attempt was bijective
         in float64 and ``fallback=True`` returned the coarse-to-fine map
@@ -89,6 +91,7 @@ class HemispheresResult:
     mobius: MobiusInfo | None = None
     warnings: list = field(default_factory=list)
     method: str = "hemispheres"
+    resolved: int = 0
 
     @property
     def ok(self):
@@ -268,7 +271,7 @@ def split_hemispheres(V, F, *, fraction=0.5):
 
 
 def hemispheres_map(V, F, *, weights="mean_value", normalize=True, repair=True,
-                    fallback=True, return_info=False):
+                    fallback=True, resolve=False, return_info=False):
     """Map a closed genus-0 mesh to the sphere as two discs on two hemispheres.
 
     Parameters
@@ -291,6 +294,14 @@ def hemispheres_map(V, F, *, weights="mean_value", normalize=True, repair=True,
         float64 resolves), return the coarse-to-fine progressive map instead
         (``method == "progressive"`` in the result).  The result's
         ``warnings`` say what happened.
+    resolve : bool, default: False
+        When the map has collapsed but no flipped faces, first grow them by
+        flip-safe area refinement until none is collapsed
+        (:func:`spherical.refine_area` with ``uncollapse=True``, at most 60
+        steps), which keeps the map close to the two conformal-ish discs
+        elsewhere; the progressive map only if that fails.  Slower (the
+        scorpion: about 50 s) but far more conformal than the progressive
+        map, which matters for pull-back remeshing.
     return_info : bool, default: False
         Return a :class:`HemispheresResult` instead of the map alone.
 
@@ -329,16 +340,18 @@ def hemispheres_map(V, F, *, weights="mean_value", normalize=True, repair=True,
     """
     check = validate_mesh(V, F)
     res = _hemispheres_map_checked(check, weights=weights, normalize=normalize,
-                                   repair=repair, fallback=fallback)
+                                   repair=repair, fallback=fallback,
+                                   resolve=resolve)
     return res if return_info else res.S
 
 
 def _hemispheres_map_checked(check, *, weights="mean_value", normalize=True,
                              repair=True, fallback=True, side=None,
-                             progressive=True):
+                             progressive=True, resolve=False):
     """:func:`hemispheres_map` on a validated mesh (a :class:`MeshCheck`);
     ``progressive=False``: with ``fallback``, try the other weights but
-    return the better attempt even when it is not bijective."""
+    return the better attempt even when it is not bijective; ``resolve``:
+    see :func:`hemispheres_map`."""
     if weights not in ("mean_value", "uniform", "cotangent"):
         raise errors.MeshError(
             f"unknown weights {weights!r}: choose one of mean_value, uniform, "
@@ -358,8 +371,48 @@ def _hemispheres_map_checked(check, *, weights="mean_value", normalize=True,
         if (r2.flipped, r2.collapsed) < (r.flipped, r.collapsed):
             r = r2
         r.warnings.insert(len(check.warnings), note + f"; kept {r.weights!r}")
-        if not r.ok and progressive:
-            _progressive_instead(check, r)
+    if resolve and not r.ok and r.flipped == 0:
+        _resolve_collapsed(check, r)
+    if fallback and progressive and not r.ok:
+        _progressive_instead(check, r)
+    return r
+
+
+# at most this many refinement steps to resolve collapsed faces (the
+# scorpion's 6,086 took 30, the octopus's clamped Tutte map's 1,788 took 32)
+_RESOLVE_STEPS = 60
+
+
+def _resolve_collapsed(check, r):
+    """Grow the collapsed faces of a flip-free map ``r`` by flip-safe area
+    refinement, stopping as soon as none is collapsed
+    (:func:`spherical.refine_area` with ``uncollapse``); ``r`` takes the
+    refined map when it is bijective and says so in its warnings."""
+    from .refine_area import _refine_area_checked
+
+    n0 = r.collapsed
+    try:
+        ref = _refine_area_checked(check, r.S, iters=_RESOLVE_STEPS, tol=0.0,
+                                   target=0.0, uncollapse=True)
+    except errors.MethodError as exc:
+        r.warnings.append(f"resolving {n0} collapsed faces failed ({exc})")
+        return r
+    F = check.F_outward
+    flipped, collapsed = flipped_faces(ref.S, F), collapsed_faces(ref.S, F)
+    if len(flipped) or len(collapsed):
+        r.warnings.append(
+            f"{ref.iterations} steps of flip-safe area refinement left "
+            f"{len(flipped)} flipped and {len(collapsed)} of {n0} collapsed faces")
+        return r
+    _, hgt = face_orientation(ref.S, F)
+    r.S = ref.S
+    r.flipped, r.collapsed = 0, 0
+    r.flipped_faces, r.collapsed_faces = flipped, collapsed
+    r.min_height = float(hgt.min())
+    r.resolved = int(ref.iterations)
+    r.warnings.append(
+        f"resolved {n0} collapsed faces by {ref.iterations} steps of flip-safe "
+        "area refinement (refine_area, stopped when none was left)")
     return r
 
 

@@ -135,8 +135,9 @@ class RefineResult:
     seconds : float
         Time of the refinement.
     stopped : str
-        Why it stopped: ``"iterations"``, ``"tolerance"``, ``"target"`` or
-        ``"stalled"`` (no step reduced the energy any more).
+        Why it stopped: ``"iterations"``, ``"tolerance"``, ``"target"``,
+        ``"uncollapsed"`` (with ``uncollapse``) or ``"stalled"`` (no step
+        reduced the energy any more).
     history : dict of str -> list
         Per accepted step (entry 0: the start): ``energy``,
         ``mean_abs_log_area_ratio`` (chordal areas, over all faces),
@@ -485,7 +486,8 @@ def _floor(det, margin):
 
 
 def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05,
-                         damping=1e-2, reuse=2, sweeps=2, progress=False):
+                         damping=1e-2, reuse=2, sweeps=2, progress=False,
+                         uncollapse=False):
     """:func:`refine_area` on a validated mesh (``check`` from validate_mesh)."""
     _check_options(iters, tol, target, sweeps)
     if not _is_count(reuse) or reuse < 1:
@@ -508,6 +510,11 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
 
     st = _state(X, F, w, log_w)
     before = _metric(check, X)
+    # a face is collapsed when its chordal area is at most 1e-12 of the mean
+    # (as spherical.metrics counts them); st.nrm is twice the chordal area
+    tiny = 2e-12 * 4.0 * np.pi / m
+    if uncollapse and np.all(st.nrm > tiny):
+        iters = 0
     if iters > 0:
         # a Moebius normalisation is a bijection of the sphere: keep it when
         # it lowers the energy (it removes the global, one-sided crowding
@@ -527,7 +534,7 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
     system = _System(F, n, sweeps) if iters > 0 else None
     mult = np.ones(m)
     lam = float(damping)
-    stopped = "iterations"
+    stopped = "uncollapsed" if uncollapse and iters == 0 else "iterations"
     it = 0
     bar = None
     if progress:
@@ -636,6 +643,9 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
                 break
             if st.metric <= target:
                 stopped = "target"
+                break
+            if uncollapse and np.all(st.nrm > tiny):
+                stopped = "uncollapsed"
                 break
     finally:
         if bar is not None:
@@ -774,7 +784,7 @@ def _sweep(st, F, w, log_w, classes, margin):
 
 
 def refine_area(V, F, S, *, iters=40, tol=2e-3, target=0.05, damping=1e-2,
-                reuse=2, sweeps=2, progress=False):
+                reuse=2, sweeps=2, progress=False, uncollapse=False):
     """Move the vertices of a bijective spherical map towards equal areas.
 
     Parameters
@@ -809,6 +819,14 @@ def refine_area(V, F, S, *, iters=40, tol=2e-3, target=0.05, damping=1e-2,
         none).
     progress : bool, default: False
         Show a tqdm bar.
+    uncollapse : bool, default: False
+        Also stop as soon as no face is collapsed (chordal area at most
+        1e-12 of the mean, as :func:`spherical.metrics.collapsed_faces`
+        counts them; ``stopped == "uncollapsed"``; a start without collapsed
+        faces is returned as it is).  A map whose faces are all positive but
+        some too small for float64 (a conformal or Tutte map of long
+        protrusions) becomes bijective by that standard with the fewest
+        steps, so it keeps as much of its conformality as it can.
 
     Returns
     -------
@@ -860,4 +878,4 @@ def refine_area(V, F, S, *, iters=40, tol=2e-3, target=0.05, damping=1e-2,
     check = validate_mesh(V, F)
     return _refine_area_checked(check, S, iters=iters, tol=tol, target=target,
                                 damping=damping, reuse=reuse, sweeps=sweeps,
-                                progress=progress)
+                                progress=progress, uncollapse=uncollapse)

@@ -140,3 +140,18 @@ def test_no_usable_cut_raises():
     F = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])
     with pytest.raises(errors.MethodError, match="splitting the surface"):
         hemispheres_map(V, F)
+
+
+def test_resolve_grows_collapsed_faces_instead_of_falling_back():
+    from test_progressive import _octopus
+
+
+    V, F = _octopus(legs=6, length=5.0, r=0.06, edge=0.2)
+    raw = hemispheres_map(V, F, fallback=False, return_info=True)
+    assert raw.flipped == 0 and raw.collapsed > 1000  # the case is real
+    r = hemispheres_map(V, F, fallback=False, resolve=True, return_info=True)
+    assert r.method == "hemispheres" and r.ok and r.resolved > 0
+    assert len(flipped_faces(r.S, F)) == len(collapsed_faces(r.S, F)) == 0
+    assert any("resolved" in w and "collapsed faces" in w for w in r.warnings)
+    # the cut is the same: only the vertices moved
+    assert np.array_equal(r.side, raw.side)

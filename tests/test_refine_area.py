@@ -320,3 +320,22 @@ def test_start_with_nearly_collapsed_faces_stays_flip_free():
     assert r.flips == 0 and np.all(det > 0)
     s = _summary(V, F, r.S)
     assert s["flipped"] == 0 and s["collapsed"] < 0.7 * s0["collapsed"]
+
+
+def test_uncollapse_stops_as_soon_as_no_face_is_collapsed():
+    from test_progressive import _octopus
+
+    V, F = _octopus(edge=0.2)
+    S0 = tutte_map(V, F, weights="clamped_cotangent", reweight=0, fallback=False)
+    assert _summary(V, F, S0)["collapsed"] > 100
+    r = refine_area(V, F, S0, iters=60, target=0.0, tol=0.0, uncollapse=True)
+    assert r.stopped == "uncollapsed" and 0 < r.iterations < 60
+    s = _summary(V, F, r.S)
+    assert s["flipped"] == 0 and s["collapsed"] == 0
+    # and not one step later than needed: the step before still had some
+    again = refine_area(V, F, S0, iters=r.iterations - 1, target=0.0, tol=0.0)
+    assert _summary(V, F, again.S)["collapsed"] > 0
+    # a start without collapsed faces comes back as it is (renormalised)
+    r2 = refine_area(V, F, r.S, uncollapse=True)
+    assert r2.stopped == "uncollapsed" and r2.iterations == 0
+    np.testing.assert_allclose(r2.S, r.S, rtol=0, atol=1e-15)
