@@ -3,7 +3,8 @@
     python benchmarks/remesh_corpus.py [--meshes DIR] [--out table.md]
         [--refine area] [NAME ...]
 
-For each mesh: its spherical map (``auto``), then ``--grid icosphere:5``,
+For each mesh: its spherical map (``auto``, through
+:func:`remesh.remeshing_map` as ``spherical remesh`` does), then ``--grid icosphere:5``,
 ``--delaunay 10000`` with Fibonacci samples and with area samples; the table
 gives closedness, genus, faces whose normal opposes the original surface, and
 the symmetric Hausdorff and mean distances relative to the bounding-box
@@ -18,7 +19,7 @@ import time
 from pathlib import Path
 
 import spherical
-from remesh import delaunay_remesh, grid_remesh
+from remesh import delaunay_remesh, grid_remesh, remeshing_map
 from spherical.io import read_mesh
 
 HERE = Path(__file__).resolve().parent
@@ -49,7 +50,9 @@ def main(argv=None):
     for path in paths:
         V, F = read_mesh(path)
         t = time.perf_counter()
-        m = spherical.parameterize((V, F), refine=args.refine)
+        # the map `spherical remesh` uses (remesh.remeshing_map), unless refined
+        m = (remeshing_map((V, F)) if args.refine is None
+             else spherical.parameterize((V, F), refine=args.refine))
         tm = time.perf_counter() - t
         la = m.report["distortion"]["mean_abs_log_area_ratio"]
         schemes = [

@@ -18,7 +18,7 @@ from pathlib import Path
 import pyvista as pv
 
 import spherical
-from remesh import delaunay_remesh, grid_remesh
+from remesh import delaunay_remesh, grid_remesh, remeshing_map
 from spherical.io import read_mesh
 from spherical.picture import _polydata
 
@@ -28,7 +28,9 @@ out.mkdir(exist_ok=True)
 corpus = Path(__file__).resolve().parents[2] / "shared" / "meshes" / "good" / "bumpy.off"
 path = corpus if corpus.exists() else spherical.bundled_mesh()
 V, F = read_mesh(path)
-result = spherical.parameterize((V, F))
+# the map `spherical remesh` uses: parameterize's auto, except that a
+# progressive map (long thin protrusions) gives way to a more conformal one
+result = remeshing_map((V, F))
 print(f"{path.name}: {len(V)} vertices, mapped by {result.method}, "
       f"{result.flips} flipped faces")
 

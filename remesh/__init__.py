@@ -14,6 +14,7 @@ from .delaunay_remesh import delaunay_remesh
 from .grid_remesh import grid_remesh, normal_flips, sphere_triangulation_remesh
 from .pull_back import PullBack, interpolate, pull_back
 from .quality import remesh_quality, surface_distances, triangle_angles
+from .remeshing_map import remeshing_map
 from .sample_sphere import SAMPLINGS, area_samples, fibonacci_sphere, random_sphere
 from .spherical_delaunay import spherical_delaunay
 
@@ -30,6 +31,7 @@ __all__ = [
     "delaunay_remesh",
     "normal_flips",
     "remesh_quality",
+    "remeshing_map",
     "surface_distances",
     "triangle_angles",
     "spherical_delaunay",

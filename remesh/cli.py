@@ -90,7 +90,13 @@ def _run_sphere(args, mesh, grid, chart):
     from .delaunay_remesh import delaunay_remesh
     from .grid_remesh import grid_remesh
 
-    result = parameterize(mesh, method=args.method, progress=not args.quiet)
+    if chart is None:
+        # grids and Delaunay: the most conformal bijective map at hand
+        from .remeshing_map import remeshing_map
+
+        result = remeshing_map(mesh, method=args.method, progress=not args.quiet)
+    else:
+        result = parameterize(mesh, method=args.method, progress=not args.quiet)
     if not result.bijective:
         raise CommandError(
             f"the {result.method} map of {mesh.name} is not bijective "

@@ -120,3 +120,41 @@ def test_remesh_repairs_backward_faces_unless_told_not_to(tmp_path, corpus, caps
         assert f"{report['normal_flips']} faces facing backwards" in capsys.readouterr().out
     assert counts[True] > 0 and counts[False] == 0
     assert red[True] > 0 and red[False] == 0
+
+
+def test_remesh_uses_a_more_conformal_map_than_the_progressive_one(tmp_path, monkeypatch):
+    # a thin-legged octopus whose auto map is made the progressive one (what
+    # auto returns on the scorpion); remeshing then maps it again with the
+    # two-hemisphere map, its collapsed faces grown by area refinement
+    import importlib
+
+    from test_progressive import _octopus
+
+    from spherical.io import write_mesh
+
+    P = importlib.import_module("spherical.parameterize")
+
+    def progressive_auto(check, progress=False):
+        S, info = P._run_progressive(check)
+        info["chosen"] = "progressive"
+        info["reason"] = "forced by the test"
+        return S, info
+
+    monkeypatch.setattr(P, "_run_auto", progressive_auto)
+    V, F = _octopus(legs=6, length=5.0, r=0.06, edge=0.2)
+    src = tmp_path / "octopus.ply"
+    write_mesh(src, V, F)
+    out, rep = tmp_path / "o.ply", tmp_path / "o.json"
+    assert main(["remesh", str(src), "--grid", "icosphere:3", "-o", str(out),
+                 "--report", str(rep), "-q"]) == 0
+    report = json.loads(rep.read_text())
+    used = report["map"]["remeshing_map"]
+    assert report["map"]["method"] == "hemispheres" and report["map"]["flips"] == 0
+    assert used["replaced"] == "progressive"
+    assert used["used_conformal"] < used["replaced_conformal"]
+    assert report["map"]["distortion"]["conformal"]["mean"] == used["used_conformal"]
+    assert report["genus"] == 0 and report["closed"]
+    # a method named by the user is kept as it is
+    from remesh import remeshing_map
+
+    assert remeshing_map((V, F), method="progressive").method == "progressive"
