@@ -207,7 +207,9 @@ def register(sub):
                    help="keep the sphere triangulation as it is: do not repair "
                    "faces whose normal opposes the surface (--grid, --delaunay)")
     p.add_argument("--method", default="auto", choices=list(available_methods()),
-                   help="spherical map method (default: auto)")
+                   help="spherical map method (default: auto, where a progressive "
+                   "map gives way to a more conformal one for --grid and "
+                   "--delaunay: remesh.remeshing_map)")
     p.add_argument("-o", "--output", required=True, help="output .ply/.obj/.npz")
     p.add_argument("--report", default=None, help="write the quality report as JSON")
     p.add_argument("--picture", default=None, help="write a PNG, with wireframes")
