@@ -94,7 +94,7 @@ import scipy.sparse as sp
 from . import errors
 from ._geom import cross as _cross
 from ._geom import double_areas
-from .metrics import _triple
+from .metrics import _collapsed_mask, _triple
 from .validate import MeshCheck, check_sphere_points, validate_mesh
 
 __all__ = ["RefineResult", "refine_area"]
@@ -485,6 +485,13 @@ def _floor(det, margin):
     return np.where(det > margin, np.maximum(_KAPPA * det, margin), _KAPPA * det)
 
 
+def _any_collapsed(st, F):
+    """Whether a face of the state is collapsed, as
+    :func:`spherical.metrics.collapsed_faces` counts them (``st.nrm`` is
+    the ``|(b - a) x (c - a)|`` that it measures)."""
+    return bool(_collapsed_mask(st.X, F, 1e-12, cs=st.nrm).any())
+
+
 def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05,
                          damping=1e-2, reuse=2, sweeps=2, progress=False,
                          uncollapse=False):
@@ -510,10 +517,8 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
 
     st = _state(X, F, w, log_w)
     before = _metric(check, X)
-    # a face is collapsed when its chordal area is at most 1e-12 of the mean
-    # (as spherical.metrics counts them); st.nrm is twice the chordal area
-    tiny = 2e-12 * 4.0 * np.pi / m
-    if uncollapse and np.all(st.nrm > tiny):
+    done = uncollapse and not _any_collapsed(st, F)
+    if done:
         iters = 0
     if iters > 0:
         # a Moebius normalisation is a bijection of the sphere: keep it when
@@ -534,7 +539,7 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
     system = _System(F, n, sweeps) if iters > 0 else None
     mult = np.ones(m)
     lam = float(damping)
-    stopped = "uncollapsed" if uncollapse and iters == 0 else "iterations"
+    stopped = "uncollapsed" if done else "iterations"
     it = 0
     bar = None
     if progress:
@@ -644,7 +649,7 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
             if st.metric <= target:
                 stopped = "target"
                 break
-            if uncollapse and np.all(st.nrm > tiny):
+            if uncollapse and not _any_collapsed(st, F):
                 stopped = "uncollapsed"
                 break
     finally:
