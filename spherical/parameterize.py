@@ -143,7 +143,11 @@ def _run_hemispheres(check, *, progress=False, **options):
     from .hemispheres import _hemispheres_map_checked
 
     r = _hemispheres_map_checked(check, **options)
-    return r.S, {"chosen": r.method, "method_warnings": list(r.warnings)}
+    info = {"chosen": r.method, "hemispheres": _jsonable({
+        "weights": r.weights, "repaired": r.repaired, "resolved": r.resolved,
+        "flipped": r.flipped, "collapsed": r.collapsed,
+    }), "method_warnings": list(r.warnings)}
+    return r.S, info
 
 
 def _run_relax(check, *, progress=False, **options):
@@ -230,8 +234,6 @@ def _run_auto(check, *, progress=False):
     coarse-to-fine progressive map, which is bijective by construction on
     meshes where float64 Tutte maps collapse.
     """
-    from .metrics import _distortion_summary
-
     try:
         S, info = _run_kernel(check, decide=True)
     except errors.NotStarShaped as exc:
@@ -269,21 +271,20 @@ def _run_auto(check, *, progress=False):
     # progressive fallback): cheap, and on shapes with many thin limbs,
     # where the clamped cotangent map collapses, it is usually bijective and
     # far less distorted than the progressive map
+    # (it counts its own flipped and collapsed faces with the metrics
+    # functions, as the Tutte map does; _finish counts them again)
     try:
         S, info = _run_hemispheres(check, progressive=False)
     except errors.MethodError as exc:
         hemi = f"the two-hemisphere map failed ({exc})"
     else:
-        d = _distortion_summary(check.V, check.F, S, check.orientation,
-                                double_areas=check.double_areas)
-        if d["flipped"] == 0 and d["collapsed"] == 0:
+        h = info["hemispheres"]
+        if h["flipped"] == 0 and h["collapsed"] == 0:
             info["chosen"] = "hemispheres"
-            info["reason"] = (f"{why}; the two-hemisphere map is bijective "
-                              "(conformal distortion "
-                              f"{d['conformal']['mean']:.4g}, area-weighted mean)")
+            info["reason"] = f"{why}; the two-hemisphere map is bijective"
             return S, info
-        hemi = (f"the two-hemisphere map had {d['flipped']} flipped and "
-                f"{d['collapsed']} collapsed faces")
+        hemi = (f"the two-hemisphere map had {h['flipped']} flipped and "
+                f"{h['collapsed']} collapsed faces")
     S, info = _run_progressive(check, progress=progress)
     info["chosen"] = "progressive"
     info["reason"] = f"{why}, {hemi}, so the coarse-to-fine map was used"
