@@ -24,6 +24,7 @@ from .metrics import collapsed_faces, flipped_faces
 from .mobius import MobiusInfo, _normalize, inverse_stereographic
 from .topology import boundary_edges, face_components, unique_edges
 from .tutte import (
+    _adopt_map,
     _bad_faces,
     _progressive_instead,
     _repair,
@@ -404,11 +405,7 @@ def _resolve_collapsed(check, r):
             f"{ref.iterations} steps of flip-safe area refinement left "
             f"{len(flipped)} flipped and {len(collapsed)} of {n0} collapsed faces")
         return r
-    _, hgt = face_orientation(ref.S, F)
-    r.S = ref.S
-    r.flipped, r.collapsed = 0, 0
-    r.flipped_faces, r.collapsed_faces = flipped, collapsed
-    r.min_height = float(hgt.min())
+    _adopt_map(r, ref.S, F, flipped, collapsed)
     r.resolved = int(ref.iterations)
     r.warnings.append(
         f"resolved {n0} collapsed faces by {ref.iterations} steps of flip-safe "

@@ -1035,15 +1035,24 @@ def _progressive_instead(check, r):
     F = check.F_outward
     S = _progressive_map_checked(check)
     flipped, collapsed = flipped_faces(S, F), collapsed_faces(S, F)
-    _, hgt = face_orientation(S, F)
     r.warnings.append(
         f"fell back to the coarse-to-fine progressive map: {len(flipped)} flipped "
         f"and {len(collapsed)} collapsed faces"
     )
-    r.S, r.method = S, "progressive"
+    _adopt_map(r, S, F, flipped, collapsed)
+    r.method = "progressive"
+    r.mobius = None
+    return r
+
+
+def _adopt_map(r, S, F, flipped, collapsed):
+    """Put the map ``S`` into result ``r`` with its ``flipped`` and
+    ``collapsed`` faces (counted over the outward faces ``F``) and its
+    smallest chordal height."""
+    _, hgt = face_orientation(S, F)
+    r.S = S
     r.flipped, r.collapsed = int(len(flipped)), int(len(collapsed))
     r.flipped_faces, r.collapsed_faces = flipped, collapsed
     r.min_height = float(hgt.min())
-    r.mobius = None
     return r
 
