@@ -293,12 +293,9 @@ def _geometry(V, F, rep, info, problems, zero_area_tol):
 
     vol = _signed_volume(V, F, normals)
     info["signed_volume"] = vol
-    if info["inconsistent_edges"] == 0 and info["closed"]:
-        info["orientation"] = "outward" if vol > 0 else "inward"
-    elif info["inconsistent_edges"]:
-        info["orientation"] = "inconsistent"
-    else:
-        info["orientation"] = "outward" if vol > 0 else "inward"
+    # an open mesh gets the sign of its volume too (about its centroid)
+    info["orientation"] = ("inconsistent" if info["inconsistent_edges"]
+                           else "outward" if vol > 0 else "inward")
 
 
 def _sphere_fast_path(V, F, rep, info, zero_area_tol):
