@@ -40,6 +40,7 @@ from .mobius import (
 from .progressive import progressive_map
 from .tutte import choose_face, tutte_map
 from .refine_area import RefineResult, refine_area
+from .refine_isometric import IsometricResult, refine_isometric
 from .relax import SCHEDULES, RelaxResult, relax_map
 from .uv_sphere import uv_sphere
 from .weights import (
@@ -103,6 +104,8 @@ __all__ = list(errors.__all__) + [
     "progressive_map",
     "RefineResult",
     "refine_area",
+    "IsometricResult",
+    "refine_isometric",
     "RelaxResult",
     "relax_map",
     "SCHEDULES",

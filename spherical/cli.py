@@ -233,9 +233,11 @@ def build_parser():
     p.add_argument("-o", "--output", default=None,
                    help="output .ply, .obj or .npz (default: MESH_sphere.ply "
                    "in the current folder, never overwriting a file)")
-    p.add_argument("--refine", choices=("none", "area"), default="none",
+    p.add_argument("--refine", choices=("none", "area", "isometric"), default="none",
                    help="'area': then move vertices towards equal areas with "
-                   "flip-safe steps (needs a bijective map)")
+                   "flip-safe steps; 'isometric': towards an isometry (lower "
+                   "conformal and area distortion together); both need a "
+                   "bijective map")
     p.add_argument("--report", default=None, help="write the report as JSON")
     p.add_argument("--picture", default=None,
                    help="write a PNG of the mesh and its sphere")

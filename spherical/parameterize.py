@@ -322,10 +322,13 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
         Faces, when ``mesh`` is the vertex array.
     method : str, default: "auto"
         One of :func:`available_methods`.
-    refine : {None, "area"}, default: None
+    refine : {None, "area", "isometric"}, default: None
         ``"area"``: after the method, move vertices towards equal area
         (:func:`spherical.refine_area.refine_area`) with steps that keep every
-        face's orientation; needs a bijective map (raises otherwise).
+        face's orientation; ``"isometric"``: towards an isometry, lowering
+        the conformal and the area distortion together
+        (:func:`spherical.refine_isometric.refine_isometric`, flip-safe too).
+        Both need a bijective map (and raise otherwise).
     progress : bool, default: False
         Show a progress bar for methods that iterate.
     **options
@@ -355,8 +358,9 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
         V_in, F_in = mesh, F
     else:
         V_in, F_in = _as_arrays(mesh)
-    if refine not in (None, "area"):
-        raise ValueError(f"unknown refinement {refine!r}; use None or 'area'")
+    if refine not in (None, "area", "isometric"):
+        raise ValueError(
+            f"unknown refinement {refine!r}; use None, 'area' or 'isometric'")
     if method != "auto" and method not in _METHODS:
         raise ValueError(
             f"unknown method {method!r}; choose one of "
@@ -377,11 +381,12 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
         S, info = _METHODS[method](check, progress=progress, **options)
         # a method that fell back says which map it returned
         chosen = info.pop("chosen", method)
-    if refine == "area":
-        from .refine_area import _refine_area_checked
-
-        ref = _refine_area_checked(check, np.asarray(S, dtype=np.float64),
-                                   progress=progress)
+    if refine is not None:
+        if refine == "area":
+            from .refine_area import _refine_area_checked as run_refine
+        else:
+            from .refine_isometric import _refine_isometric_checked as run_refine
+        ref = run_refine(check, np.asarray(S, dtype=np.float64), progress=progress)
         S = ref.S
         info = dict(info)
         info["refine_report"] = _jsonable(ref.report())

@@ -433,7 +433,7 @@ def _face_terms(system, st, w, t1, t2, mult, gradient_only=False):
 # --------------------------------------------------------------------------
 
 
-def _check_S(check: MeshCheck, S):
+def _check_S(check: MeshCheck, S, what="area refinement"):
     S = check_sphere_points(S, n=len(check.V))
     det, _ = _triple(S, check.F)
     flipped = np.flatnonzero(~(check.orientation * det > 0))
@@ -441,7 +441,7 @@ def _check_S(check: MeshCheck, S):
         raise errors.MeshError(
             f"the starting map is not bijective: {len(flipped)} faces are flipped "
             f"or collapsed, first at faces {', '.join(map(str, flipped[:5]))}; "
-            "area refinement needs a bijective start (use the kernel, tutte or "
+            f"{what} needs a bijective start (use the kernel, tutte or "
             "progressive method)", indices=flipped[:5])
     return S
 

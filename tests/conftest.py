@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 HERE = Path(__file__).resolve().parent
@@ -30,3 +31,11 @@ def corpus_path(name):
 @pytest.fixture
 def corpus():
     return corpus_path
+
+
+def independent_flips(S, F, orientation=1):
+    """Faces of ``S`` whose orientation disagrees with ``orientation``, counted
+    with plain numpy (not the package's metrics): ``det[a, b, c]``."""
+    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
+    det = np.einsum("ij,ij->i", a, np.cross(b, c))
+    return int(np.sum(det * orientation <= 0))

@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import independent_flips
 
 import importlib
 
@@ -15,12 +16,6 @@ from spherical.cli import main
 from spherical.io import read_map, read_mesh, write_mesh
 
 param_mod = importlib.import_module("spherical.parameterize")
-
-
-def independent_flips(S, F, orientation=1):
-    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
-    det = np.einsum("ij,ij->i", a, np.cross(b, c))
-    return int(np.sum(det * orientation <= 0))
 
 
 def test_map_without_mesh_uses_bundled_mesh_and_never_overwrites(tmp_path, monkeypatch, capsys):

@@ -1,0 +1,131 @@
+"""Flip-safe refinement towards an isometry (spherical.refine_isometric)."""
+
+import importlib
+import json
+
+import numpy as np
+import pytest
+from conftest import independent_flips
+
+from spherical import errors
+from spherical.cli import main
+from spherical.io import read_map, read_mesh
+from spherical.metrics import distortion_summary, flipped_faces, singular_values
+from spherical.parameterize import parameterize
+from spherical.tutte import tutte_map
+from spherical.validate import validate_mesh
+
+ri = importlib.import_module("spherical.refine_isometric")
+
+
+def symmetric_dirichlet(V, F, S):
+    """The energy from the metrics' singular values of the chordal map, the
+    surface scaled to the sphere's area (chordal areas, not det[a, b, c]:
+    close to the refinement's own value on a fine map, not equal)."""
+    s1, s2 = singular_values(V, F, S).T
+    area = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]),
+                                axis=1)
+    k = area.sum() / (4.0 * np.pi)  # sigma of the scaled surface: sigma * sqrt(k)
+    s1, s2 = s1 * np.sqrt(k), s2 * np.sqrt(k)
+    e = s1**2 + s2**2 + s1**-2 + s2**-2
+    return float(np.sum(area * e) / (4.0 * area.sum()))
+
+
+def _tutte(corpus, name):
+    V, F = read_mesh(corpus(name))
+    return V, F, tutte_map(V, F)
+
+
+def test_spot_tutte_map_gets_bounded_area_distortion_and_stays_bijective(corpus):
+    V, F, S0 = _tutte(corpus, "good/spot.obj")
+    V_in, F_in, S_in = V.copy(), F.copy(), S0.copy()
+    r = ri.refine_isometric(V, F, S0)
+    # the caller's arrays are untouched
+    assert np.array_equal(V, V_in) and np.array_equal(F, F_in) and np.array_equal(S0, S_in)
+    np.testing.assert_allclose(np.linalg.norm(r.S, axis=1), 1.0, atol=1e-12)
+    assert r.flips == 0 and independent_flips(r.S, F) == 0
+    before = distortion_summary(V, F, S0)
+    after = distortion_summary(V, F, r.S)
+    assert after["flipped"] == 0 and after["collapsed"] == 0
+    # the Tutte map crushes areas (ratio 2e4 on spot): the refined one does not
+    assert before["max_area_ratio"] > 1e3 and after["max_area_ratio"] < 20
+    assert after["mean_abs_log_area_ratio"] < 0.3 * before["mean_abs_log_area_ratio"]
+    # ... and keeps the angles nearly right
+    assert after["conformal"]["mean"] < 1.5
+    # the energy is what the metrics' singular values say, and went down at every step
+    assert r.energy_after == pytest.approx(symmetric_dirichlet(V, F, r.S), rel=0.02)
+    assert r.energy_before == pytest.approx(symmetric_dirichlet(V, F, S0), rel=0.05)
+    h = np.array(r.history["energy"])
+    assert len(h) == r.iterations + 1 and np.all(np.diff(h) < 0)
+    assert r.stopped in ("tolerance", "iterations") and not r.area_first
+
+
+def test_gradient_matches_finite_differences(corpus):
+    # bumpy's Tutte map: area ratios up to 10, so central differences are accurate
+    V, F, S = _tutte(corpus, "good/bumpy.off")
+    check = validate_mesh(V, F)
+    en = ri._Energy(check.V, check.F_outward)
+    E, _, G = en(S, grad=True)
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        D = rng.normal(size=S.shape)
+        D -= np.einsum("ij,ij->i", D, S)[:, None] * S  # tangent, like the steps
+        h = 1e-6 / np.abs(D).max()
+        # the energy is defined on any positions: differentiate it unnormalised
+        Ep, _ = en(S + h * D)
+        Em, _ = en(S - h * D)
+        fd = (Ep - Em) / (2 * h)
+        assert fd == pytest.approx(float(np.sum(G * D)), rel=1e-6)
+
+
+def test_knight_inward_winding_and_a_flipped_start(corpus):
+    V, F, S = _tutte(corpus, "good/decimated-knight.off")
+    Fi = F[:, ::-1].copy()  # the same mesh wound inward: the same map is bijective
+    r = ri.refine_isometric(V, Fi, S)
+    assert r.flips == 0 and independent_flips(r.S, Fi, orientation=-1) == 0
+    s = distortion_summary(V, Fi, r.S, orientation=-1)
+    assert s["collapsed"] == 0 and s["max_area_ratio"] < 100
+    # a start with flipped faces is refused, naming them
+    bad = S.copy()
+    bad[F[0]] = bad[F[0]][[1, 0, 2]]
+    n_bad = len(flipped_faces(bad, F))
+    assert n_bad > 0
+    with pytest.raises(errors.MeshError, match="isometric refinement needs a bijective"):
+        ri.refine_isometric(V, F, bad)
+    with pytest.raises(errors.MeshError, match="iters"):
+        ri.refine_isometric(V, F, S, iters=-1)
+    with pytest.raises(errors.MeshError, match="tol"):
+        ri.refine_isometric(V, F, S, tol=float("nan"))
+    r0 = ri.refine_isometric(V, F, S, iters=0)
+    assert r0.iterations == 0 and np.allclose(r0.S, S, rtol=0, atol=1e-14)
+
+
+def test_short_steps_refine_the_areas_first(corpus, monkeypatch):
+    # every step counts as short: the area refinement runs first, then the
+    # isometric steps from its map, and the result is still bijective
+    V, F, S = _tutte(corpus, "good/decimated-knight.off")
+    monkeypatch.setattr(ri, "_SHORT_STEP", 2.0)
+    r = ri.refine_isometric(V, F, S, iters=20)
+    assert r.area_first and r.flips == 0 and independent_flips(r.S, F) == 0
+    assert r.energy_after < r.energy_before
+    assert r.report()["refine_area_first"] is True
+
+
+def test_parameterize_and_command_line_refine_isometric(tmp_path, corpus):
+    mesh = corpus("good/bumpy.off")
+    V, F = read_mesh(mesh)
+    base = parameterize((V, F), method="tutte")
+    ref = parameterize((V, F), method="tutte", refine="isometric")
+    assert ref.report["refine"] == "isometric"
+    assert ref.report["refine_report"]["refine_energy_after"] < (
+        ref.report["refine_report"]["refine_energy_before"])
+    assert ref.report["flips"] == independent_flips(ref.S, F) == 0
+    assert (ref.report["distortion"]["mean_abs_log_area_ratio"]
+            < 0.5 * base.report["distortion"]["mean_abs_log_area_ratio"])
+    out, rep = tmp_path / "b.npz", tmp_path / "r.json"
+    assert main(["map", str(mesh), "--method", "tutte", "--refine", "isometric",
+                 "-o", str(out), "--report", str(rep), "-q"]) == 0
+    _, F2, S2 = read_map(out)
+    report = json.loads(rep.read_text())
+    assert report["refine"] == "isometric" and report["flips"] == 0
+    assert independent_flips(S2, F2) == 0
