@@ -1,6 +1,6 @@
-"""Relaxation and flip-safe area refinement: what they do, sweep by sweep.
+"""Relaxation and flip-safe refinements: what they do, sweep by sweep.
 
-Two ways to improve a spherical map, with the truth about each:
+Three ways to improve a spherical map, with the truth about each:
 
 1. ``relax``: project every vertex from the centroid onto the sphere, then
    repeatedly move each vertex to the mean of its neighbours and re-centre
@@ -13,13 +13,17 @@ Two ways to improve a spherical map, with the truth about each:
 2. ``refine_area``: start from a *bijective* map (here the single-triangle
    Tutte map) and move the vertices towards equal areas with flip-safe
    Gauss-Newton steps: zero flips at every step, the area distortion falls.
+3. ``refine_isometric``: from the same map, lower the symmetric Dirichlet
+   energy (angles and areas together) with flip-safe SLIM-like steps: the
+   areas come out bounded rather than equal, the angles stay nearly right.
 
 The example uses Keenan Crane's Spot from the corpus (``../shared/meshes``)
 when it is there, else the mesh bundled with the package.  It writes
 ``output/03_relaxation_plot.png`` (flips and mean |log area ratio| against
 the sweeps / steps) and pictures of the maps before and after
 (``output/03_relax.png``, ``output/03_refine_before.png``,
-``output/03_refine_after.png``), coloured by log area ratio.
+``output/03_refine_after.png``, ``output/03_isometric_after.png``),
+coloured by log area ratio.
 """
 
 # %%
@@ -33,6 +37,7 @@ from spherical.io import read_mesh
 from spherical.metrics import distortion, distortion_summary
 from spherical.picture import render_map
 from spherical.refine_area import refine_area
+from spherical.refine_isometric import refine_isometric
 from spherical.relax import relax_map
 from spherical.tutte import tutte_map
 
@@ -61,6 +66,16 @@ ref = refine_area(V, F, S0, iters=25)
 print(f"refine_area: {ref.iterations} steps, mean |log area ratio| "
       f"{ref.mean_abs_log_area_ratio_before:.3f} -> "
       f"{ref.mean_abs_log_area_ratio_after:.4f}, flips {s0['flipped']} -> {ref.flips}")
+
+# %% 3. Flip-safe isometric refinement of the same map
+iso = refine_isometric(V, F, S0)
+for name, S in (("Tutte map", S0), ("refine_area", ref.S), ("refine_isometric", iso.S)):
+    s = distortion_summary(V, F, S)
+    print(f"{name:17s} flips {s['flipped']}, conformal {s['conformal']['mean']:.3f}, "
+          f"mean |log area ratio| {s['mean_abs_log_area_ratio']:.3f}, "
+          f"largest area ratio {s['max_area_ratio']:.3g}")
+print(f"refine_isometric: {iso.iterations} steps ({iso.stopped}), energy "
+      f"{iso.energy_before:.4g} -> {iso.energy_after:.4g}, {iso.seconds:.2f} s")
 
 # %% The plot: flips and area distortion against sweeps / steps
 plotter = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1400, 600))
@@ -102,5 +117,7 @@ render_map(V, F, S0, out / "03_refine_before.png", scalars=log_area(S0),
            clim=(-3, 3), title="Tutte map: log area ratio")
 render_map(V, F, ref.S, out / "03_refine_after.png", scalars=log_area(ref.S),
            clim=(-3, 3), title="after refine_area: log area ratio")
+render_map(V, F, iso.S, out / "03_isometric_after.png", scalars=log_area(iso.S),
+           clim=(-3, 3), title="after refine_isometric: log area ratio")
 print("wrote", out / "03_relax.png", out / "03_refine_before.png",
-      out / "03_refine_after.png")
+      out / "03_refine_after.png", out / "03_isometric_after.png")
