@@ -7,7 +7,11 @@ extra; multithreaded: two to four times faster than CHOLMOD from 10k to 480k
 unknowns on two cores), else with CHOLMOD through cholespy (a runtime
 dependency); SuperLU is the last resort when neither imports.
 ``lu_solver`` is SuperLU for general matrices.  Both return a function
-``solve(b)`` for ``b`` of shape ``(k,)`` or ``(k, r)``.
+``solve(b)`` for ``b`` of shape ``(k,)`` or ``(k, r)``.  ``SPDSequence``
+factors a sequence of SPD matrices with one sparsity pattern (the steps of an
+iterative refinement): PARDISO orders and analyses the pattern once, then
+each matrix costs only its numerical factorisation (at 100k unknowns the
+analysis is 60% of one factorisation).
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ import scipy.sparse.linalg as spla
 
 from . import errors
 
-__all__ = ["spd_solver", "lu_solver"]
+__all__ = ["spd_solver", "lu_solver", "SPDSequence"]
 
 
 def lu_solver(A, *, step="sparse solve"):
@@ -215,3 +219,93 @@ def spd_solver(A, *, step="sparse solve", backend=None):
 
     solve.backend = "superlu"  # pragma: no cover
     return solve  # pragma: no cover
+
+
+class SPDSequence:
+    """Factorisations of SPD matrices that share one sparsity pattern.
+
+    ``factor(A)`` returns ``solve(b)`` as :func:`spd_solver` does; only the
+    lower triangle of ``A`` is read.  With PARDISO (above ``_SMALL``
+    unknowns, when pypardiso is installed) the fill-reducing ordering and the
+    symbolic analysis of the first matrix serve every later matrix with the
+    same pattern, and each ``factor`` is a numerical factorisation only; a
+    matrix with another pattern is analysed anew.  Other backends factor
+    each matrix from scratch.  A ``solve`` is valid until the next
+    ``factor`` in its ``slot``: the factorisations of one slot share
+    PARDISO's memory (freed with the sequence); a caller that keeps two
+    factorisations alive at once gives them different slots, each analysed
+    once.
+    """
+
+    def __init__(self, *, step="sparse solve"):
+        self.step = step
+        # slot -> (PyPardisoSolver with an analysed pattern, (indptr, indices))
+        self._slots = {}
+
+    def factor(self, A, slot=0):
+        n = A.shape[0]
+        if n <= _SMALL:
+            return spd_solver(A, step=self.step)
+        C = sp.tril(sp.csr_matrix(A)).tocsc()
+        C.sort_indices()
+        C = C.astype(np.float64, copy=False)
+        # the lower triangle in CSC is the upper triangle in CSR: same arrays
+        U = sp.csr_matrix((C.data, C.indices, C.indptr), shape=C.shape)
+        solver, pattern = self._slots.get(slot, (None, None))
+        same = (pattern is not None and np.array_equal(pattern[0], U.indptr)
+                and np.array_equal(pattern[1], U.indices))
+        if not same:
+            self._free(slot)
+            _point_pypardiso_to_mkl()
+            try:
+                from pypardiso.pardiso_wrapper import PyPardisoSolver
+
+                solver = PyPardisoSolver(mtype=2)
+            except (ImportError, OSError):
+                return spd_solver(A, step=self.step)
+            self._slots[slot] = (solver, (U.indptr.copy(), U.indices.copy()))
+            phase = 12  # analysis and numerical factorisation
+        else:
+            phase = 22  # numerical factorisation with the analysed pattern
+        from pypardiso.pardiso_wrapper import PyPardisoError
+
+        try:
+            solver._check_A(U)
+            solver.set_phase(phase)
+            solver._call_pardiso(U, np.zeros((n, 1)))
+        except (PyPardisoError, ValueError) as exc:
+            self._free(slot)
+            raise _not_spd(self.step, n, exc) from exc
+        # what pypardiso's solve compares the matrix with (phase 33, no refactor)
+        solver.factorized_A = (solver._hash_csr_matrix(U)
+                               if U.nnz > solver.size_limit_storage else U.copy())
+        solve = _SharedPardisoFactor(solver, U)
+        solve.backend = "pardiso"
+        return solve
+
+    @property
+    def _solver(self):  # slot 0's solver (for tests)
+        return self._slots.get(0, (None, None))[0]
+
+    def _free(self, slot):
+        solver, _ = self._slots.pop(slot, (None, None))
+        if solver is not None:
+            try:
+                solver.free_memory(everything=True)
+            except Exception:  # pragma: no cover - interpreter shutdown
+                pass
+
+    def close(self):
+        """Free PARDISO's memory (also done when the sequence is collected)."""
+        for slot in list(self._slots):
+            self._free(slot)
+
+    def __del__(self):
+        self.close()
+
+
+class _SharedPardisoFactor(_PardisoFactor):
+    """A factorisation owned by an :class:`SPDSequence`, which frees it."""
+
+    def __del__(self):
+        pass

@@ -94,6 +94,7 @@ import scipy.sparse as sp
 from . import errors
 from ._geom import cross as _cross
 from ._geom import double_areas
+from ._sparse import SPDSequence
 from .metrics import _collapsed_mask, _triple
 from .validate import MeshCheck, check_sphere_points, validate_mesh
 
@@ -277,6 +278,7 @@ class _System:
         s = vptr[v] + rem // 2
         self.indices = (2 * (vkeys[s] % n) + rem % 2).astype(np.int32)
         self.classes = _colour_classes(F, n, self.ei, self.ej) if sweeps else []
+        self.factors = None
 
     def laplacian(self, t1, t2):
         """Entries of ``R``: sum over edges ``|d_i - d_j|^2``, ``d_i = T_i u_i``."""
@@ -287,28 +289,16 @@ class _System:
         vals = np.concatenate([B.reshape(-1), self.r_diag])
         return np.bincount(self.pos_r, weights=vals, minlength=self.nnz)
 
-    def factor(self, data):
-        """A solver of ``H x = g`` for ``H`` with entries ``data`` in the pattern."""
+    def factor(self, data, slot=0):
+        """A solver of ``H x = g`` for ``H`` with entries ``data`` in the pattern
+        (PARDISO analyses the pattern once for all steps: see
+        :class:`spherical._sparse.SPDSequence`; it stays valid until the next
+        factorisation in its ``slot``)."""
         nd = 2 * self.n
-        try:
-            from cholespy import CholeskySolverD, MatrixType
-        except ImportError:  # pragma: no cover - cholespy is optional
-            CholeskySolverD = None
-        if CholeskySolverD is not None:
-            solver = CholeskySolverD(nd, self.indptr, self.indices,
-                                     np.ascontiguousarray(data), MatrixType.CSR)
-
-            def solve(g):
-                g = np.ascontiguousarray(g, dtype=np.float64)
-                x = np.zeros_like(g)
-                solver.solve(g, x)
-                return x
-
-            return solve
-        from scipy.sparse.linalg import splu  # pragma: no cover
-
+        if self.factors is None:
+            self.factors = SPDSequence(step="area refinement")
         H = sp.csr_matrix((data, self.indices, self.indptr), shape=(nd, nd))
-        return splu(H.tocsc()).solve  # pragma: no cover
+        return self.factors.factor(H, slot)
 
 
 def _colour_classes(F, n, ei, ej):
@@ -570,11 +560,14 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
                 # than sliver-ridden ones (progressive)
                 trial = fresh and it == 0 and attempt == 0
                 tries = []
-                for lam_try in ((lam, _DAMPING_TRIAL * lam) if trial else (lam,)):
+                for k, lam_try in enumerate((lam, _DAMPING_TRIAL * lam) if trial
+                                            else (lam,)):
                     if fresh:
                         data = base + (lam_try * scale) * rdata
                         data[system.pos_diag] += 1e-12 * dh.mean()
-                        solver = system.factor(data)
+                        # both trial factorisations stay alive (either may be
+                        # kept and reused): one slot each
+                        solver = system.factor(data, slot=k)
                     else:
                         solver = solve
                     u = -solver(g[0])

@@ -64,7 +64,7 @@ import scipy.sparse as sp
 
 from . import errors
 from ._geom import cross as _cross
-from ._sparse import spd_solver
+from ._sparse import SPDSequence
 from .metrics import _collapsed_mask, _triple
 from .refine_area import _check_S, _is_count, _tangent_basis
 from .validate import MeshCheck, validate_mesh
@@ -215,7 +215,8 @@ def _svd2(J):
 
 
 class _Proxy:
-    """The proxy matrix's index pattern (built once) and its assembly."""
+    """The proxy matrix's index pattern (built once), its assembly and its
+    factorisations (one symbolic analysis for all: the pattern is fixed)."""
 
     def __init__(self, F, n):
         dof = np.stack([2 * F[:, k] + j for k in range(3) for j in range(2)], axis=1)
@@ -228,6 +229,7 @@ class _Proxy:
         self.rows, self.cols = uniq // (2 * n), uniq % (2 * n)
         self.diag = np.flatnonzero(self.rows == self.cols)
         self.n2 = 2 * n
+        self.factors = SPDSequence(step="isometric refinement")
 
     def matrix(self, H):
         data = np.bincount(self.inv, weights=H.reshape(-1)[self.keep],
@@ -264,12 +266,14 @@ def _direction(en, proxy, X, G):
     for k in range(3):
         PT = P @ T[F[:, k]]  # (m, 2, 2)
         M[:, :, :, 2 * k:2 * k + 2] = coef[k][:, None, :, None] * PT[:, :, None, :]
-    K = np.einsum("mrs,mscd->mrcd", W, M).reshape(len(F), 4, 6)
-    H = (2.0 * en.weight * A)[:, None, None] * np.einsum("mai,maj->mij", K, K)
+    # K = (W x I) M and H = 2 w A K^T K, as batched matmuls (einsum is 2-4x slower)
+    K = (W @ M.reshape(len(F), 2, 12)).reshape(len(F), 4, 6)
+    H = np.swapaxes(K, 1, 2) @ K
+    H *= (2.0 * en.weight * A)[:, None, None]
     g = np.empty(2 * len(X))
     g[0::2] = np.einsum("ij,ij->i", G, T1)
     g[1::2] = np.einsum("ij,ij->i", G, T2)
-    d = -spd_solver(proxy.matrix(H), step="isometric refinement")(g)
+    d = -proxy.factors.factor(proxy.matrix(H))(g)
     return T1 * d[0::2, None] + T2 * d[1::2, None], float(g @ d)
 
 

@@ -86,3 +86,30 @@ def test_pardiso_falls_back_to_cholmod_without_pypardiso(monkeypatch):
     assert solve.backend == "cholmod"
     b = np.arange(A.shape[0], dtype=np.float64)
     assert np.abs(A @ solve(b) - b).max() < 1e-8 * np.abs(b).max()
+
+
+def test_spd_sequence_reuses_the_analysis_and_solves_every_matrix():
+    # icosphere:5 (10242 unknowns, above the threshold): two matrices with one
+    # pattern and different values, then one with another pattern
+    A = _laplacian(5)
+    n = A.shape[0]
+    rng = np.random.default_rng(3)
+    seq = _sparse.SPDSequence(step="test")
+    B = A + sp.diags(rng.uniform(0.5, 2.0, n))  # same pattern (diagonal present)
+    C = (A + 0.01 * sp.eye(n)) @ (A + 0.01 * sp.eye(n))  # wider pattern
+    for M in (A, B, C, A):
+        b = rng.normal(size=n)
+        x = seq.factor(M)(b)
+        assert np.abs(M @ x - b).max() < 1e-8 * np.abs(b).max() * max(1.0, abs(M).max())
+    if _have_pardiso():
+        assert seq.factor(B).backend == "pardiso"
+        # the same pattern is not analysed again: the solver object is kept
+        solver = seq._solver
+        seq.factor(A)
+        assert seq._solver is solver
+        seq.factor(C)
+        assert seq._solver is not solver
+    # an indefinite matrix with the kept pattern is refused, naming the step
+    with pytest.raises(errors.MethodError, match="test"):
+        seq.factor(A - 10.0 * sp.eye(n))
+    seq.close()
