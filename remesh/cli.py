@@ -90,13 +90,16 @@ def _run_sphere(args, mesh, grid, chart):
     from .delaunay_remesh import delaunay_remesh
     from .grid_remesh import grid_remesh
 
+    refine = None if args.refine == "none" else args.refine
     if chart is None:
         # grids and Delaunay: the most conformal bijective map at hand
         from .remeshing_map import remeshing_map
 
-        result = remeshing_map(mesh, method=args.method, progress=not args.quiet)
+        result = remeshing_map(mesh, method=args.method, refine=refine,
+                               progress=not args.quiet)
     else:
-        result = parameterize(mesh, method=args.method, progress=not args.quiet)
+        result = parameterize(mesh, method=args.method, refine=refine,
+                              progress=not args.quiet)
     if not result.bijective:
         raise CommandError(
             f"the {result.method} map of {mesh.name} is not bijective "
@@ -210,6 +213,10 @@ def register(sub):
                    help="spherical map method (default: auto, where a progressive "
                    "map gives way to a more conformal one for --grid and "
                    "--delaunay: remesh.remeshing_map)")
+    p.add_argument("--refine", choices=("none", "area", "isometric"), default="none",
+                   help="refine the map before remeshing (spherical.parameterize's "
+                   "refine): 'isometric' bounds the area distortion, so grids and "
+                   "Fibonacci points sample thin parts better (default: none)")
     p.add_argument("-o", "--output", required=True, help="output .ply/.obj/.npz")
     p.add_argument("--report", default=None, help="write the quality report as JSON")
     p.add_argument("--picture", default=None, help="write a PNG, with wireframes")

@@ -5,7 +5,7 @@ from __future__ import annotations
 __all__ = ["remeshing_map"]
 
 
-def remeshing_map(mesh, *, method="auto", progress=False):
+def remeshing_map(mesh, *, method="auto", refine=None, progress=False):
     """Map a mesh to the sphere for pull-back remeshing.
 
     Pull-back remeshing wants a map that is close to conformal: a sphere
@@ -34,6 +34,14 @@ def remeshing_map(mesh, *, method="auto", progress=False):
     method : str, default: "auto"
         Any method of :func:`spherical.parameterize`; only ``auto`` is ever
         replaced.
+    refine : {None, "area", "isometric"}, default: None
+        Refine the map (:func:`spherical.parameterize`'s ``refine``); the
+        refined map of ``method`` is then used as it is, never replaced.
+        ``"isometric"`` bounds the area distortion as well as the angles: on
+        the scorpion (whose ``auto`` map is the progressive one) it brings the
+        Hausdorff distance of an icosphere:5 grid from about 26% to about 2%
+        of the diagonal, at the cost of a few backward faces that the repair
+        does not remove (the report counts them) and about 80 s.
     progress : bool, default: False
 
     Returns
@@ -44,8 +52,8 @@ def remeshing_map(mesh, *, method="auto", progress=False):
     """
     from spherical.parameterize import parameterize
 
-    m = parameterize(mesh, method=method, progress=progress)
-    if method != "auto" or m.method != "progressive":
+    m = parameterize(mesh, method=method, refine=refine, progress=progress)
+    if method != "auto" or m.method != "progressive" or refine is not None:
         return m
     alt = parameterize((m.V, m.F), method="hemispheres", resolve=True,
                        progress=progress)

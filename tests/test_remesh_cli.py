@@ -158,3 +158,23 @@ def test_remesh_uses_a_more_conformal_map_than_the_progressive_one(tmp_path, mon
     from remesh import remeshing_map
 
     assert remeshing_map((V, F), method="progressive").method == "progressive"
+
+
+def test_remesh_through_the_isometric_refinement_samples_thin_parts(tmp_path, corpus):
+    # the knight's Tutte map crushes its head and legs (area ratios to 1e8):
+    # an icosphere grid pulled back through it misses them; through the
+    # isometric refinement of the same map it does not
+    knight = corpus("good/decimated-knight.off")
+    reports = {}
+    for refine in ("none", "isometric"):
+        out, rep = tmp_path / f"{refine}.ply", tmp_path / f"{refine}.json"
+        assert main(["remesh", str(knight), "--grid", "icosphere:4", "--refine", refine,
+                     "-o", str(out), "--report", str(rep), "-q"]) == 0
+        reports[refine] = json.loads(rep.read_text())
+        assert reports[refine]["closed"] and reports[refine]["genus"] == 0
+    iso = reports["isometric"]
+    assert iso["map"]["refine"] == "isometric" and iso["map"]["flips"] == 0
+    assert "remeshing_map" not in iso["map"]
+    assert iso["normal_flips"] == 0
+    assert iso["hausdorff"] < 0.25 * reports["none"]["hausdorff"]
+    assert iso["mean_distance"] < 0.25 * reports["none"]["mean_distance"]
