@@ -42,6 +42,20 @@ oriented, so the result is bijective by construction, and the energy
 decreases at every step.  The first trial step of an iteration is four
 times the last accepted one (at most 1).
 
+The proxy's steps are long on round-faced starts (the bunny's Tutte map:
+13 steps) and short on anisotropic ones (the area-refined scorpion: steps of
+2e-4 to 0.03, energy 15.6 after 40).  Once a proxy step is shorter than 1/16
+and lowers the energy by less than a fifth, the refinement switches to
+projected Newton steps (Teran, Sifakis, Irving and Fedkiw 2005): per face,
+the exact 9 x 9 Hessian of the energy in the corner positions (through
+``|J|^2``, linear in the squared edges, and ``det``, trilinear), restricted
+to the corners' tangent planes with the sphere's curvature term
+``-(g . x) I``, projected onto its positive eigenvalues.  A Newton step costs
+about three proxy steps (the batched 6 x 6 eigendecompositions) and goes
+much further there: on the area-refined scorpion energy 5.75 after 40.
+Far from the minimum the proxy is better (from the bunny's Tutte map it
+divides the energy by 1,000 in one step, Newton by 5), hence the switch.
+
 Starts with long slivers (the progressive map of the corpus scorpion:
 12,508 faces with ``det / |N| < 0.5``) leave the tangent-plane model poor:
 its first steps there were about 1e-8 long.  (Extreme area ratios alone do
@@ -77,6 +91,8 @@ _WINDOW = 5  # tol is judged on the mean relative decrease over this many steps
 _REGULARISE = 1e-8  # times the mean diagonal, added to the proxy matrix
 _SHORT_STEP = 1e-3  # every one of the first _PROBE steps shorter: areas first
 _PROBE = 5
+_NEWTON_STEP = 1.0 / 16.0  # a proxy step shorter than this ...
+_NEWTON_GAIN = 0.2  # ... that lowers the energy by less than this share: Newton
 
 
 @dataclass
@@ -105,8 +121,9 @@ class IsometricResult:
         (no step lowered the energy any more).
     history : dict of str -> list
         Per accepted step (entry 0: the start of the iterations): ``energy``,
-        ``step`` (the accepted step length; 0 for the start) and ``seconds``
-        (since the start of the refinement).
+        ``step`` (the accepted step length; 0 for the start), ``newton``
+        (whether it was a projected Newton step rather than a proxy step)
+        and ``seconds`` (since the start of the refinement).
     """
 
     S: np.ndarray
@@ -127,6 +144,7 @@ class IsometricResult:
             "refine_seconds": float(self.seconds),
             "refine_stopped": self.stopped,
             "refine_area_first": bool(self.area_first),
+            "refine_newton_steps": int(sum(self.history.get("newton", []))),
             "refine_energy_before": float(self.energy_before),
             "refine_energy_after": float(self.energy_after),
         }
@@ -277,6 +295,81 @@ def _direction(en, proxy, X, G):
     return T1 * d[0::2, None] + T2 * d[1::2, None], float(g @ d)
 
 
+def _skew(v):
+    """``[v]_x`` per row: ``[v]_x w = v x w``."""
+    S = np.zeros((len(v), 3, 3))
+    S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+    return S
+
+
+def _face_hessians(en, X):
+    """Per face, the exact 9 x 9 Hessian of the energy in its corner
+    positions (corner-major: a_xyz, b_xyz, c_xyz) and the face's 9-vector
+    gradient."""
+    F, A, C, wt = en.F, en.A, en.C, en.weight
+    a, b, c = X[F[:, 0]], X[F[:, 1]], X[F[:, 2]]
+    e0, e1, e2 = c - b, a - c, b - a
+    D = (C[:, 0] * np.einsum("ij,ij->i", e0, e0) + C[:, 1] * np.einsum("ij,ij->i", e1, e1)
+         + C[:, 2] * np.einsum("ij,ij->i", e2, e2)) / (2.0 * A)
+    bc, ca, ab = _cross(b, c), _cross(c, a), _cross(a, b)
+    det = 0.5 * np.einsum("ij,ij->i", a, bc)
+    # energy A D (1 + A^2 / det^2) as f(D, det): its partial derivatives ...
+    A3, r2 = A * A * A, (A / det) ** 2
+    fD = wt * A * (1.0 + r2)
+    fdet = -2.0 * wt * A3 * D / det**3
+    fDdet = -2.0 * wt * A3 / det**3
+    fdd = 6.0 * wt * A3 * D / det**4
+    # ... and those of D and det in the 9 corner coordinates
+    gD = np.concatenate([C[:, 1, None] * e1 - C[:, 2, None] * e2,
+                         C[:, 2, None] * e2 - C[:, 0, None] * e0,
+                         C[:, 0, None] * e0 - C[:, 1, None] * e1], axis=1) / A[:, None]
+    gdet = 0.5 * np.concatenate([bc, ca, ab], axis=1)
+    H = (fDdet[:, None, None] * (gD[:, :, None] * gdet[:, None, :]
+                                 + gdet[:, :, None] * gD[:, None, :])
+         + fdd[:, None, None] * (gdet[:, :, None] * gdet[:, None, :]))
+    eye = np.eye(3)
+    for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # D's edge terms
+        s = (fD * C[:, k] / A)[:, None, None] * eye
+        H[:, 3 * i:3 * i + 3, 3 * i:3 * i + 3] += s
+        H[:, 3 * j:3 * j + 3, 3 * j:3 * j + 3] += s
+        H[:, 3 * i:3 * i + 3, 3 * j:3 * j + 3] -= s
+        H[:, 3 * j:3 * j + 3, 3 * i:3 * i + 3] -= s
+    for i, j, v, sign in ((0, 1, c, -1.0), (0, 2, b, 1.0), (1, 2, a, -1.0)):
+        B = (0.5 * sign * fdet)[:, None, None] * _skew(v)  # det's second derivative
+        H[:, 3 * i:3 * i + 3, 3 * j:3 * j + 3] += B
+        H[:, 3 * j:3 * j + 3, 3 * i:3 * i + 3] += np.swapaxes(B, 1, 2)
+    return H, fD[:, None] * gD + fdet[:, None] * gdet
+
+
+def _newton_direction(en, proxy, X, G):
+    """The projected Newton step: per face, the exact Hessian of the energy
+    (:func:`_face_hessians`) restricted to the corners' tangent planes, with
+    the sphere's curvature term ``-(g . x) I`` of each corner, projected onto
+    its positive eigenvalues (Teran et al. 2005)."""
+    F = en.F
+    m = len(F)
+    H, gf = _face_hessians(en, X)
+    T1, T2 = _tangent_basis(X)
+    T = np.stack([T1, T2], axis=2)  # (n, 3, 2)
+    Tf = np.zeros((m, 9, 6))
+    for k in range(3):
+        Tf[:, 3 * k:3 * k + 3, 2 * k:2 * k + 2] = T[F[:, k]]
+    H6 = np.swapaxes(Tf, 1, 2) @ H @ Tf
+    for k in range(3):  # moving along the sphere bends by -(g . x) |u|^2 / 2
+        curv = -np.einsum("ij,ij->i", gf[:, 3 * k:3 * k + 3], X[F[:, k]])
+        H6[:, 2 * k, 2 * k] += curv
+        H6[:, 2 * k + 1, 2 * k + 1] += curv
+    lam, Q = np.linalg.eigh(H6)
+    lam = np.maximum(lam, 1e-8 * np.maximum(lam[:, -1:], 0.0))
+    H6 = (Q * lam[:, None, :]) @ np.swapaxes(Q, 1, 2)
+    g = np.empty(2 * len(X))
+    g[0::2] = np.einsum("ij,ij->i", G, T1)
+    g[1::2] = np.einsum("ij,ij->i", G, T2)
+    d = -proxy.factors.factor(proxy.matrix(H6))(g)
+    return T1 * d[0::2, None] + T2 * d[1::2, None], float(g @ d)
+
+
 def _acceptable(en, Y):
     """No face flipped (``det > 0``, checked by the energy) and none
     collapsed by the metrics' standard."""
@@ -288,12 +381,14 @@ def _iterate(en, proxy, X, iters, tol, bar=None, t_start=None, probe=False):
     with ``"short"`` when each of the first ``_PROBE`` steps is shorter than
     ``_SHORT_STEP`` (or fails)."""
     E, det, G = en(X, grad=True)
-    history = {"energy": [E], "step": [0.0], "seconds": [time.perf_counter() - t_start]}
+    history = {"energy": [E], "step": [0.0], "seconds": [time.perf_counter() - t_start],
+               "newton": [False]}
     stopped = "iterations"
     t_prev = 1.0
     it = 0
+    newton = False
     for it in range(1, int(iters) + 1):
-        D, slope = _direction(en, proxy, X, G)
+        D, slope = (_newton_direction if newton else _direction)(en, proxy, X, G)
         if not slope < 0:
             stopped = "stalled"
             it -= 1
@@ -314,10 +409,15 @@ def _iterate(en, proxy, X, iters, tol, bar=None, t_start=None, probe=False):
         if probe and it == _PROBE and max(history["step"][1:] + [t]) < _SHORT_STEP:
             return X, 0, "short", history
         X, t_prev = Y, t
+        E_before = E
         E, det, G = en(X, grad=True)
         history["energy"].append(E)
         history["step"].append(t)
         history["seconds"].append(time.perf_counter() - t_start)
+        history["newton"].append(newton)
+        if (not newton and not (probe and it <= _PROBE) and t < _NEWTON_STEP
+                and E_before - E < _NEWTON_GAIN * E_before):
+            newton = True  # the proxy's steps got short and gain little
         if bar is not None:
             bar.update(1)
             bar.set_postfix(energy=f"{E:.4g}")

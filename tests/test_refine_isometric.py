@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from conftest import independent_flips
 
 from spherical import errors
@@ -76,6 +77,51 @@ def test_gradient_matches_finite_differences(corpus):
         Em, _ = en(S - h * D)
         fd = (Ep - Em) / (2 * h)
         assert fd == pytest.approx(float(np.sum(G * D)), rel=1e-6)
+
+
+def test_face_hessians_match_finite_differences_of_the_gradient(corpus):
+    V, F, S = _tutte(corpus, "good/bumpy.off")
+    check = validate_mesh(V, F)
+    Fo = check.F_outward
+    en = ri._Energy(check.V, Fo)
+    H, gf = ri._face_hessians(en, S)
+    # the face gradients sum to the energy's gradient
+    _, _, G = en(S, grad=True)
+    G2 = np.zeros_like(S)
+    for k in range(3):
+        np.add.at(G2, Fo[:, k], gf[:, 3 * k:3 * k + 3])
+    np.testing.assert_allclose(G2, G, rtol=1e-10, atol=1e-12 * np.abs(G).max())
+    # the assembled Hessian against central differences of the gradient
+    idx = (3 * Fo[:, :, None] + np.arange(3)).reshape(len(Fo), 9)
+    rows = np.repeat(idx, 9, axis=1).ravel()
+    cols = np.tile(idx, (1, 9)).ravel()
+    Hg = sp.csr_matrix((H.ravel(), (rows, cols)), shape=(S.size, S.size))
+    rng = np.random.default_rng(2)
+    for _ in range(2):
+        v = rng.normal(size=S.shape)
+        h = 1e-6 / np.abs(v).max()
+        fd = (en(S + h * v, grad=True)[2] - en(S - h * v, grad=True)[2]) / (2 * h)
+        np.testing.assert_allclose((Hg @ v.ravel()).reshape(S.shape), fd,
+                                   rtol=0, atol=1e-5 * np.abs(fd).max())
+
+
+def test_short_proxy_steps_switch_to_newton_steps(corpus, monkeypatch):
+    # with the switch forced on from the first step, the refinement takes
+    # projected Newton steps only: bijective, monotone, and as good as the
+    # proxy steps (it converges to the same minimum)
+    V, F, S = _tutte(corpus, "good/spot.obj")
+    slim = ri.refine_isometric(V, F, S)
+    monkeypatch.setattr(ri, "_NEWTON_STEP", 2.0)
+    monkeypatch.setattr(ri, "_NEWTON_GAIN", 2.0)
+    monkeypatch.setattr(ri, "_PROBE", 0)
+    r = ri.refine_isometric(V, F, S)
+    assert any(r.history["newton"]) and not r.history["newton"][1]
+    assert all(r.history["newton"][2:])
+    assert r.flips == 0 and independent_flips(r.S, F) == 0
+    assert distortion_summary(V, F, r.S)["collapsed"] == 0
+    assert np.all(np.diff(r.history["energy"]) < 0)
+    assert r.energy_after == pytest.approx(slim.energy_after, rel=0.01)
+    assert r.report()["refine_newton_steps"] == sum(r.history["newton"])
 
 
 def test_knight_inward_winding_and_a_flipped_start(corpus):
