@@ -40,8 +40,8 @@ def remeshing_map(mesh, *, method="auto", refine=None, progress=False):
         ``"isometric"`` bounds the area distortion as well as the angles: on
         the scorpion (whose ``auto`` map is the progressive one) it brings the
         Hausdorff distance of an icosphere:5 grid from about 26% to about 2%
-        of the diagonal, at the cost of a few backward faces that the repair
-        does not remove (the report counts them) and about 80 s.
+        of the diagonal, at the cost of a backward face that the repair does
+        not remove (the report lists it) and about 100 s.
     progress : bool, default: False
 
     Returns
