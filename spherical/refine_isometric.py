@@ -478,7 +478,7 @@ def _refine_isometric_checked(check: MeshCheck, S, *, iters=100, tol=1e-3,
             # a poor model (slivers): equal areas first, then again
             from .refine_area import _refine_area_checked
 
-            Xa = _refine_area_checked(check, X).S
+            Xa = _refine_area_checked(check, X, progress=bar is not None).S
             area_first = True
             if bar is not None:
                 bar.reset()
