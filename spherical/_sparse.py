@@ -126,6 +126,20 @@ def _point_pypardiso_to_mkl():
                 return
 
 
+def _lower_csc(A):
+    """The lower triangle of ``A`` in CSC, sorted, float64: what every
+    Cholesky backend here reads."""
+    C = sp.tril(sp.csr_matrix(A)).tocsc()
+    C.sort_indices()
+    return C if C.dtype == np.float64 else C.astype(np.float64)
+
+
+def _upper_csr(C):
+    """The lower triangle ``C`` (CSC) as the upper triangle in CSR, which
+    PARDISO's SPD mode reads: the same arrays."""
+    return sp.csr_matrix((C.data, C.indices, C.indptr), shape=C.shape)
+
+
 def _pardiso_solver(C, step):
     """PARDISO on the lower triangle ``C`` (CSC, sorted); None when pypardiso
     or its MKL runtime is not installed."""
@@ -137,8 +151,7 @@ def _pardiso_solver(C, step):
     except (ImportError, OSError):
         return None
     n = C.shape[0]
-    # the lower triangle in CSC is the upper triangle in CSR: same arrays
-    U = sp.csr_matrix((C.data, C.indices, C.indptr), shape=C.shape)
+    U = _upper_csr(C)
     try:
         solver.factorize(U)
     except (PyPardisoError, ValueError) as exc:
@@ -200,10 +213,7 @@ def spd_solver(A, *, step="sparse solve", backend=None):
         solve = _small_spd_solver(A, step)
         solve.backend = "superlu"
         return solve
-    C = sp.tril(sp.csr_matrix(A)).tocsc()
-    C.sort_indices()
-    if C.dtype != np.float64:
-        C = C.astype(np.float64)
+    C = _lower_csc(A)
     solve = _pardiso_solver(C, step) if backend == "pardiso" else None
     if solve is not None:
         solve.backend = "pardiso"
@@ -241,16 +251,15 @@ class SPDSequence:
         self.step = step
         # slot -> (PyPardisoSolver with an analysed pattern, (indptr, indices))
         self._slots = {}
+        self._no_pardiso = False  # pypardiso failed to load once: CHOLMOD
 
     def factor(self, A, slot=0):
         n = A.shape[0]
         if n <= _SMALL:
             return spd_solver(A, step=self.step)
-        C = sp.tril(sp.csr_matrix(A)).tocsc()
-        C.sort_indices()
-        C = C.astype(np.float64, copy=False)
-        # the lower triangle in CSC is the upper triangle in CSR: same arrays
-        U = sp.csr_matrix((C.data, C.indices, C.indptr), shape=C.shape)
+        if self._no_pardiso:
+            return spd_solver(A, step=self.step, backend="cholmod")
+        U = _upper_csr(_lower_csc(A))
         solver, pattern = self._slots.get(slot, (None, None))
         same = (pattern is not None and np.array_equal(pattern[0], U.indptr)
                 and np.array_equal(pattern[1], U.indices))
@@ -262,7 +271,8 @@ class SPDSequence:
 
                 solver = PyPardisoSolver(mtype=2)
             except (ImportError, OSError):
-                return spd_solver(A, step=self.step)
+                self._no_pardiso = True
+                return spd_solver(A, step=self.step, backend="cholmod")
             self._slots[slot] = (solver, (U.indptr.copy(), U.indices.copy()))
             phase = 12  # analysis and numerical factorisation
         else:
@@ -282,10 +292,6 @@ class SPDSequence:
         solve = _SharedPardisoFactor(solver, U)
         solve.backend = "pardiso"
         return solve
-
-    @property
-    def _solver(self):  # slot 0's solver (for tests)
-        return self._slots.get(0, (None, None))[0]
 
     def _free(self, slot):
         solver, _ = self._slots.pop(slot, (None, None))

@@ -104,12 +104,28 @@ def test_spd_sequence_reuses_the_analysis_and_solves_every_matrix():
     if _have_pardiso():
         assert seq.factor(B).backend == "pardiso"
         # the same pattern is not analysed again: the solver object is kept
-        solver = seq._solver
+        solver = seq._slots[0][0]
         seq.factor(A)
-        assert seq._solver is solver
+        assert seq._slots[0][0] is solver
         seq.factor(C)
-        assert seq._solver is not solver
+        assert seq._slots[0][0] is not solver
     # an indefinite matrix with the kept pattern is refused, naming the step
     with pytest.raises(errors.MethodError, match="test"):
         seq.factor(A - 10.0 * sp.eye(n))
     seq.close()
+
+
+def test_spd_sequence_without_pypardiso_uses_cholmod(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pypardiso", None)
+    monkeypatch.setitem(sys.modules, "pypardiso.pardiso_wrapper", None)
+    A = _laplacian(5)  # above the SuperLU threshold
+    seq = _sparse.SPDSequence(step="test")
+    b = np.arange(A.shape[0], dtype=np.float64)
+    for M in (A, 2.0 * A):
+        solve = seq.factor(M)
+        assert solve.backend == "cholmod" and seq._no_pardiso
+        assert np.abs(M @ solve(b) - b).max() < 1e-8 * np.abs(b).max() * abs(M).max()
+    with pytest.raises(errors.MethodError, match="test"):
+        seq.factor(A - 10.0 * sp.eye(A.shape[0]))
