@@ -80,7 +80,8 @@ from . import errors
 from ._geom import cross as _cross
 from ._sparse import SPDSequence
 from .metrics import _collapsed_mask, _triple
-from .refine_area import _check_S, _is_count, _tangent_basis
+from .refine_area import _check_options, _check_S, _tangent_basis
+from .weights import _halfedge_cotangents
 from .validate import MeshCheck, validate_mesh
 
 __all__ = ["IsometricResult", "refine_isometric"]
@@ -153,28 +154,24 @@ class IsometricResult:
 class _Energy:
     """The symmetric Dirichlet energy of maps of one mesh (outward faces)."""
 
-    def __init__(self, V, F):
+    def __init__(self, V, F, double_areas=None):
         self.F = F
-        a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-        N = _cross(b - a, c - a)
-        dbl = np.sqrt(np.einsum("ij,ij->i", N, N))
+        # half the cotangent of the corner opposite each half-edge (corners
+        # 2, 0, 1 of each face) and twice each face's area
+        half, dbl = _halfedge_cotangents(V, F, double_areas)
         scale = 4.0 * np.pi / (0.5 * dbl.sum())  # area scale: the sphere's
         self.A = 0.5 * dbl * scale
         self.weight = 1.0 / (4.0 * self.A.sum())
         # cotangent of the corner opposite edge k (k = vertex index)
-        cots = []
-        for p, q, r in ((a, b, c), (b, c, a), (c, a, b)):
-            u, v = q - p, r - p
-            cots.append(np.einsum("ij,ij->i", u, v) / dbl)
-        self.C = np.stack(cots, axis=1)
+        self.C = 2.0 * half.reshape(-1, 3)[:, [1, 2, 0]]
         # the rest triangle in its own frame: edges b - a and c - a as columns
-        e1 = (b - a) / np.linalg.norm(b - a, axis=1)[:, None]
-        e2 = _cross(N / dbl[:, None], e1)
+        a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+        ab = np.linalg.norm(b - a, axis=1)
         s = np.sqrt(scale)
         Dr = np.zeros((len(F), 2, 2))
-        Dr[:, 0, 0] = np.einsum("ij,ij->i", b - a, e1) * s
-        Dr[:, 0, 1] = np.einsum("ij,ij->i", c - a, e1) * s
-        Dr[:, 1, 1] = np.einsum("ij,ij->i", c - a, e2) * s
+        Dr[:, 0, 0] = ab * s
+        Dr[:, 0, 1] = np.einsum("ij,ij->i", c - a, b - a) / ab * s
+        Dr[:, 1, 1] = dbl / ab * s  # the height over b - a
         inv = np.zeros_like(Dr)  # inverse of an upper triangular 2 x 2
         inv[:, 0, 0] = 1.0 / Dr[:, 0, 0]
         inv[:, 1, 1] = 1.0 / Dr[:, 1, 1]
@@ -288,7 +285,14 @@ def _direction(en, proxy, X, G):
     K = (W @ M.reshape(len(F), 2, 12)).reshape(len(F), 4, 6)
     H = np.swapaxes(K, 1, 2) @ K
     H *= (2.0 * en.weight * A)[:, None, None]
-    g = np.empty(2 * len(X))
+    return _tangent_step(proxy, H, G, T1, T2)
+
+
+def _tangent_step(proxy, H, G, T1, T2):
+    """``d = -H^-1 g`` for the per-face tangent blocks ``H`` (m, 6, 6) and
+    the gradient ``G`` in the tangent bases: the 3D displacements and the
+    slope ``g . d``."""
+    g = np.empty(2 * len(G))
     g[0::2] = np.einsum("ij,ij->i", G, T1)
     g[1::2] = np.einsum("ij,ij->i", G, T2)
     d = -proxy.factors.factor(proxy.matrix(H))(g)
@@ -363,11 +367,7 @@ def _newton_direction(en, proxy, X, G):
     lam, Q = np.linalg.eigh(H6)
     lam = np.maximum(lam, 1e-8 * np.maximum(lam[:, -1:], 0.0))
     H6 = (Q * lam[:, None, :]) @ np.swapaxes(Q, 1, 2)
-    g = np.empty(2 * len(X))
-    g[0::2] = np.einsum("ij,ij->i", G, T1)
-    g[1::2] = np.einsum("ij,ij->i", G, T2)
-    d = -proxy.factors.factor(proxy.matrix(H6))(g)
-    return T1 * d[0::2, None] + T2 * d[1::2, None], float(g @ d)
+    return _tangent_step(proxy, H6, G, T1, T2)
 
 
 def _acceptable(en, Y):
@@ -429,14 +429,6 @@ def _iterate(en, proxy, X, iters, tol, bar=None, t_start=None, probe=False):
     return X, it, stopped, history
 
 
-def _check_options(iters, tol):
-    if not _is_count(iters) or iters < 0:
-        raise errors.MeshError(f"iters must be a non-negative integer, got {iters!r}")
-    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (
-            np.isfinite(tol) and tol >= 0):
-        raise errors.MeshError(f"tol must be a non-negative number, got {tol!r}")
-
-
 def _refine_isometric_checked(check: MeshCheck, S, *, iters=100, tol=1e-3,
                               progress=False):
     """:func:`refine_isometric` on a validated mesh (``check`` from validate_mesh)."""
@@ -444,7 +436,7 @@ def _refine_isometric_checked(check: MeshCheck, S, *, iters=100, tol=1e-3,
     t_start = time.perf_counter()
     X = _check_S(check, S, what="isometric refinement")
     F = check.F_outward
-    en = _Energy(check.V, F)
+    en = _Energy(check.V, F, check.double_areas)
     E0, det0 = en(X)
     if not np.isfinite(E0):  # _check_S rejects flipped faces, det == 0 remains
         bad = np.flatnonzero(~(det0 > 0))
