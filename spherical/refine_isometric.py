@@ -438,12 +438,19 @@ def _refine_isometric_checked(check: MeshCheck, S, *, iters=100, tol=1e-3,
     F = check.F_outward
     en = _Energy(check.V, F, check.double_areas)
     E0, det0 = en(X)
-    if not np.isfinite(E0):  # _check_S rejects flipped faces, det == 0 remains
-        bad = np.flatnonzero(~(det0 > 0))
+    # _check_S rejects flipped faces; faces too small for float64 remain: a
+    # collapsed one (as collapsed_faces counts them) would make every step
+    # unacceptable, and one that rounds to det <= 0 here, or whose area ratio
+    # overflows, gives infinite energy
+    with np.errstate(divide="ignore", over="ignore"):
+        tiny = ~(det0 > 0) | ~np.isfinite((en.A / det0) ** 2)
+    bad = np.flatnonzero(tiny | _collapsed_mask(X, F, 1e-12))
+    if len(bad):
         raise errors.MeshError(
-            f"the starting map has {len(bad)} degenerate faces, first at faces "
-            f"{', '.join(map(str, bad[:5]))}; isometric refinement needs a "
-            "bijective start", indices=bad[:5])
+            f"the starting map has {len(bad)} collapsed faces (too small for "
+            f"float64), first at faces {', '.join(map(str, bad[:5]))}; "
+            "isometric refinement needs a bijective start without them: grow "
+            "them first with refine_area(..., uncollapse=True)", indices=bad[:5])
     area_first = False
     bar = None
     if iters > 0:
@@ -528,7 +535,8 @@ def refine_isometric(V, F, S, *, iters=100, tol=1e-3, progress=False):
     MeshError
         The mesh is not a valid closed genus-0 mesh; ``S`` has the wrong
         shape, is not finite or not unit (subclasses say which); ``S`` has
-        flipped or degenerate faces; an option is out of range.
+        flipped or collapsed faces (too small for float64; grow them with
+        ``refine_area(..., uncollapse=True)``); an option is out of range.
     MethodError
         The linear solve failed.
 

@@ -146,6 +146,27 @@ def test_knight_inward_winding_and_a_flipped_start(corpus):
     assert r0.iterations == 0 and np.allclose(r0.S, S, rtol=0, atol=1e-14)
 
 
+def test_a_start_with_collapsed_faces_is_refused_and_uncollapsing_first_works():
+    # the clamped cotangent Tutte map of a thin-legged octopus: no flipped
+    # face, but faces below float64's resolution, which no step could keep
+    from test_progressive import _octopus
+
+    from spherical.refine_area import refine_area
+
+    V, F = _octopus(edge=0.2)
+    S0 = tutte_map(V, F, weights="clamped_cotangent", reweight=0, fallback=False)
+    s0 = distortion_summary(V, F, S0)
+    assert s0["flipped"] == 0 and s0["collapsed"] > 0
+    with pytest.raises(errors.MeshError, match="collapsed faces .*uncollapse=True"):
+        ri.refine_isometric(V, F, S0)
+    r1 = refine_area(V, F, S0, iters=60, target=0.0, tol=0.0, uncollapse=True)
+    assert r1.stopped == "uncollapsed"
+    r = ri.refine_isometric(V, F, r1.S, iters=3)
+    s = distortion_summary(V, F, r.S)
+    assert r.flips == 0 and s["flipped"] == 0 and s["collapsed"] == 0
+    assert r.energy_after < r.energy_before
+
+
 def test_short_steps_refine_the_areas_first(corpus, monkeypatch):
     # every step counts as short: the area refinement runs first, then the
     # isometric steps from its map, and the result is still bijective
