@@ -380,7 +380,7 @@ def _iterate(en, proxy, X, iters, tol, bar=None, t_start=None, probe=False):
     """The refinement loop from the bijective map ``X``; ``probe``: stop
     with ``"short"`` when each of the first ``_PROBE`` steps is shorter than
     ``_SHORT_STEP`` (or fails)."""
-    E, det, G = en(X, grad=True)
+    E, _, G = en(X, grad=True)
     history = {"energy": [E], "step": [0.0], "seconds": [time.perf_counter() - t_start],
                "newton": [False]}
     stopped = "iterations"
@@ -410,7 +410,7 @@ def _iterate(en, proxy, X, iters, tol, bar=None, t_start=None, probe=False):
             return X, 0, "short", history
         X, t_prev = Y, t
         E_before = E
-        E, det, G = en(X, grad=True)
+        E, _, G = en(X, grad=True)
         history["energy"].append(E)
         history["step"].append(t)
         history["seconds"].append(time.perf_counter() - t_start)
