@@ -27,8 +27,8 @@ import numpy as np
 import spherical
 from cutting import (boundary_crossings, cut_to_disk, disk_atlas, latlong_atlas,
                      read_obj_with_uv, weld, write_obj_with_uv)
-from spherical.io import read_mesh
-from spherical.topology import boundary_edges, edge_loops, unique_edges
+from spherical.mesh.io import read_mesh
+from spherical.mesh.topology import boundary_edges, edge_loops, unique_edges
 
 HERE = Path(__file__).resolve().parent
 DEFAULT = HERE.parent.parent / "shared" / "meshes" / "good"
@@ -74,7 +74,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     root = Path(args.meshes)
     paths = sorted(p for p in root.iterdir()
-                   if p.suffix.lower() in spherical.io.MESH_SUFFIXES)
+                   if p.suffix.lower() in spherical.mesh.io.MESH_SUFFIXES)
     if args.names:
         paths = [p for p in paths if p.name in args.names]
     rows = ["| mesh | cut: loops, euler, seam | atlas | flipped | in [0,1] | max du | "
@@ -97,7 +97,7 @@ def main(argv=None):
             atlases.append((f"latlong ({res.method} map)",
                             lambda S=res.S: latlong_atlas(V, F, S)))
             if not args.no_progressive and res.method != "progressive":
-                from spherical.progressive import progressive_map
+                from spherical.maps.progressive import progressive_map
 
                 atlases.append(("latlong (progressive map)",
                                 lambda: latlong_atlas(V, F, progressive_map(V, F))))

@@ -1,7 +1,7 @@
 """Benchmark of ``spherical batch``: 1 worker against 2 workers in the same run.
 
 The target (from the issue): 40 meshes of 5k to 30k faces, mapped by
-:func:`spherical.batch.batch` with 2 worker processes at least 1.7 times faster
+:func:`spherical.cli.batch.batch` with 2 worker processes at least 1.7 times faster
 than with 1, on a 2-core machine.  The meshes are star-shaped, smoothly
 perturbed UV spheres and icospheres (fixed seeds, written to a temporary
 folder), so ``method="auto"`` maps them all with the kernel map.  Each timing is
@@ -31,10 +31,10 @@ from pathlib import Path
 
 import numpy as np
 
-from spherical.batch import batch
-from spherical.icosphere import icosphere
-from spherical.io import write_mesh
-from spherical.uv_sphere import uv_sphere
+from spherical.cli.batch import batch
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import write_mesh
+from spherical.mesh.uv_sphere import uv_sphere
 
 
 def perturbed(V, seed):

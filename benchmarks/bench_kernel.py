@@ -30,9 +30,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 import trimesh
 
-from spherical.io import read_mesh
-from spherical.kernel import kernel, kernel_map
-from spherical.validate import validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.maps.kernel import kernel, kernel_map
+from spherical.mesh.validate import validate_mesh
 
 CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "meshes"
 

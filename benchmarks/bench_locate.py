@@ -31,7 +31,7 @@ import trimesh
 from scipy.spatial import ConvexHull, cKDTree
 from scipy.spatial.transform import Rotation
 
-from spherical.locate import SphereLocator
+from spherical.sphere.locate import SphereLocator
 
 
 def _dets(S, F):

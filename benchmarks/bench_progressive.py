@@ -26,9 +26,9 @@ from pathlib import Path
 import manifold3d as m3d
 import numpy as np
 
-from spherical.io import read_mesh
-from spherical.progressive import _progressive_map_checked
-from spherical.validate import validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.maps.progressive import _progressive_map_checked
+from spherical.mesh.validate import validate_mesh
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_CORPUS = HERE.parent.parent / "shared" / "meshes"

@@ -37,10 +37,10 @@ import sys
 import time
 from pathlib import Path
 
-from spherical.io import read_mesh
-from spherical.metrics import distortion_summary
-from spherical.refine_area import _refine_area_checked
-from spherical.validate import validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import distortion_summary
+from spherical.maps.refine_area import _refine_area_checked
+from spherical.mesh.validate import validate_mesh
 
 CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "meshes"
 
@@ -48,17 +48,17 @@ CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "meshes"
 def _start_map(check, name):
     """The starting map and the name of the method that made it."""
     if name == "kernel":
-        from spherical.kernel import _kernel_map_checked
+        from spherical.maps.kernel import _kernel_map_checked
 
         return _kernel_map_checked(check)[0], name
     if name == "tutte":
-        from spherical.tutte import _tutte_map_checked
+        from spherical.maps.tutte import _tutte_map_checked
 
         r = _tutte_map_checked(check)
         return r.S, ("tutte" if getattr(r, "method", "tutte") == "tutte"
                      else f"tutte->{r.method}")
     if name == "progressive":
-        from spherical.progressive import _progressive_map_checked
+        from spherical.maps.progressive import _progressive_map_checked
 
         return _progressive_map_checked(check), name
     raise SystemExit(f"unknown start method {name!r}")

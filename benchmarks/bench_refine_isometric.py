@@ -1,10 +1,10 @@
 """The two flip-safe refinements side by side on the good corpus meshes.
 
 For each mesh: its ``auto`` map, that map refined towards equal area
-(:func:`spherical.refine_area.refine_area`) and towards an isometry
-(:func:`spherical.refine_isometric.refine_isometric`), each with its
+(:func:`spherical.maps.refine_area.refine_area`) and towards an isometry
+(:func:`spherical.maps.refine_isometric.refine_isometric`), each with its
 defaults.  Every map is measured with
-:func:`spherical.metrics.distortion_summary`: flipped and collapsed faces,
+:func:`spherical.sphere.metrics.distortion_summary`: flipped and collapsed faces,
 area-weighted mean conformal distortion, mean |log area ratio| and the
 largest area ratio; the refinements' seconds are their own (the map's not
 included).  Prints a markdown table (and writes it with ``--out``).
@@ -25,11 +25,11 @@ import time
 from pathlib import Path
 
 import spherical
-from spherical.io import read_mesh
-from spherical.metrics import distortion_summary
-from spherical.refine_area import _refine_area_checked
-from spherical.refine_isometric import _refine_isometric_checked
-from spherical.validate import validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import distortion_summary
+from spherical.maps.refine_area import _refine_area_checked
+from spherical.maps.refine_isometric import _refine_isometric_checked
+from spherical.mesh.validate import validate_mesh
 
 CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "meshes"
 
@@ -50,7 +50,7 @@ def main(argv=None):
     ap.add_argument("names", nargs="*", help="mesh file names (default: all good ones)")
     args = ap.parse_args(argv)
     good = Path(args.corpus) / "good"
-    paths = sorted(p for p in good.iterdir() if p.suffix.lower() in spherical.io.MESH_SUFFIXES)
+    paths = sorted(p for p in good.iterdir() if p.suffix.lower() in spherical.mesh.io.MESH_SUFFIXES)
     if args.names:
         paths = [p for p in paths if p.name in args.names]
     if not paths:

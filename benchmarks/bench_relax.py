@@ -34,10 +34,10 @@ import sys
 import time
 from pathlib import Path
 
-from spherical.io import read_mesh
-from spherical.metrics import distortion_summary
-from spherical.relax import _relax_checked
-from spherical.validate import validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import distortion_summary
+from spherical.maps.relax import _relax_checked
+from spherical.mesh.validate import validate_mesh
 
 CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "meshes"
 

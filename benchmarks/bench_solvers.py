@@ -1,4 +1,4 @@
-"""Benchmark of the sparse SPD backends of ``spherical._sparse.spd_solver``.
+"""Benchmark of the sparse SPD backends of ``spherical.mesh.sparse.spd_solver``.
 
 Times factor + solve (two right-hand sides, one column at a time, as the
 single-triangle map does) of the clamped-cotangent Tutte system (three
@@ -34,8 +34,8 @@ BACKENDS = ("superlu", "cholmod", "pardiso")
 def _system(V, F):
     """The interior block of the clamped-cotangent Laplacian with the first
     face's corners pinned, and the two right-hand sides of the map."""
-    from spherical.validate import validate_mesh
-    from spherical.weights import clamped_cotangent_weights, laplacian
+    from spherical.mesh.validate import validate_mesh
+    from spherical.mesh.weights import clamped_cotangent_weights, laplacian
 
     check = validate_mesh(V, F)
     L = laplacian(clamped_cotangent_weights(check.V, check.F)).tocsr()
@@ -49,7 +49,7 @@ def _system(V, F):
 
 
 def _time(backend, A, rhs, repeats):
-    _sparse = importlib.import_module("spherical._sparse")
+    _sparse = importlib.import_module("spherical.mesh.sparse")
     best = np.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -64,7 +64,7 @@ def _time(backend, A, rhs, repeats):
 
 def _cases(corpus, large):
     from spherical import icosphere
-    from spherical.io import read_mesh
+    from spherical.mesh.io import read_mesh
 
     for level in (3, 4, 5, 6) + ((7,) if large else ()):
         yield f"icosphere({level})", icosphere(level)
@@ -85,7 +85,7 @@ def main(argv=None):
     ap.add_argument("--no-large", action="store_true",
                     help="skip icosphere(7) and the bunny subdivided twice")
     args = ap.parse_args(argv)
-    _sparse = importlib.import_module("spherical._sparse")
+    _sparse = importlib.import_module("spherical.mesh.sparse")
     print(f"SuperLU up to {_sparse._SMALL} unknowns, PARDISO above (CHOLMOD "
           "when pypardiso is not installed)")
     print("| system | unknowns | " + " | ".join(f"{b} s" for b in BACKENDS)

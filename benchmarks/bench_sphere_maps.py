@@ -8,7 +8,7 @@ dumbbell, a hand with five fingers, a spiral of balls, an octopus), and LaPy's
 ``lapy.conformal.spherical_conformal_map`` (Choi, Lam and Lui's FLASH) when
 ``lapy`` is importable.  Every map, ours and the peer's (normalised to unit
 vectors), is measured with the same functions,
-:func:`spherical.metrics.distortion_summary`: flipped and collapsed faces,
+:func:`spherical.sphere.metrics.distortion_summary`: flipped and collapsed faces,
 conformal distortion (3D-area-weighted mean and max), mean |log area ratio|
 and max area ratio.  Errors (e.g. LaPy's "triangle double area contains zero
 entries") are caught and written in the table.
@@ -181,8 +181,8 @@ def _error_row(name, method, n, m, sec, cpu, exc):
 
 def run_ours(name, V, F, method):
     from spherical import errors
-    from spherical.metrics import distortion_summary
-    from spherical.parameterize import parameterize
+    from spherical.sphere.metrics import distortion_summary
+    from spherical.maps.parameterize import parameterize
 
     sec = cpu = np.inf
     for _ in range(_repeats(F)):
@@ -215,8 +215,8 @@ def run_peer(name, V, F):
     from lapy import TriaMesh
     from lapy.conformal import spherical_conformal_map
 
-    from spherical.metrics import distortion_summary
-    from spherical.validate import validate_mesh
+    from spherical.sphere.metrics import distortion_summary
+    from spherical.mesh.validate import validate_mesh
 
     check = validate_mesh(V, F)
     Fo = check.F_outward
@@ -305,7 +305,7 @@ def compact_table(rows, methods):
 def _bunny_x2(corpus):
     import trimesh
 
-    from spherical.io import read_mesh
+    from spherical.mesh.io import read_mesh
 
     cache = Path("/tmp") / f"bunny_x2_{os.getuid()}.npz"
     if cache.exists():
@@ -324,7 +324,7 @@ def _measure(kind, corpus):
     V, F = _bunny_x2(corpus)
     out = {"kind": kind, "vertices": len(V), "faces": len(F)}
     if kind == "auto":
-        from spherical.parameterize import parameterize
+        from spherical.maps.parameterize import parameterize
 
         t0, c0 = time.perf_counter(), time.process_time()
         r = parameterize((V, F), method="auto")
@@ -335,8 +335,8 @@ def _measure(kind, corpus):
         import scipy.sparse as sp
         import scipy.sparse.linalg as spla
 
-        from spherical.validate import validate_mesh
-        from spherical.weights import cotangent_weights, laplacian
+        from spherical.mesh.validate import validate_mesh
+        from spherical.mesh.weights import cotangent_weights, laplacian
 
         check = validate_mesh(V, F)
         Fo = check.F_outward
@@ -359,7 +359,7 @@ def _measure(kind, corpus):
             x = np.zeros_like(rhs)
             solver.solve(rhs, x)
         elif kind == "pardiso":
-            from spherical._sparse import _point_pypardiso_to_mkl
+            from spherical.mesh.sparse import _point_pypardiso_to_mkl
 
             _point_pypardiso_to_mkl()  # spares the baseline pypardiso's library search
             from pypardiso.pardiso_wrapper import PyPardisoSolver
@@ -471,7 +471,7 @@ def main(argv=None):
             args.out.write_text("\n".join(lines) + "\n")
         return
 
-    from spherical.io import read_mesh
+    from spherical.mesh.io import read_mesh
 
     methods = list(args.methods or METHODS)
     if args.no_peer and "lapy" in methods:

@@ -20,8 +20,8 @@ import time
 import numpy as np
 import trimesh
 
-from spherical.icosphere import icosphere
-from spherical.uv_sphere import uv_sphere
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.uv_sphere import uv_sphere
 
 LEVELS = (5, 6, 7, 8)
 

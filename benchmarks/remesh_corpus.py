@@ -20,7 +20,7 @@ from pathlib import Path
 
 import spherical
 from remesh import delaunay_remesh, grid_remesh, remeshing_map
-from spherical.io import read_mesh
+from spherical.mesh.io import read_mesh
 
 HERE = Path(__file__).resolve().parent
 DEFAULT = HERE.parent.parent / "shared" / "meshes" / "good"
@@ -37,7 +37,7 @@ def main(argv=None):
     ap.add_argument("names", nargs="*", help="mesh file names (default: all)")
     args = ap.parse_args(argv)
     paths = sorted(p for p in Path(args.meshes).iterdir()
-                   if p.suffix.lower() in spherical.io.MESH_SUFFIXES)
+                   if p.suffix.lower() in spherical.mesh.io.MESH_SUFFIXES)
     if args.names:
         paths = [p for p in paths if p.name in args.names]
     if not paths:

@@ -150,7 +150,7 @@ def boundary_crossings(UV, F):
     long (edges whose bounding boxes share no cell cannot cross), so the cost
     is about linear in the number of boundary edges, not quadratic.
     """
-    from spherical.topology import boundary_edges
+    from spherical.mesh.topology import boundary_edges
 
     UV = np.asarray(UV, dtype=np.float64)
     B = boundary_edges(np.asarray(F, dtype=np.int64), n_vertices=len(UV))

@@ -56,7 +56,7 @@ def _read_image(path):
 def run_uv(args):
     """Run ``spherical uv`` on parsed arguments; returns the exit status."""
     from spherical import errors
-    from spherical.io import read_mesh
+    from spherical.mesh.io import read_mesh
 
     from . import checkerboard, disk_atlas, latlong_atlas, write_glb, write_obj_with_uv
 
@@ -76,7 +76,7 @@ def run_uv(args):
 
     V, F = read_mesh(mesh)
     if args.layout == "latlong":
-        from spherical.parameterize import parameterize
+        from spherical.maps.parameterize import parameterize
 
         smap = parameterize(V, F, method=args.method)
         if not smap.bijective:

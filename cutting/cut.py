@@ -17,8 +17,8 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from spherical import errors
-from spherical.topology import face_components, unique_edges, vertex_fans
-from spherical.validate import check_arrays
+from spherical.mesh.topology import face_components, unique_edges, vertex_fans
+from spherical.mesh.validate import check_arrays
 
 __all__ = ["Cut", "CutError", "cut", "weld"]
 
@@ -135,7 +135,7 @@ def cut(V, F, edges):
     NonManifoldEdgeError, NonManifoldVertexError
         The mesh is not manifold, so its wedges are not defined.
     MeshError
-        Bad arrays (see :func:`spherical.validate.check_arrays`).
+        Bad arrays (see :func:`spherical.mesh.validate.check_arrays`).
 
     Notes
     -----

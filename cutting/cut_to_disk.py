@@ -14,8 +14,8 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
 
 from spherical import errors
-from spherical.topology import boundary_edges, edge_loops, unique_edges
-from spherical.validate import validate_mesh
+from spherical.mesh.topology import boundary_edges, edge_loops, unique_edges
+from spherical.mesh.validate import validate_mesh
 
 from .cut import cut
 
@@ -104,7 +104,7 @@ def cut_to_disk(V, F, *, through=None, n_points=6, spread=0.15):
     ------
     MeshError
         The mesh is not a closed genus-0 manifold (see
-        :func:`spherical.validate.validate_mesh`), or ``through`` holds indices
+        :func:`spherical.mesh.validate.validate_mesh`), or ``through`` holds indices
         outside ``0 .. n-1``.
     MethodError
         The result is not a disc (a bug: reported, never returned).
@@ -130,7 +130,7 @@ def cut_to_disk(V, F, *, through=None, n_points=6, spread=0.15):
     Examples
     --------
     >>> import trimesh
-    >>> from spherical.topology import unique_edges
+    >>> from spherical.mesh.topology import unique_edges
     >>> m = trimesh.creation.icosphere(2)
     >>> c = cut_to_disk(m.vertices, m.faces)
     >>> len(c.V) - len(unique_edges(c.F)[0]) + len(c.F)  # Euler characteristic

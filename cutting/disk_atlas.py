@@ -8,9 +8,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from spherical import errors
-from spherical._sparse import spd_solver
-from spherical.topology import boundary_edges
-from spherical.validate import validate_mesh
+from spherical.mesh.sparse import spd_solver
+from spherical.mesh.topology import boundary_edges
+from spherical.mesh.validate import validate_mesh
 
 from ._untangle import untangle
 from .atlas import (Atlas, _crossing_pairs, boundary_crossings, uv_distortion,
@@ -455,7 +455,7 @@ def disk_atlas(V, F, *, through=None, method="slim", iterations=60, n_points=6,
     ------
     MeshError
         Not a closed genus-0 manifold (see
-        :func:`spherical.validate.validate_mesh`); unknown ``method``.
+        :func:`spherical.mesh.validate.validate_mesh`); unknown ``method``.
     MethodError
         A sparse factorisation failed, or the chart collapsed.
 

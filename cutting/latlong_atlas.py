@@ -10,8 +10,8 @@ from scipy.sparse.csgraph import breadth_first_order, connected_components, dijk
 from scipy.sparse.linalg import splu, spsolve, spsolve_triangular
 
 from spherical import errors
-from spherical.topology import unique_edges
-from spherical.validate import validate_mesh
+from spherical.mesh.topology import unique_edges
+from spherical.mesh.validate import validate_mesh
 
 from ._untangle import mean_value_weights as _mean_value_weights
 from .atlas import Atlas, uv_distortion, uv_signed_area

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from spherical import errors
-from spherical.validate import check_arrays
+from spherical.mesh.validate import check_arrays
 
 __all__ = ["write_obj_with_uv", "read_obj_with_uv"]
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 import spherical
-from spherical.io import read_mesh
+from spherical.mesh.io import read_mesh
 
 out = Path("output")
 out.mkdir(exist_ok=True)
@@ -40,7 +40,7 @@ print(f"conformal distortion: mean {d['conformal']['mean']:.4f}, "
 print(f"mean |log area ratio|: {d['mean_abs_log_area_ratio']:.4f}")
 
 # %% A picture of the mesh and its sphere
-from spherical.picture import render_map  # noqa: E402
+from spherical.maps.picture import render_map  # noqa: E402
 
 render_map(V, F, S, out / "01_kernel_map.png", title="kernel map")
 print("wrote", out / "01_kernel_map.png")

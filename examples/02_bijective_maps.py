@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 import spherical
-from spherical.io import read_mesh
-from spherical.metrics import distortion
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import distortion
 
 out = Path("output")
 out.mkdir(exist_ok=True)
@@ -41,7 +41,7 @@ print(f"{name}: {len(V)} vertices, {len(F)} faces")
 # %% The kernel map does not apply
 try:
     spherical.parameterize((V, F), method="kernel")
-except spherical.errors.NotStarShaped as exc:
+except spherical.mesh.errors.NotStarShaped as exc:
     print("kernel map:", exc)
 
 # %% Every bijective method, checked
@@ -63,7 +63,7 @@ for method in methods:
         print("   auto chose:", r.report["reason"])
 
 # %% One picture per method: the mesh and its sphere
-from spherical.picture import render_map  # noqa: E402
+from spherical.maps.picture import render_map  # noqa: E402
 
 for method, r in results.items():
     path = out / f"02_{name}_{method}.png"

@@ -33,13 +33,13 @@ import numpy as np
 import pyvista as pv
 
 import spherical
-from spherical.io import read_mesh
-from spherical.metrics import distortion, distortion_summary
-from spherical.picture import render_map
-from spherical.refine_area import refine_area
-from spherical.refine_isometric import refine_isometric
-from spherical.relax import relax_map
-from spherical.tutte import tutte_map
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import distortion, distortion_summary
+from spherical.maps.picture import render_map
+from spherical.maps.refine_area import refine_area
+from spherical.maps.refine_isometric import refine_isometric
+from spherical.maps.relax import relax_map
+from spherical.maps.tutte import tutte_map
 
 out = Path("output")
 out.mkdir(exist_ok=True)

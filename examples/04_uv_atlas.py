@@ -23,7 +23,7 @@ import pyvista as pv
 
 import spherical
 from cutting import checkerboard, disk_atlas, latlong_atlas, write_obj_with_uv
-from spherical.io import read_mesh
+from spherical.mesh.io import read_mesh
 
 out = Path("output")
 out.mkdir(exist_ok=True)

@@ -22,12 +22,12 @@ import numpy as np
 import pyvista as pv
 
 import spherical
-from spherical.correspond import correspond
-from spherical.icosphere import icosphere
-from spherical.io import read_mesh
-from spherical.metrics import flipped_faces
-from spherical.morph import morph_frames
-from spherical.picture import _polydata
+from spherical.pairs.correspond import correspond
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import flipped_faces
+from spherical.pairs.morph import morph_frames
+from spherical.maps.picture import _polydata
 
 out = Path("output")
 out.mkdir(exist_ok=True)

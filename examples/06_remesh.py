@@ -19,8 +19,8 @@ import pyvista as pv
 
 import spherical
 from remesh import delaunay_remesh, grid_remesh, remeshing_map
-from spherical.io import read_mesh
-from spherical.picture import _polydata
+from spherical.mesh.io import read_mesh
+from spherical.maps.picture import _polydata
 
 out = Path("output")
 out.mkdir(exist_ok=True)

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from spherical.validate import check_sphere_points, validate_mesh
+from spherical.mesh.validate import check_sphere_points, validate_mesh
 
 
 @dataclass

@@ -424,7 +424,7 @@ def fix_normals(V0, F0, P, G, X, face, bary, *, locator, orientation=1,
         ``P`` pulled back to the surface; ``face``, ``bary`` where it lies.
     face : (k,) numpy int64 array
     bary : (k, 3) numpy float64 array
-    locator : spherical.locate.SphereLocator
+    locator : spherical.sphere.locate.SphereLocator
         Built for ``(S, F0)``, ``S`` the original's bijective spherical map.
     orientation : {1, -1}, default: 1
         Winding of ``F0``.

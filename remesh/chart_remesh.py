@@ -19,9 +19,9 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from cutting.atlas import _orient
-from spherical.errors import ArrayShapeError, MeshError, MethodError
-from spherical.topology import directed_edges, face_components, unique_edges
-from spherical.validate import check_arrays
+from spherical.mesh.errors import ArrayShapeError, MeshError, MethodError
+from spherical.mesh.topology import directed_edges, face_components, unique_edges
+from spherical.mesh.validate import check_arrays
 
 from ._common import Remesh
 from .pull_back import _check_attributes, interpolate
@@ -745,7 +745,7 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
     Raises
     ------
     MeshError
-        Bad arrays (:func:`spherical.validate.check_arrays`); the atlas does
+        Bad arrays (:func:`spherical.mesh.validate.check_arrays`); the atlas does
         not belong to ``(V, F)``, its chart has flipped faces, is not a disc
         or overlaps itself; ``resolution`` or ``sampling`` is invalid;
         ``points`` outside the chart; attributes of the wrong length.
@@ -780,7 +780,7 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
     >>> from cutting import disk_atlas
     >>> V, F = icosphere(2)
     >>> r = chart_remesh(V, F, disk_atlas(V, F), resolution=12, quality=False)
-    >>> from spherical.validate import mesh_info
+    >>> from spherical.mesh.validate import mesh_info
     >>> info = mesh_info(r.V, r.F)
     >>> info["closed"], info["manifold"], info["genus"]
     (True, True, 0)

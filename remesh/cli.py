@@ -42,7 +42,7 @@ def _parse_chart(text):
 
 def _run(args):
     from spherical.cli import CommandError, _check_output, _write_json
-    from spherical.io import write_mesh
+    from spherical.mesh.io import write_mesh
 
     mesh = Path(args.mesh)
     out = _check_output(args.output, [mesh])
@@ -85,7 +85,7 @@ def _run(args):
 def _run_sphere(args, mesh, grid, chart):
     """Map to the sphere, then a sphere grid, Delaunay, or a latlong chart."""
     from spherical.cli import CommandError
-    from spherical.parameterize import parameterize
+    from spherical.maps.parameterize import parameterize
 
     from .delaunay_remesh import delaunay_remesh
     from .grid_remesh import grid_remesh
@@ -128,7 +128,7 @@ def _run_sphere(args, mesh, grid, chart):
 def _run_disk_chart(mesh, options):
     """Cut to a disc, flatten (no spherical map needed), remesh the chart."""
     from cutting import disk_atlas
-    from spherical.io import read_mesh
+    from spherical.mesh.io import read_mesh
 
     from .chart_remesh import chart_remesh
 
@@ -156,7 +156,7 @@ def _jsonable(x):
 def _picture(V0, F0, r, path):
     import pyvista as pv
 
-    from spherical.picture import _polydata
+    from spherical.maps.picture import _polydata
 
     p = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1200, 600))
     p.set_background("white")
@@ -182,7 +182,7 @@ def _picture(V0, F0, r, path):
 
 def register(sub):
     """Add the ``remesh`` sub-parser to the ``spherical`` command."""
-    from spherical.parameterize import available_methods
+    from spherical.maps.parameterize import available_methods
 
     from .sample_sphere import SAMPLINGS
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from spherical.icosphere import icosphere
-from spherical.uv_sphere import uv_sphere
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.uv_sphere import uv_sphere
 
 from ._common import Remesh, check_map
 from .pull_back import pull_back
@@ -23,7 +23,7 @@ def normal_flips(V, F, S, Vn, Fn, Sn, *, orientation=1, locator=None,
     original: ``orientation``).  With ``return_faces``, the indices of those
     faces of ``Fn`` (ascending) are returned instead of their number.
     """
-    from spherical.locate import SphereLocator
+    from spherical.sphere.locate import SphereLocator
 
     if locator is None:
         locator = SphereLocator(S, F, orientation=orientation)
@@ -80,7 +80,7 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
         they can be inspected or drawn (``spherical remesh --picture`` draws
         them red).
     """
-    from spherical.locate import SphereLocator
+    from spherical.sphere.locate import SphereLocator
 
     from ._fix_normals import fix_normals as _fix
 

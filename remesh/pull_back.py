@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spherical.errors import ArrayShapeError, NonFiniteError
-from spherical.validate import check_arrays
+from spherical.mesh.errors import ArrayShapeError, NonFiniteError
+from spherical.mesh.validate import check_arrays
 
 __all__ = ["PullBack", "pull_back", "interpolate"]
 
@@ -79,7 +79,7 @@ def pull_back(V, F, S, Q, *, attributes=None, locator=None, orientation=1):
         Points on (or directions towards) the sphere.
     attributes : dict of str -> (n, ...) array_like, optional
         Per-vertex attributes to interpolate at the same points.
-    locator : spherical.locate.SphereLocator, optional
+    locator : spherical.sphere.locate.SphereLocator, optional
         A locator already built for ``(S, F)``, to reuse across calls.
     orientation : int, default: 1
         +1 when ``F`` is wound outward, -1 when inward.
@@ -97,7 +97,7 @@ def pull_back(V, F, S, Q, *, attributes=None, locator=None, orientation=1):
     >>> bool(np.allclose(pb.points, 2.0 * V))
     True
     """
-    from spherical.locate import SphereLocator
+    from spherical.sphere.locate import SphereLocator
 
     V, F = check_arrays(V, F)
     S = np.asarray(S, dtype=np.float64)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from spherical.validate import mesh_info
+from spherical.mesh.validate import mesh_info
 
 from .sample_sphere import sample_faces
 

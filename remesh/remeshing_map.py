@@ -50,7 +50,7 @@ def remeshing_map(mesh, *, method="auto", refine=None, progress=False):
         Its report has ``remeshing_map`` when the map was replaced: the
         method and conformal distortion of both maps and why.
     """
-    from spherical.parameterize import parameterize
+    from spherical.maps.parameterize import parameterize
 
     m = parameterize(mesh, method=method, refine=refine, progress=progress)
     if method != "auto" or m.method != "progressive" or refine is not None:

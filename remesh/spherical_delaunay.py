@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from spherical.errors import MeshError
+from spherical.mesh.errors import MeshError
 
 __all__ = ["spherical_delaunay"]
 

@@ -1,121 +1,100 @@
-"""Spherical parameterization of closed genus-0 triangle meshes."""
+"""Spherical parameterization of closed genus-0 triangle meshes.
 
-from . import errors
-from .errors import *  # noqa: F401,F403
-from .align import (
-    Alignment,
-    MobiusMap,
-    Warp,
-    align_maps,
-    align_mobius,
-    align_rotation,
-    align_warp,
-    landmark_residuals,
-)
-from .batch import batch
-from .boundary import boundary_loop, map_to_circle, map_to_polygon
-from .hemispheres import hemispheres_map, split_hemispheres
-from .conformal import ConformalResult, conformal_map
-from .correspond import Correspondence, correspond, read_landmarks
-from .icosphere import icosphere
-from .kernel import Kernel, is_star_shaped, kernel, kernel_map
-from .locate import SphereLocator, locate
-from .metrics import (
-    Distortion,
-    collapsed_faces,
-    distortion,
-    distortion_summary,
-    face_jacobians,
-    flipped_faces,
-    singular_values,
-    solid_angles,
-)
-from .morph import Morph, morph_frames
-from .mobius import (
-    inverse_stereographic,
-    mobius_normalize,
-    mobius_transform,
-    stereographic,
-)
-from .progressive import progressive_map
-from .tutte import choose_face, tutte_map
-from .refine_area import RefineResult, refine_area
-from .refine_isometric import IsometricResult, refine_isometric
-from .relax import SCHEDULES, RelaxResult, relax_map
-from .uv_sphere import uv_sphere
-from .weights import (
-    clamped_cotangent_weights,
-    cotangent_weights,
-    laplacian,
-    mean_value_weights,
-    uniform_weights,
-)
-from .parameterize import SphericalMap, available_methods, bundled_mesh, parameterize
-from .validate import MeshCheck, check_arrays, mesh_info, validate_mesh
+The package is built in floors, each importing only the floors below it:
 
-__all__ = list(errors.__all__) + [
-    "Alignment",
-    "MobiusMap",
-    "Warp",
-    "align_maps",
-    "align_mobius",
-    "align_rotation",
-    "align_warp",
-    "landmark_residuals",
-    "ConformalResult",
-    "conformal_map",
-    "Correspondence",
-    "correspond",
-    "read_landmarks",
-    "Morph",
-    "morph_frames",
-    "batch",
-    "boundary_loop",
-    "map_to_circle",
-    "map_to_polygon",
-    "hemispheres_map",
-    "split_hemispheres",
-    "inverse_stereographic",
-    "mobius_normalize",
-    "mobius_transform",
-    "stereographic",
-    "choose_face",
-    "tutte_map",
-    "clamped_cotangent_weights",
-    "cotangent_weights",
-    "laplacian",
-    "mean_value_weights",
-    "uniform_weights",
-    "icosphere",
-    "Kernel",
-    "is_star_shaped",
-    "kernel",
-    "kernel_map",
-    "SphereLocator",
-    "locate",
-    "Distortion",
-    "collapsed_faces",
-    "distortion",
-    "distortion_summary",
-    "face_jacobians",
-    "flipped_faces",
-    "singular_values",
-    "solid_angles",
-    "progressive_map",
-    "RefineResult",
-    "refine_area",
-    "IsometricResult",
-    "refine_isometric",
-    "RelaxResult",
-    "relax_map",
-    "SCHEDULES",
-    "uv_sphere",
-    "SphericalMap",
-    "available_methods",
-    "bundled_mesh",
-    "parameterize",
-    "MeshCheck",
-    "check_arrays",
-    "mesh_info",
-    "validate_mesh",
-]
+- :mod:`spherical.mesh`: errors, validation, topology, weights, disc maps,
+  sparse solvers, file I/O, generated spheres;
+- :mod:`spherical.sphere`: what acts on points of the sphere: Moebius maps,
+  metrics, point location, barycentric pull-back;
+- :mod:`spherical.maps`: the map result, the method registry and its fallback
+  policy, the methods and :func:`parameterize`;
+- :mod:`spherical.pairs`: landmark alignment, correspondence, morphing;
+- :mod:`spherical.cli`: the ``spherical`` command.
+
+Every public name is re-exported here and imported on first use, so
+``import spherical`` is cheap and a command loads only what it needs.
+"""
+
+from .mesh.errors import *  # noqa: F401,F403
+from .mesh import errors as _errors_module
+from .mesh.lazy import exports as _exports
+
+_EXPORTS = {
+    "errors": "spherical.mesh.errors",
+    # mesh
+    "MeshCheck": "spherical.mesh.validate",
+    "check_arrays": "spherical.mesh.validate",
+    "mesh_info": "spherical.mesh.validate",
+    "validate_mesh": "spherical.mesh.validate",
+    "boundary_loop": "spherical.mesh.boundary",
+    "map_to_circle": "spherical.mesh.boundary",
+    "map_to_polygon": "spherical.mesh.boundary",
+    "clamped_cotangent_weights": "spherical.mesh.weights",
+    "cotangent_weights": "spherical.mesh.weights",
+    "laplacian": "spherical.mesh.weights",
+    "mean_value_weights": "spherical.mesh.weights",
+    "uniform_weights": "spherical.mesh.weights",
+    "icosphere": "spherical.mesh.icosphere",
+    "uv_sphere": "spherical.mesh.uv_sphere",
+    "read_mesh": "spherical.mesh.io",
+    "write_mesh": "spherical.mesh.io",
+    "read_map": "spherical.mesh.io",
+    "bundled_mesh": "spherical.mesh.io",
+    # sphere
+    "inverse_stereographic": "spherical.sphere.mobius",
+    "mobius_normalize": "spherical.sphere.mobius",
+    "mobius_transform": "spherical.sphere.mobius",
+    "stereographic": "spherical.sphere.mobius",
+    "Distortion": "spherical.sphere.metrics",
+    "collapsed_faces": "spherical.sphere.metrics",
+    "distortion": "spherical.sphere.metrics",
+    "distortion_summary": "spherical.sphere.metrics",
+    "face_jacobians": "spherical.sphere.metrics",
+    "flipped_faces": "spherical.sphere.metrics",
+    "singular_values": "spherical.sphere.metrics",
+    "solid_angles": "spherical.sphere.metrics",
+    "SphereLocator": "spherical.sphere.locate",
+    "locate": "spherical.sphere.locate",
+    # maps
+    "SphericalMap": "spherical.maps.parameterize",
+    "available_methods": "spherical.maps.parameterize",
+    "parameterize": "spherical.maps.parameterize",
+    "Kernel": "spherical.maps.kernel",
+    "is_star_shaped": "spherical.maps.kernel",
+    "kernel": "spherical.maps.kernel",
+    "kernel_map": "spherical.maps.kernel",
+    "choose_face": "spherical.maps.tutte",
+    "tutte_map": "spherical.maps.tutte",
+    "hemispheres_map": "spherical.maps.hemispheres",
+    "split_hemispheres": "spherical.maps.hemispheres",
+    "ConformalResult": "spherical.maps.conformal",
+    "conformal_map": "spherical.maps.conformal",
+    "progressive_map": "spherical.maps.progressive",
+    "SCHEDULES": "spherical.maps.relax",
+    "RelaxResult": "spherical.maps.relax",
+    "relax_map": "spherical.maps.relax",
+    "RefineResult": "spherical.maps.refine_area",
+    "refine_area": "spherical.maps.refine_area",
+    "IsometricResult": "spherical.maps.refine_isometric",
+    "refine_isometric": "spherical.maps.refine_isometric",
+    # pairs
+    "Alignment": "spherical.pairs.align",
+    "MobiusMap": "spherical.pairs.align",
+    "Warp": "spherical.pairs.align",
+    "align_maps": "spherical.pairs.align",
+    "align_mobius": "spherical.pairs.align",
+    "align_rotation": "spherical.pairs.align",
+    "align_warp": "spherical.pairs.align",
+    "landmark_residuals": "spherical.pairs.align",
+    "Correspondence": "spherical.pairs.correspond",
+    "correspond": "spherical.pairs.correspond",
+    "read_landmarks": "spherical.pairs.correspond",
+    "Morph": "spherical.pairs.morph",
+    "morph_frames": "spherical.pairs.morph",
+    # the command's Python entry
+    "batch": "spherical.cli.batch",
+}
+
+__all__ = list(_errors_module.__all__) + list(_EXPORTS)
+__getattr__, __dir__ = _exports(__name__, _EXPORTS)
+del _errors_module

@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from spherical import errors
-from spherical.align import (
+from spherical.pairs.align import (
     MobiusMap,
     align_maps,
     align_mobius,
@@ -13,11 +13,11 @@ from spherical.align import (
     align_warp,
     landmark_residuals,
 )
-from spherical.icosphere import icosphere
-from spherical.io import read_mesh
-from spherical.metrics import flipped_faces
-from spherical.mobius import inverse_stereographic, mobius_transform, stereographic
-from spherical.parameterize import parameterize
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import flipped_faces
+from spherical.sphere.mobius import inverse_stereographic, mobius_transform, stereographic
+from spherical.maps.parameterize import parameterize
 
 
 def _unit(X):
@@ -187,7 +187,7 @@ def test_warp_many_landmarks_stays_bijective(spot_map):
     rng = np.random.default_rng(7)
     la = rng.choice(len(m.S), 12, replace=False)
     # targets: the landmarks displaced by about 0.15 rad in random directions
-    from spherical.align import _exp
+    from spherical.pairs.align import _exp
 
     T = _exp(m.S[la], 0.15 * rng.normal(size=(12, 3)))
     SB = np.vstack([m.S, T])
@@ -206,7 +206,7 @@ def test_warp_reaches_targets_on_a_fine_sphere(ico):
     S, F = ico
     la = np.arange(0, 640, 40)  # 16 landmarks
     rng = np.random.default_rng(8)
-    from spherical.align import _exp
+    from spherical.pairs.align import _exp
 
     T = _exp(S[la], 0.05 * rng.normal(size=(len(la), 3)))
     SB = np.vstack([S, T])

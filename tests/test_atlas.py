@@ -18,8 +18,8 @@ from cutting import (
     write_obj_with_uv,
 )
 from spherical import errors
-from spherical.io import read_mesh
-from spherical.topology import boundary_edges, edge_loops, unique_edges
+from spherical.mesh.io import read_mesh
+from spherical.mesh.topology import boundary_edges, edge_loops, unique_edges
 
 
 def _ico(k):

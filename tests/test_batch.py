@@ -2,7 +2,7 @@
 
 The runs use real worker processes (spawned), small meshes and two workers;
 worker deaths are simulated inside the workers through the testing hook
-``SPHERICAL_BATCH_TEST_FAULT`` of :mod:`spherical.batch`.
+``SPHERICAL_BATCH_TEST_FAULT`` of :mod:`spherical.cli.batch`.
 """
 
 import importlib
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spherical.batch import (
+from spherical.cli.batch import (
     ClusterUnavailable,
     NoInputMatched,
     batch,
@@ -26,11 +26,11 @@ from spherical.batch import (
     find_meshes,
     output_names,
 )
-from spherical.icosphere import icosphere
-from spherical.io import read_map, read_mesh, write_mesh
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_map, read_mesh, write_mesh
 
 # the package exports the function batch under the module's name
-batch_mod = importlib.import_module("spherical.batch")
+batch_mod = importlib.import_module("spherical.cli.batch")
 main = batch_mod.main
 
 
@@ -201,7 +201,7 @@ def test_ctrl_c_keeps_finished_results_and_resumes(tmp_path):
     out = tmp_path / "out"
     env = dict(os.environ, **{batch_mod.TEST_FAULT_ENV: "hang:zz_hang.ply"})
     proc = subprocess.Popen(
-        [sys.executable, "-m", "spherical.batch", str(d), "-o", str(out),
+        [sys.executable, "-m", "spherical.cli.batch", str(d), "-o", str(out),
          "--workers", "1", "-q"],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

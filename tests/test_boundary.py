@@ -7,9 +7,9 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.boundary import boundary_loop, map_to_circle, map_to_polygon
-from spherical.io import read_mesh
-from spherical.topology import boundary_edges
+from spherical.mesh.boundary import boundary_loop, map_to_circle, map_to_polygon
+from spherical.mesh.io import read_mesh
+from spherical.mesh.topology import boundary_edges
 
 
 def _cap_disc(subdiv=3, zmax=0.3):

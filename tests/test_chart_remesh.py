@@ -8,8 +8,8 @@ import pytest
 from cutting import Atlas, disk_atlas, latlong_atlas
 from remesh import ChartRemesh, chart_remesh, normal_flips
 from spherical import errors, icosphere
-from spherical.io import read_mesh
-from spherical.validate import mesh_info
+from spherical.mesh.io import read_mesh
+from spherical.mesh.validate import mesh_info
 
 
 def diag(V):
@@ -85,7 +85,7 @@ def test_seam_is_welded_and_sampled_on_both_sides(blob):
     V, F, _, atlas = blob
     r = chart_remesh(V, F, atlas, resolution=24, quality=False)
     # the seam: welded chart boundary, every seam edge between two faces
-    from spherical.topology import unique_edges
+    from spherical.mesh.topology import unique_edges
 
     E, count, _ = unique_edges(r.F)
     n = len(r.V)
@@ -165,7 +165,7 @@ def test_inputs_are_not_modified(blob):
 def test_given_points_are_vertices(blob):
     V, F, _, atlas = blob
     # the centroids of some chart triangles, well inside the chart
-    from spherical.topology import boundary_edges
+    from spherical.mesh.topology import boundary_edges
 
     B = np.unique(boundary_edges(atlas.F_cut))
     inner = ~np.isin(atlas.F_cut, B).any(axis=1)
@@ -349,7 +349,7 @@ def test_constrained_triangulation_keeps_the_boundary():
     # plain Delaunay triangulation connects across the boundary
     import sys
 
-    from spherical.topology import directed_edges
+    from spherical.mesh.topology import directed_edges
 
     cr = sys.modules["remesh.chart_remesh"]
     teeth = 5

@@ -6,6 +6,8 @@ import subprocess
 import sys
 
 import numpy as np
+
+import spherical
 import pytest
 from conftest import independent_flips
 
@@ -13,9 +15,9 @@ import importlib
 
 from spherical import errors
 from spherical.cli import main
-from spherical.io import read_map, read_mesh, write_mesh
+from spherical.mesh.io import read_map, read_mesh, write_mesh
 
-param_mod = importlib.import_module("spherical.parameterize")
+param_mod = importlib.import_module("spherical.maps.parameterize")
 
 
 def test_map_without_mesh_uses_bundled_mesh_and_never_overwrites(tmp_path, monkeypatch, capsys):
@@ -23,7 +25,7 @@ def test_map_without_mesh_uses_bundled_mesh_and_never_overwrites(tmp_path, monke
     assert main(["map", "-q"]) == 0
     out = tmp_path / "blob_sphere.ply"
     S, F = read_mesh(out)
-    V, F0 = read_mesh(param_mod.bundled_mesh())
+    V, F0 = read_mesh(spherical.bundled_mesh())
     assert np.array_equal(F, F0) and S.shape == V.shape
     assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-12)
     assert independent_flips(S, F) == 0

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import spherical.conformal as conformal_mod
-from spherical.conformal import ConformalResult, conformal_map
-from spherical.errors import MeshError
-from spherical.io import read_mesh
-from spherical.metrics import collapsed_faces, distortion_summary, flipped_faces
-from spherical.tutte import tutte_map
+import spherical.maps.conformal as conformal_mod
+from spherical.maps.conformal import ConformalResult, conformal_map
+from spherical.mesh.errors import MeshError
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import collapsed_faces, distortion_summary, flipped_faces
+from spherical.maps.tutte import tutte_map
 
 
 def _dumbbell():
@@ -130,7 +130,7 @@ def test_falls_back_to_tutte_when_refined_map_flips(corpus, monkeypatch):
 
 
 def test_falls_back_to_progressive_when_tutte_fails_too(corpus, monkeypatch):
-    import spherical.tutte as tutte_mod
+    import spherical.maps.tutte as tutte_mod
 
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     real_h = conformal_mod._harmonic

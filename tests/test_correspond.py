@@ -9,12 +9,12 @@ from scipy.spatial.transform import Rotation
 
 from spherical import errors
 from spherical.cli import build_parser, main
-from spherical.correspond import correspond, read_landmarks, register_correspond
-from spherical.icosphere import icosphere
-from spherical.io import read_mesh, write_mesh
-from spherical.metrics import flipped_faces
-from spherical.morph import pull_back, register_morph
-from spherical.parameterize import SphericalMap, parameterize
+from spherical.pairs.correspond import correspond, read_landmarks, register_correspond
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_mesh, write_mesh
+from spherical.sphere.metrics import flipped_faces
+from spherical.pairs.morph import pull_back, register_morph
+from spherical.maps.parameterize import SphericalMap, parameterize
 
 
 def _diag(V):
@@ -272,7 +272,7 @@ def test_conformal_maps_correspond_a_retriangulated_non_star_mesh(corpus):
     import trimesh
 
     from spherical import correspond as correspond_fn
-    from spherical.io import read_mesh
+    from spherical.mesh.io import read_mesh
 
     V, F = read_mesh(corpus("good/spot.obj"))
     Vs, Fs = trimesh.remesh.subdivide(V, F)

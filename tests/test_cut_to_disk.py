@@ -8,8 +8,8 @@ import trimesh
 
 from cutting import angle_defect, cut_to_disk, seam_length, weld
 from spherical import errors
-from spherical.io import read_mesh
-from spherical.topology import boundary_edges, edge_loops, unique_edges
+from spherical.mesh.io import read_mesh
+from spherical.mesh.topology import boundary_edges, edge_loops, unique_edges
 
 
 def _ico(k):

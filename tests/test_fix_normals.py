@@ -14,9 +14,9 @@ import spherical
 from remesh import delaunay_remesh, grid_remesh, normal_flips
 from remesh.pull_back import interpolate, pull_back
 from spherical import icosphere
-from spherical.io import read_mesh
-from spherical.locate import SphereLocator
-from spherical.validate import validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.sphere.locate import SphereLocator
+from spherical.mesh.validate import validate_mesh
 
 fix_module = importlib.import_module("remesh._fix_normals")
 

@@ -7,16 +7,16 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.hemispheres import (
+from spherical.maps.hemispheres import (
     _hemispheres_map_checked,
     hemispheres_map,
     split_hemispheres,
 )
-from spherical.io import read_mesh
-from spherical.metrics import collapsed_faces, flipped_faces
-from spherical.topology import boundary_edges, face_components, unique_edges
-from spherical.tutte import COLLAPSE_TOL, face_orientation
-from spherical.validate import validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import collapsed_faces, flipped_faces
+from spherical.mesh.topology import boundary_edges, face_components, unique_edges
+from spherical.maps.tutte import COLLAPSE_TOL, face_orientation
+from spherical.mesh.validate import validate_mesh
 
 
 def _is_disc(F, n):

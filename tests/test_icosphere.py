@@ -10,9 +10,9 @@ from scipy.spatial import cKDTree
 
 import importlib
 
-icosphere_module = importlib.import_module("spherical.icosphere")
-from spherical.icosphere import BASES, MAX_SUBDIVISIONS, icosphere
-from spherical.validate import mesh_info, validate_mesh
+icosphere_module = importlib.import_module("spherical.mesh.icosphere")
+from spherical.mesh.icosphere import BASES, MAX_SUBDIVISIONS, icosphere
+from spherical.mesh.validate import mesh_info, validate_mesh
 
 # faces of each base solid, and its vertex and edge counts
 BASE_COUNTS = {"tetrahedron": (4, 6, 4), "octahedron": (6, 12, 8),

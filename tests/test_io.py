@@ -5,7 +5,7 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.io import read_map, read_mesh, write_mesh
+from spherical.mesh.io import read_map, read_mesh, write_mesh
 
 
 @pytest.fixture

@@ -10,13 +10,13 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.io import read_mesh
-from spherical.kernel import Kernel, is_star_shaped, kernel, kernel_map
-from spherical.validate import validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.maps.kernel import Kernel, is_star_shaped, kernel, kernel_map
+from spherical.mesh.validate import validate_mesh
 
 # the module itself (``spherical.kernel`` may also name the function once the
 # package re-exports it)
-kernel_module = importlib.import_module("spherical.kernel")
+kernel_module = importlib.import_module("spherical.maps.kernel")
 
 # ---------------------------------------------------------------------------
 # helpers, written independently of the module under test

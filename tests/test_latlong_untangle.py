@@ -20,8 +20,8 @@ from scipy.spatial.transform import Rotation
 
 from cutting import latlong_atlas, read_obj_with_uv, weld, write_obj_with_uv
 from spherical import errors
-from spherical.io import read_mesh
-from spherical.topology import unique_edges
+from spherical.mesh.io import read_mesh
+from spherical.mesh.topology import unique_edges
 
 LL = sys.modules["cutting.latlong_atlas"]  # the module (the package exports the function)
 
@@ -65,7 +65,7 @@ def _band_sphere(k=12, eps_deg=0.5, step=15.0, tilt=60.0):
 
 @pytest.fixture(scope="module")
 def bumpy_progressive():
-    from spherical.progressive import progressive_map
+    from spherical.maps.progressive import progressive_map
 
     from conftest import corpus_path
 

@@ -12,12 +12,12 @@ from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 from spherical import errors
-from spherical.io import read_mesh
-from spherical.locate import SphereLocator, locate
+from spherical.mesh.io import read_mesh
+from spherical.sphere.locate import SphereLocator, locate
 
 # the module itself (``spherical.locate`` may also name the function once the
 # package re-exports it)
-locate_module = importlib.import_module("spherical.locate")
+locate_module = importlib.import_module("spherical.sphere.locate")
 
 
 # ----------------------------------------------------------------- meshes

@@ -9,8 +9,8 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.io import read_mesh
-from spherical.metrics import (
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import (
     Distortion,
     collapsed_faces,
     distortion,

@@ -7,13 +7,13 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.mobius import (
+from spherical.sphere.mobius import (
     inverse_stereographic,
     mobius_normalize,
     mobius_transform,
     stereographic,
 )
-from spherical.tutte import face_orientation
+from spherical.maps.tutte import face_orientation
 
 
 @pytest.fixture(scope="module")
@@ -116,8 +116,8 @@ def test_normalize_with_face_masses(ico):
 
 
 def test_normalize_keeps_a_corpus_map_flip_free(corpus):
-    from spherical.io import read_mesh
-    from spherical.tutte import tutte_map
+    from spherical.mesh.io import read_mesh
+    from spherical.maps.tutte import tutte_map
 
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     r = tutte_map(V, F, normalize=False, return_info=True)

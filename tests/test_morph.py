@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from spherical import errors
-from spherical.correspond import correspond
-from spherical.icosphere import icosphere
-from spherical.io import read_mesh, write_mesh
-from spherical.morph import morph_frames, pull_back
+from spherical.pairs.correspond import correspond
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_mesh, write_mesh
+from spherical.pairs.morph import morph_frames, pull_back
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +37,7 @@ def test_source_connectivity_ends_and_midpoint(pair):
 
 
 def test_common_connectivity_ends_on_both_surfaces(corpus):
-    from spherical.parameterize import parameterize
+    from spherical.maps.parameterize import parameterize
 
     A = parameterize(read_mesh(corpus("good/bumpy.off")))
     V, F = icosphere(2)

@@ -8,7 +8,7 @@ import trimesh
 
 from spherical import (MeshError, available_methods, bundled_mesh, errors,
                        icosphere, parameterize)
-from spherical.io import read_mesh
+from spherical.mesh.io import read_mesh
 
 
 def independent_flips(S, F, orientation=1):
@@ -54,7 +54,7 @@ def test_inward_non_star_shaped_maps_relative_to_own_winding(corpus):
 def test_report_flip_count_is_independent(monkeypatch):
     import importlib
 
-    mod = importlib.import_module("spherical.parameterize")
+    mod = importlib.import_module("spherical.maps.parameterize")
 
     def folding(check, *, progress=False):
         S = check.V / np.linalg.norm(check.V, axis=1)[:, None]
@@ -72,7 +72,7 @@ def test_report_flip_count_is_independent(monkeypatch):
 def test_method_returning_non_unit_vectors_is_an_internal_error(monkeypatch):
     import importlib
 
-    mod = importlib.import_module("spherical.parameterize")
+    mod = importlib.import_module("spherical.maps.parameterize")
     monkeypatch.setitem(mod._METHODS, "kernel",
                         lambda check, progress=False: (2 * check.V, {}))
     V, F = icosphere(1)

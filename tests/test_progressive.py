@@ -7,15 +7,15 @@ import numpy as np
 import pytest
 import trimesh
 
-from spherical.errors import MeshError, MethodError, OpenBoundaryError
-from spherical.io import read_mesh
-from spherical.progressive import (
+from spherical.mesh.errors import MeshError, MethodError, OpenBoundaryError
+from spherical.mesh.io import read_mesh
+from spherical.maps.progressive import (
     _progressive_map_checked,
     _verify,
     progressive_map,
 )
-from spherical._progressive_hierarchy import build_hierarchy
-from spherical.validate import validate_mesh
+from spherical.maps.hierarchy import build_hierarchy
+from spherical.mesh.validate import validate_mesh
 
 
 def _capsule(p, q, r, seg=12):
@@ -196,7 +196,7 @@ def test_verify_rejects_a_flipped_map():
 
 
 def test_a_failed_setting_is_retried_and_reported(monkeypatch):
-    import spherical.progressive as prog
+    import spherical.maps.progressive as prog
 
     real = prog._refine
     calls = []
@@ -218,7 +218,7 @@ def test_a_failed_setting_is_retried_and_reported(monkeypatch):
 
 
 def test_all_settings_failing_raises_method_error(monkeypatch):
-    import spherical.progressive as prog
+    import spherical.maps.progressive as prog
 
     def broken(*args, **kwargs):
         raise MethodError("progressive map, relaxation: simulated")
@@ -230,7 +230,7 @@ def test_all_settings_failing_raises_method_error(monkeypatch):
 
 
 def test_chebyshev_fallback_recovers_a_vertex_outside_its_kernel():
-    from spherical.progressive import _chebyshev_place, _det
+    from spherical.maps.progressive import _chebyshev_place, _det
 
     ico = trimesh.creation.icosphere(2)
     X = np.asarray(ico.vertices, dtype=np.float64).copy()
@@ -249,7 +249,7 @@ def test_chebyshev_fallback_recovers_a_vertex_outside_its_kernel():
 
 
 def test_thin_margins_try_every_setting_and_keep_the_best(monkeypatch):
-    import spherical.progressive as prog
+    import spherical.maps.progressive as prog
 
     monkeypatch.setattr(prog, "_HEALTHY", 2.0)  # no triangle is that large
     V, F = _octopus(legs=2)

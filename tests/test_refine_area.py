@@ -4,18 +4,18 @@ import numpy as np
 import pytest
 
 from spherical import errors
-from spherical.icosphere import icosphere
-from spherical.io import read_mesh
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_mesh
 import scipy.sparse as sp
 
-from spherical.kernel import kernel_map
-from spherical.metrics import _triple, distortion_summary, flipped_faces
-from spherical.mobius import mobius_transform
-from spherical.progressive import progressive_map
-from spherical.refine_area import (RefineResult, _colour_classes, _refine_area_checked,
+from spherical.maps.kernel import kernel_map
+from spherical.sphere.metrics import _triple, distortion_summary, flipped_faces
+from spherical.sphere.mobius import mobius_transform
+from spherical.maps.progressive import progressive_map
+from spherical.maps.refine_area import (RefineResult, _colour_classes, _refine_area_checked,
                                    _state, _System, refine_area)
-from spherical.tutte import tutte_map
-from spherical.validate import validate_mesh
+from spherical.maps.tutte import tutte_map
+from spherical.mesh.validate import validate_mesh
 
 
 def _summary(V, F, S, orientation=1):

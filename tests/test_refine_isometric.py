@@ -10,13 +10,13 @@ from conftest import independent_flips
 
 from spherical import errors
 from spherical.cli import main
-from spherical.io import read_map, read_mesh
-from spherical.metrics import distortion_summary, flipped_faces, singular_values
-from spherical.parameterize import parameterize
-from spherical.tutte import tutte_map
-from spherical.validate import validate_mesh
+from spherical.mesh.io import read_map, read_mesh
+from spherical.sphere.metrics import distortion_summary, flipped_faces, singular_values
+from spherical.maps.parameterize import parameterize
+from spherical.maps.tutte import tutte_map
+from spherical.mesh.validate import validate_mesh
 
-ri = importlib.import_module("spherical.refine_isometric")
+ri = importlib.import_module("spherical.maps.refine_isometric")
 
 
 def symmetric_dirichlet(V, F, S):
@@ -151,7 +151,7 @@ def test_a_start_with_collapsed_faces_is_refused_and_uncollapsing_first_works():
     # face, but faces below float64's resolution, which no step could keep
     from test_progressive import _octopus
 
-    from spherical.refine_area import refine_area
+    from spherical.maps.refine_area import refine_area
 
     V, F = _octopus(edge=0.2)
     S0 = tutte_map(V, F, weights="clamped_cotangent", reweight=0, fallback=False)

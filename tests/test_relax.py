@@ -5,12 +5,12 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from spherical import errors
-from spherical.icosphere import icosphere
-from spherical.io import read_mesh
-from spherical.metrics import distortion_summary, flipped_faces
-from spherical.mobius import mobius_transform
-from spherical.relax import RelaxResult, _relax_checked, relax_map
-from spherical.validate import validate_mesh
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import distortion_summary, flipped_faces
+from spherical.sphere.mobius import mobius_transform
+from spherical.maps.relax import RelaxResult, _relax_checked, relax_map
+from spherical.mesh.validate import validate_mesh
 
 
 def _rotation_fit(S, V):

@@ -6,9 +6,9 @@ import pytest
 from remesh import (delaunay_remesh, fibonacci_sphere, grid_remesh, pull_back,
                     remesh_quality, spherical_delaunay)
 from spherical import errors, icosphere
-from spherical.io import read_mesh
-from spherical.parameterize import bundled_mesh
-from spherical.validate import mesh_info, validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.mesh.io import bundled_mesh
+from spherical.mesh.validate import mesh_info, validate_mesh
 
 
 @pytest.fixture(scope="module")

@@ -7,9 +7,9 @@ import pytest
 from PIL import Image
 
 from spherical.cli import main
-from spherical.io import read_mesh
-from spherical.parameterize import bundled_mesh
-from spherical.validate import validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.mesh.io import bundled_mesh
+from spherical.mesh.validate import validate_mesh
 
 
 def test_remesh_is_registered_by_entry_point(capsys):
@@ -130,9 +130,9 @@ def test_remesh_uses_a_more_conformal_map_than_the_progressive_one(tmp_path, mon
 
     from test_progressive import _octopus
 
-    from spherical.io import write_mesh
+    from spherical.mesh.io import write_mesh
 
-    P = importlib.import_module("spherical.parameterize")
+    P = importlib.import_module("spherical.maps.parameterize")
 
     def progressive_auto(check, progress=False):
         S, info = P._run_progressive(check)

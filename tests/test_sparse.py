@@ -10,9 +10,9 @@ import pytest
 import scipy.sparse as sp
 
 from spherical import errors, icosphere
-from spherical.weights import cotangent_weights
+from spherical.mesh.weights import cotangent_weights
 
-_sparse = importlib.import_module("spherical._sparse")
+_sparse = importlib.import_module("spherical.mesh.sparse")
 
 
 def _laplacian(level):

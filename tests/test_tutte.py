@@ -7,10 +7,10 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.boundary import boundary_loop, map_to_circle, map_to_polygon
-from spherical.io import read_mesh
-from spherical.metrics import collapsed_faces, flipped_faces
-from spherical.tutte import (
+from spherical.mesh.boundary import boundary_loop, map_to_circle, map_to_polygon
+from spherical.mesh.io import read_mesh
+from spherical.sphere.metrics import collapsed_faces, flipped_faces
+from spherical.maps.tutte import (
     COLLAPSE_TOL,
     _tutte_map_checked,
     choose_face,
@@ -18,7 +18,7 @@ from spherical.tutte import (
     tutte_disc,
     tutte_map,
 )
-from spherical.validate import validate_mesh
+from spherical.mesh.validate import validate_mesh
 
 
 def _dumbbell():
@@ -149,7 +149,7 @@ def test_disc_map_on_a_circle_with_each_weighting():
         assert np.all(cross > 0)
         assert np.all(np.linalg.norm(UV[used], axis=1) <= 1 + 1e-12)
         # each free vertex is the weighted mean of its neighbours
-        from spherical.weights import laplacian, mean_value_weights, uniform_weights
+        from spherical.mesh.weights import laplacian, mean_value_weights, uniform_weights
 
         W = uniform_weights(Fd, len(V)) if w == "uniform" else mean_value_weights(V, Fd)
         free = np.setdiff1d(used, loop)
@@ -229,7 +229,7 @@ def _two_fingers():
 
 
 def test_collapsing_shape_is_still_mapped_bijectively():
-    from spherical.hemispheres import hemispheres_map
+    from spherical.maps.hemispheres import hemispheres_map
 
     V, F = _two_fingers()
     raw = tutte_map(V, F, fallback=False, return_info=True)
@@ -248,7 +248,7 @@ def test_collapsing_shape_is_still_mapped_bijectively():
 
 
 def test_tutte_falls_back_to_the_progressive_map(monkeypatch):
-    import spherical.tutte as tutte_mod
+    import spherical.maps.tutte as tutte_mod
     from spherical import parameterize
 
     V, F = _two_fingers()
@@ -281,7 +281,7 @@ def test_tutte_falls_back_to_the_progressive_map(monkeypatch):
 def test_lazy_refinement_refines_only_a_map_that_needs_it(corpus, name, refined):
     import importlib
 
-    tm = importlib.import_module("spherical.tutte")
+    tm = importlib.import_module("spherical.maps.tutte")
     check = validate_mesh(*read_mesh(corpus(name)))
     opts = dict(weights="clamped_cotangent", reweight=0, fallback=False)
     lazy = tm._tutte_map_checked(check, refine=1, lazy_refine=True, **opts)

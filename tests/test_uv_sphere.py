@@ -10,9 +10,9 @@ from scipy.spatial import cKDTree
 
 import importlib
 
-uv_sphere_module = importlib.import_module("spherical.uv_sphere")
-from spherical.uv_sphere import uv_sphere
-from spherical.validate import mesh_info, validate_mesh
+uv_sphere_module = importlib.import_module("spherical.mesh.uv_sphere")
+from spherical.mesh.uv_sphere import uv_sphere
+from spherical.mesh.validate import mesh_info, validate_mesh
 
 SIZES = [(2, 3), (2, 7), (3, 3), (3, 4), (4, 6), (5, 11), (16, 32), (9, 40)]
 

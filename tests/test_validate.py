@@ -5,8 +5,8 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.io import read_mesh
-from spherical.validate import check_arrays, mesh_info, validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.mesh.validate import check_arrays, mesh_info, validate_mesh
 
 
 def ico(k=2):
@@ -250,7 +250,7 @@ def _pillow():
 def _analyses(V, F, monkeypatch):
     import importlib
 
-    val = importlib.import_module("spherical.validate")
+    val = importlib.import_module("spherical.mesh.validate")
     V, F = check_arrays(V, F)
     fast = val._analyse(V, F)
     with monkeypatch.context() as mp:

@@ -9,9 +9,9 @@ import scipy.sparse as sp
 import trimesh
 
 from spherical import errors
-from spherical.io import read_mesh
-from spherical.topology import unique_edges
-from spherical.weights import (
+from spherical.mesh.io import read_mesh
+from spherical.mesh.topology import unique_edges
+from spherical.mesh.weights import (
     clamped_cotangent_weights,
     cotangent_weights,
     laplacian,
@@ -166,7 +166,7 @@ def test_errors():
 
 
 def test_clamped_cotangent_weights_are_positive_symmetric_and_cotangent_elsewhere(corpus):
-    from spherical.weights import clamped_cotangent_weights
+    from spherical.mesh.weights import clamped_cotangent_weights
 
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     C = cotangent_weights(V, F).tocsr()

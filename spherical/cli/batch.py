@@ -1,0 +1,1043 @@
+"""Map a whole collection of meshes: a process pool here, a Dask cluster beyond.
+
+:func:`batch` (and the ``spherical batch`` command) takes files, folders
+(searched recursively for the suffixes of :data:`spherical.mesh.io.MESH_SUFFIXES`)
+and glob patterns, maps every mesh with :func:`spherical.parameterize` and
+writes, in the output folder,
+
+- ``NAME_sphere.ply`` (or ``.obj`` / ``.npz``): the map, and
+  ``NAME_report.json``: its report plus ``input``, ``map`` and ``status``;
+- ``summary.csv`` and ``summary.json``: one row per mesh (mesh, vertices,
+  faces, method, seconds, flips, the distortion summary, status, error class
+  and message), rewritten atomically as results arrive.
+
+``NAME`` is derived from the input's path: its stem, then, only when two
+inputs of the batch would share it, its suffix and as many parent folders as
+make it unique (``a/bumpy.off`` and ``b/bumpy.off`` give ``a__bumpy`` and
+``b__bumpy``).
+
+Workers read their own input and write their own outputs; only the small
+summary row travels back, so the per-mesh overhead is a few milliseconds.
+Meshes are handed out largest file first, so that the last to finish are small.
+Every output is written under a temporary name (``.part``) and renamed when
+complete; the report is written after the map, so a report that exists marks a
+complete result.  A rerun skips every mesh whose map and report exist, are
+newer than the input and were made with the same ``method`` (unless
+``force``): an interrupted batch resumes where it stopped.
+
+Faults never stop a batch.  A mesh that fails to read, validate or map is
+recorded with its error class and message.  A worker process that dies
+(killed, out of memory) breaks the pool: the pool is rebuilt, the meshes that
+were in flight are retried one at a time (so the culprit is known), and a mesh
+that kills its worker again is recorded as ``WorkerDied``.  On a Dask cluster
+the scheduler does the same with its ``allowed-failures`` setting (set to 1 for
+``cluster="local"``) and a mesh given up is recorded as ``KilledWorker``.
+Ctrl-C (and, for the command, SIGTERM) stops the workers at once, keeps the
+finished results and writes the summary, where the unfinished meshes have
+status ``interrupted``.
+
+The default number of workers is :func:`default_workers`: the usable CPUs,
+fewer when ``MemAvailable`` cannot hold 200 MB plus 200 times the largest
+input file per worker.
+
+Testing hook: the environment variable ``SPHERICAL_BATCH_TEST_FAULT`` exists
+only so the test suite can simulate faults inside real worker processes (it is
+read by the worker function, so it works with spawned processes and Dask
+workers alike).  ``kill:FILE`` makes the worker that maps the input named
+``FILE`` kill itself with SIGKILL on every attempt, ``kill:FILE:N`` on the
+first N attempts only, ``hang:FILE`` makes it sleep for ten minutes; several
+such specs are separated by commas.  Never set it otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import glob
+import hashlib
+import io
+import json
+import multiprocessing
+import os
+import signal
+import sys
+import time
+import warnings
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import NamedTuple
+
+from ..mesh import errors
+from ..mesh.io import MESH_SUFFIXES
+
+__all__ = [
+    "batch",
+    "find_meshes",
+    "output_names",
+    "default_workers",
+    "register_batch",
+    "main",
+    "NoInputMatched",
+    "ClusterUnavailable",
+    "SUMMARY_FIELDS",
+]
+
+EXIT_OK = 0
+EXIT_INPUT = 2
+EXIT_SOME_FAILED = 4
+EXIT_INTERRUPTED = 130
+
+#: Memory rule of the default worker count: a worker is estimated to need
+#: ``WORKER_BASE_BYTES + WORKER_BYTES_PER_FILE_BYTE * size`` for the largest
+#: input file (the interpreter with numpy/scipy/trimesh loaded is about 100 MB;
+#: mapping a 30k-face mesh, a 0.7-1 MB file, peaks 40-70 MB above that with
+#: the kernel, Tutte and progressive methods: these constants leave a margin
+#: of about two).
+WORKER_BASE_BYTES = 200 * 2**20
+WORKER_BYTES_PER_FILE_BYTE = 200
+
+SUMMARY_NAME = "summary"
+TEST_FAULT_ENV = "SPHERICAL_BATCH_TEST_FAULT"
+
+_DISTORTION_FIELDS = [
+    "conformal_mean", "conformal_max", "conformal_p99",
+    "area_symmetric_mean", "area_symmetric_max", "area_symmetric_p99",
+    "isometric_mean", "isometric_max", "isometric_p99",
+    "abs_log_area_ratio_mean", "abs_log_area_ratio_max", "abs_log_area_ratio_p99",
+    "max_area_ratio", "stretch_l2", "stretch_linf", "degree", "overlap",
+]
+
+#: Columns of ``summary.csv`` (and keys of each row of ``summary.json``).
+SUMMARY_FIELDS = [
+    "mesh", "name", "status", "error", "message", "method", "requested_method",
+    "vertices", "faces", "seconds", "flips", "collapsed",
+] + _DISTORTION_FIELDS + ["attempts", "map", "report"]
+
+_MAP_FORMATS = (".ply", ".obj", ".npz")
+
+
+class NoInputMatched(errors.MeshError):
+    """None of the inputs named or matched a mesh file."""
+
+
+class ClusterUnavailable(ImportError):
+    """``cluster`` was given but ``dask.distributed`` is not installed."""
+
+
+class _Task(NamedTuple):
+    """What a worker needs: paths and names only, never arrays."""
+
+    index: int
+    mesh: str
+    name: str
+    map: str
+    report: str
+    method: str
+    attempt: int = 0
+
+
+# --- finding the inputs -------------------------------------------------------
+
+
+def _has_magic(text):
+    return any(ch in text for ch in "*?[")
+
+
+def _inside(path, folder):
+    try:
+        path.relative_to(folder)
+    except ValueError:
+        return False
+    return True
+
+
+def _scan_folder(folder, exclude):
+    found = []
+    for root, dirs, files in os.walk(folder):
+        rootp = Path(root)
+        if exclude is not None and _inside(rootp.resolve(), exclude):
+            dirs[:] = []
+            continue
+        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+        for name in sorted(files):
+            if Path(name).suffix.lower() in MESH_SUFFIXES and not name.startswith("."):
+                found.append(rootp / name)
+    return found
+
+
+def find_meshes(inputs, *, exclude=None):
+    """The mesh files named by files, folders and glob patterns.
+
+    Parameters
+    ----------
+    inputs : str, os.PathLike or a sequence of them
+        A file is taken as it is (whatever its suffix: a file that is not a
+        mesh is reported by the batch, not dropped); a folder is searched
+        recursively for files whose suffix is in
+        :data:`spherical.mesh.io.MESH_SUFFIXES` (hidden files and folders skipped);
+        a pattern with ``*``, ``?`` or ``[`` is expanded by :func:`glob.glob`
+        (``**`` recursive), matched folders are searched as above.
+    exclude : str or os.PathLike, optional
+        A folder whose contents are never taken (the batch's output folder).
+
+    Returns
+    -------
+    meshes : list of pathlib.Path
+        Absolute paths, each once, in input order (sorted within a folder or
+        pattern).
+    unmatched : list of str
+        The inputs that named or matched no mesh.
+    """
+    if isinstance(inputs, (str, os.PathLike)):
+        inputs = [inputs]
+    exclude = Path(exclude).resolve() if exclude is not None else None
+    meshes, seen, unmatched = [], set(), []
+    for item in inputs:
+        text = os.fspath(item)
+        p = Path(text)
+        if p.is_dir():
+            cands = _scan_folder(p, exclude)
+        elif p.is_file():
+            cands = [p]
+        elif _has_magic(text):
+            cands = []
+            for hit in sorted(glob.glob(text, recursive=True)):
+                hp = Path(hit)
+                if hp.is_dir():
+                    cands += _scan_folder(hp, exclude)
+                elif hp.is_file() and hp.suffix.lower() in MESH_SUFFIXES:
+                    cands.append(hp)
+        else:
+            cands = []
+        added = 0
+        for c in cands:
+            r = c.resolve()
+            if exclude is not None and _inside(r, exclude):
+                continue
+            added += 1
+            if r not in seen:
+                seen.add(r)
+                meshes.append(r)
+        if not added:
+            unmatched.append(text)
+    return meshes, unmatched
+
+
+def _clean(part):
+    out = "".join(ch if ch.isalnum() or ch in "-_.+" else "_" for ch in part)
+    return out.strip(".") or "_"
+
+
+def _candidate(path, level):
+    """Name of ``path`` at a level of detail: stem, stem_ext, parent__stem..."""
+    parents = [_clean(x) for x in path.parent.parts if x not in ("/", path.anchor)]
+    stem = _clean(path.stem)
+    ext = _clean(path.suffix.lstrip(".").lower())
+    depth, with_ext = divmod(level, 2)
+    base = f"{stem}_{ext}" if with_ext and ext else stem
+    if depth:
+        base = "__".join(parents[-depth:] + [base])
+    return base, depth >= len(parents) and with_ext
+
+
+def output_names(paths):
+    """Unique output names derived from input paths.
+
+    Each path gets its stem; where stems collide, the colliding paths add
+    their suffix, then parent folders one at a time, until every name is
+    unique (``a/bumpy.off`` -> ``a__bumpy``); a name that is still not unique
+    at the full path gets a short hash of the path.
+
+    Parameters
+    ----------
+    paths : sequence of pathlib.Path
+        Distinct absolute paths.
+
+    Returns
+    -------
+    names : list of str
+        One per path, unique case-insensitively (safe on any file system).
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> output_names([Path("/d/a/bumpy.off"), Path("/d/b/bumpy.off"),
+    ...               Path("/d/a/knot.obj")])
+    ['a__bumpy', 'b__bumpy', 'knot']
+    """
+    paths = [Path(p) for p in paths]
+    level = [0] * len(paths)
+    names = [_candidate(p, 0)[0] for p in paths]
+    while True:
+        groups = {}
+        for i, n in enumerate(names):
+            groups.setdefault(n.lower(), []).append(i)
+        clashes = [g for g in groups.values() if len(g) > 1]
+        if not clashes:
+            return names
+        progressed = False
+        for g in clashes:
+            for i in g:
+                name, exhausted = _candidate(paths[i], level[i])
+                if exhausted:
+                    digest = hashlib.sha1(str(paths[i]).encode()).hexdigest()[:8]
+                    new = f"{name}-{digest}"
+                else:
+                    level[i] += 1
+                    new = _candidate(paths[i], level[i])[0]
+                progressed = progressed or new != names[i]
+                names[i] = new
+        if not progressed:  # pragma: no cover - distinct paths, distinct hashes
+            return names
+
+
+# --- the worker count ---------------------------------------------------------
+
+
+def _cpu_count():
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def _available_memory():
+    """Available memory in bytes (``MemAvailable``), or None if unknown."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def default_workers(paths=(), *, available=None, cpus=None):
+    """Number of worker processes: as many as CPUs, fewer if memory is short.
+
+    ``min(cpus, available // per_worker, len(paths))``, at least 1, where
+    ``per_worker = WORKER_BASE_BYTES + WORKER_BYTES_PER_FILE_BYTE *
+    (largest input file size)`` (200 MB + 200 times the file size) and
+    ``available`` is ``MemAvailable`` of ``/proc/meminfo`` (or
+    ``os.sysconf``'s available pages).
+
+    Parameters
+    ----------
+    paths : sequence of path-like
+        The inputs (their sizes are read).
+    available : int, optional
+        Available memory in bytes (default: read from the system).
+    cpus : int, optional
+        Usable CPUs (default: the process's CPU affinity).
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    >>> default_workers([], available=2**40, cpus=8)
+    8
+    >>> default_workers([], available=450 * 2**20, cpus=8)
+    2
+    """
+    cpus = _cpu_count() if cpus is None else int(cpus)
+    available = _available_memory() if available is None else int(available)
+    largest = 0
+    for p in paths:
+        try:
+            largest = max(largest, os.path.getsize(p))
+        except OSError:
+            pass
+    n = cpus
+    if available is not None:
+        per = WORKER_BASE_BYTES + WORKER_BYTES_PER_FILE_BYTE * largest
+        n = min(n, available // per)
+    if paths:
+        n = min(n, len(paths))
+    return max(1, int(n))
+
+
+# --- rows, reports, the summary -----------------------------------------------
+
+
+def _empty_row(task, status):
+    row = dict.fromkeys(SUMMARY_FIELDS)
+    row.update(mesh=task.mesh, name=task.name, status=status,
+               requested_method=task.method, map=task.map, report=task.report,
+               attempts=0)
+    return row
+
+
+def _row_from_report(task, report, status):
+    row = _empty_row(task, status)
+    for key in ("method", "requested_method", "vertices", "faces", "seconds",
+                "flips", "collapsed"):
+        row[key] = report.get(key)
+    d = report.get("distortion") or {}
+    for key in _DISTORTION_FIELDS:
+        stem, _, stat = key.rpartition("_")
+        if isinstance(d.get(stem), dict) and stat in d[stem]:
+            row[key] = d[stem][stat]
+        else:
+            row[key] = d.get(key)
+    return row
+
+
+def _failed_row(task, error, message, attempts):
+    row = _empty_row(task, "failed")
+    row.update(error=error, message=message, attempts=attempts, map=None,
+               report=None)
+    return row
+
+
+def _write_atomic(path, text):
+    path = Path(path)
+    tmp = path.with_name(path.name + ".part")
+    with open(tmp, "w", newline="") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+def _counts(rows):
+    out = {"total": len(rows)}
+    for r in rows:
+        out[r["status"]] = out.get(r["status"], 0) + 1
+    return out
+
+
+def _write_summary(outdir, rows, meta):
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=SUMMARY_FIELDS, lineterminator="\n")
+    writer.writeheader()
+    for r in rows:
+        writer.writerow({k: ("" if r.get(k) is None else r.get(k))
+                         for k in SUMMARY_FIELDS})
+    _write_atomic(outdir / f"{SUMMARY_NAME}.csv", buf.getvalue())
+    data = dict(meta)
+    data["counts"] = _counts(rows)
+    data["rows"] = rows
+    _write_atomic(outdir / f"{SUMMARY_NAME}.json", json.dumps(data, indent=1) + "\n")
+
+
+def _complete(task):
+    """The report of a finished result for this input and method, else None."""
+    try:
+        t_in = os.stat(task.mesh).st_mtime_ns
+        t_map = os.stat(task.map).st_mtime_ns
+        t_rep = os.stat(task.report).st_mtime_ns
+    except OSError:
+        return None
+    if t_map < t_in or t_rep < t_in:
+        return None
+    try:
+        with open(task.report) as fh:
+            report = json.load(fh)
+    except (OSError, ValueError):
+        return None
+    if not isinstance(report, dict) or report.get("status") != "ok":
+        return None
+    if report.get("requested_method") != task.method:
+        return None
+    return report
+
+
+# --- the worker ---------------------------------------------------------------
+
+
+def _init_worker():
+    """Pool initializer: leave Ctrl-C to the parent, import the methods once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # the imports are the point: every mesh of this worker reuses them
+    import importlib
+
+    for name in ("trimesh", "spherical.mesh.io", "spherical.maps.kernel",
+                 "spherical.sphere.metrics", "spherical.maps.parameterize"):
+        importlib.import_module(name)
+
+
+def _test_fault(task):
+    """Testing only: simulate a dying or hanging worker (see the module doc)."""
+    for spec in os.environ.get(TEST_FAULT_ENV, "").split(","):
+        kind, _, rest = spec.strip().partition(":")
+        target, _, times = rest.partition(":")
+        if not target or Path(task.mesh).name != target:
+            continue
+        if kind == "kill" and (not times or task.attempt < int(times)):
+            os.kill(os.getpid(), signal.SIGKILL)
+        elif kind == "hang":
+            time.sleep(600)
+
+
+def _remove(path):
+    try:
+        os.remove(path)
+    except OSError:
+        pass
+
+
+def _run_task(task):
+    """Map one mesh, write its map and report, return its summary row."""
+    _test_fault(task)
+    from ..maps.parameterize import parameterize
+
+    try:
+        result = parameterize(task.mesh, method=task.method)
+        result.save(task.map)
+        report = dict(result.report)
+        report.update(input=task.mesh, name=task.name, map=task.map,
+                      status="ok")
+        _write_atomic(task.report, json.dumps(report, indent=1) + "\n")
+    except (errors.MeshError, errors.MethodError, MemoryError, OSError) as exc:
+        _remove(task.report)
+        return _failed_row(task, type(exc).__name__, str(exc), task.attempt + 1)
+    except Exception as exc:  # a batch records every failure and goes on
+        _remove(task.report)
+        return _failed_row(task, type(exc).__name__,
+                           f"internal failure: {exc}", task.attempt + 1)
+    row = _row_from_report(task, report, "ok")
+    row["attempts"] = task.attempt + 1
+    return row
+
+
+# --- running on a process pool ------------------------------------------------
+
+
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _new_pool(workers):
+    """A spawn pool whose workers share the CPUs instead of fighting over them.
+
+    Each worker's BLAS / OpenMP thread count is capped at ``cpus // workers``
+    (unless the user set it): two workers that each start one thread per core
+    slow each other down.  The variables must be in the environment before a
+    worker imports numpy, so they are set around the pool's creation.
+    """
+    ctx = multiprocessing.get_context("spawn")
+    threads = str(max(1, (os.cpu_count() or 1) // max(1, workers)))
+    saved = {k: os.environ.get(k) for k in _THREAD_VARS}
+    for k in _THREAD_VARS:
+        os.environ.setdefault(k, threads)
+    try:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                   initializer=_init_worker)
+        # spawn starts the workers lazily: start them now, while the
+        # variables are set
+        for f in [pool.submit(os.getpid) for _ in range(workers)]:
+            f.result()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return pool
+
+
+def _stop_pool(executor, *, now=True):
+    """Shut a pool down: at once (cancel what waits, terminate what runs) or,
+    with ``now=False``, letting idle workers exit by themselves."""
+    if executor is None:
+        return
+    if not now:
+        executor.shutdown(wait=True)
+        return
+    # ProcessPoolExecutor has no public way to stop running workers before
+    # Python 3.14 (terminate_workers); its process table is the only handle
+    procs = list((getattr(executor, "_processes", None) or {}).values())
+    executor.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(timeout=5)
+        if p.is_alive():
+            p.kill()
+            p.join(timeout=5)
+
+
+def _died_row(task):
+    return _failed_row(
+        task, "WorkerDied",
+        "the worker process died while mapping this mesh (killed, or out of "
+        "memory), also when retried alone; map it with `spherical map` to see "
+        "why, or give the batch fewer --workers (if every mesh fails so, the "
+        "workers cannot start: a script must call batch() under "
+        "`if __name__ == \"__main__\":`)", task.attempt + 1)
+
+
+def _future_row(fut, task):
+    """The row a finished future holds; a failure to deliver it is recorded."""
+    exc = fut.exception()
+    if exc is None:
+        return fut.result()
+    return _failed_row(task, type(exc).__name__,
+                       f"the worker could not return its result: {exc}",
+                       task.attempt + 1)
+
+
+def _run_pool(tasks, workers, on_result):
+    """Run tasks on a spawn process pool, surviving dying workers.
+
+    When the pool breaks, the tasks in flight are suspects: they are retried
+    one at a time, so a second death has a certain culprit, which is then
+    recorded as failed.
+    """
+    queue = deque(tasks)
+    suspects = deque()
+    inflight = {}
+    executor = None
+    try:
+        while queue or suspects or inflight:
+            if executor is None:
+                executor = _new_pool(workers)
+            broken = False
+            try:
+                if suspects:
+                    if not inflight:
+                        t = suspects.popleft()
+                        inflight[executor.submit(_run_task, t)] = t
+                else:
+                    while queue and len(inflight) < workers:
+                        t = queue[0]
+                        inflight[executor.submit(_run_task, t)] = t
+                        queue.popleft()
+            except BrokenProcessPool:
+                broken = True
+            if not broken:
+                done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+                for fut in done:
+                    if isinstance(fut.exception(), BrokenProcessPool):
+                        broken = True
+                        continue
+                    t = inflight.pop(fut)
+                    on_result(t, _future_row(fut, t))
+            if broken:
+                # every future of a broken pool fails soon: collect them all
+                wait(list(inflight))
+                lost = []
+                for fut, t in list(inflight.items()):
+                    if isinstance(fut.exception(), BrokenProcessPool):
+                        lost.append(t)
+                    else:
+                        on_result(t, _future_row(fut, t))
+                inflight.clear()
+                _stop_pool(executor)
+                executor = None
+                for t in lost:
+                    if t.attempt >= 1:
+                        on_result(t, _died_row(t))
+                    else:
+                        suspects.append(t._replace(attempt=t.attempt + 1))
+    except BaseException:  # Ctrl-C or a failure of ours: stop the workers now
+        _stop_pool(executor)
+        raise
+    _stop_pool(executor, now=False)
+
+
+# --- running on a Dask cluster ------------------------------------------------
+
+_CLUSTER_HINT = ("--cluster needs dask.distributed, which is not installed; "
+                 "install it with: pip install 'spherical[cluster]'")
+
+
+def _import_distributed():
+    try:
+        import distributed
+    except ImportError as exc:
+        raise ClusterUnavailable(_CLUSTER_HINT) from exc
+    return distributed
+
+
+def _parse_cluster(cluster):
+    """('local', n or None) or ('address', address)."""
+    text = str(cluster).strip()
+    if text == "local" or text.startswith("local:"):
+        _, _, n = text.partition(":")
+        if not n:
+            return "local", None
+        try:
+            count = int(n)
+        except ValueError:
+            count = 0
+        if count < 1:
+            raise ValueError(f"cluster {text!r}: local:N needs a worker count "
+                             "N >= 1, e.g. local:2")
+        return "local", count
+    if "://" not in text and ":" not in text:
+        raise ValueError(f"cluster {text!r} is neither local[:N] nor a "
+                         "scheduler address such as tcp://HOST:8786")
+    return "address", text
+
+
+def _run_dask(tasks, cluster, workers, on_result):
+    distributed = _import_distributed()
+    import logging
+
+    import dask
+
+    kind, value = _parse_cluster(cluster)
+    local = None
+    if kind == "local":
+        n = value or workers
+        with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+            local = distributed.LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=True,
+                host="127.0.0.1", dashboard_address=None,
+                silence_logs=logging.CRITICAL,
+            )
+        client = distributed.Client(local)
+    else:
+        client = distributed.Client(value, timeout="30s")
+    futures = {}
+    try:
+        tag = hashlib.sha1(f"{os.getpid()}-{time.time()}".encode()).hexdigest()[:8]
+        for t in tasks:
+            fut = client.submit(_run_task, t, key=f"spherical-batch-{tag}-{t.index}",
+                                pure=False)
+            futures[fut] = t
+        for fut in distributed.as_completed(list(futures)):
+            t = futures[fut]
+            try:
+                row = fut.result()
+            except distributed.KilledWorker:
+                row = _failed_row(
+                    t, "KilledWorker",
+                    "the Dask worker died while mapping this mesh (killed, or "
+                    "out of memory) each time the scheduler retried it", 2)
+            except Exception as exc:  # the cluster's failure, not the mesh's
+                row = _failed_row(t, type(exc).__name__,
+                                  f"cluster failure: {exc}", 1)
+            on_result(t, row)
+    finally:
+        if futures:
+            try:
+                client.cancel(list(futures))
+            except Exception:  # closing anyway; the scheduler may be gone
+                pass
+        client.close()
+        if local is not None:
+            local.close()
+
+
+# --- the batch ----------------------------------------------------------------
+
+
+def _prepare_outdir(outdir):
+    outdir = Path(outdir)
+    if outdir.exists() and not outdir.is_dir():
+        raise NotADirectoryError(f"output folder {outdir} is a file; name a folder")
+    if not outdir.exists():
+        if not outdir.parent.exists():
+            raise FileNotFoundError(
+                f"cannot create output folder {outdir}: folder {outdir.parent} "
+                "does not exist")
+        outdir.mkdir()
+    return outdir
+
+
+def _check_method(method):
+    from ..maps.parameterize import available_methods
+
+    names = list(available_methods())
+    if method not in names:
+        raise ValueError(f"unknown method {method!r}; choose one of "
+                         + ", ".join(names))
+
+
+def _size(path):
+    try:
+        return os.path.getsize(path)
+    except OSError:
+        return 0
+
+
+def _run(meshes, outdir, *, method, workers, cluster, force, progress,
+         map_format):
+    map_format = "." + str(map_format).lstrip(".").lower()
+    if map_format not in _MAP_FORMATS:
+        raise ValueError(f"map format {map_format!r}: use ply, obj or npz")
+    _check_method(method)
+    if cluster is not None:
+        _import_distributed()
+        _parse_cluster(cluster)
+    if workers is not None and int(workers) < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
+    outdir = _prepare_outdir(outdir)
+    names = output_names(meshes)
+    tasks = [
+        _Task(i, str(m), n, str(outdir / f"{n}_sphere{map_format}"),
+              str(outdir / f"{n}_report.json"), method)
+        for i, (m, n) in enumerate(zip(meshes, names))
+    ]
+    rows = [_empty_row(t, "pending") for t in tasks]
+    todo = []
+    for t in tasks:
+        report = None if force else _complete(t)
+        if report is None:
+            todo.append(t)
+        else:
+            rows[t.index] = _row_from_report(t, report, "skipped")
+    meta = {"outdir": str(outdir), "method": method,
+            "cluster": None if cluster is None else str(cluster),
+            "started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    n_workers = int(workers) if workers is not None else default_workers(
+        [t.mesh for t in todo])
+    meta["workers"] = n_workers
+    _write_summary(outdir, rows, meta)
+
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=len(todo), unit="mesh", disable=not (progress and todo),
+               desc=f"batch ({len(tasks) - len(todo)} skipped)" if
+               len(todo) < len(tasks) else "batch")
+    state = {"done": 0, "failed": 0, "last": time.monotonic()}
+
+    def on_result(task, row):
+        rows[task.index] = row
+        state["failed" if row["status"] == "failed" else "done"] += 1
+        bar.set_postfix_str(
+            f"done {state['done']}, failed {state['failed']}, remaining "
+            f"{len(todo) - state['done'] - state['failed']}", refresh=False)
+        bar.update(1)
+        now = time.monotonic()
+        if now - state["last"] >= 1.0:
+            state["last"] = now
+            _write_summary(outdir, rows, meta)
+
+    # largest files first, so that no big mesh is left alone at the end
+    todo.sort(key=lambda t: -_size(t.mesh))
+    try:
+        if todo:
+            if cluster is not None:
+                _run_dask(todo, cluster, n_workers, on_result)
+            else:
+                _run_pool(todo, min(n_workers, len(todo)), on_result)
+    except KeyboardInterrupt:
+        for r in rows:
+            if r["status"] == "pending":
+                r["status"] = "interrupted"
+        meta["interrupted"] = True
+        raise
+    finally:
+        bar.close()
+        meta["finished"] = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+        _write_summary(outdir, rows, meta)
+    return rows
+
+
+def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
+          force=False, progress=False, map_format="ply"):
+    """Map every mesh of a collection onto the sphere, in parallel.
+
+    Parameters
+    ----------
+    inputs : str, os.PathLike or a sequence of them
+        Mesh files, folders (searched recursively) and glob patterns, as in
+        :func:`find_meshes`.
+    outdir : str or os.PathLike
+        Output folder (created if missing; its parent must exist).  Gets
+        ``NAME_sphere.ply`` and ``NAME_report.json`` per mesh (names from
+        :func:`output_names`) and ``summary.csv`` / ``summary.json``.
+    method : str, default: "auto"
+        A name of :func:`spherical.available_methods`.
+    workers : int, optional
+        Worker processes (default: :func:`default_workers`, CPUs limited by
+        memory); for ``cluster="local"`` the number of Dask workers.
+    cluster : str, optional
+        ``"tcp://HOST:PORT"``: run on the existing Dask scheduler there (its
+        workers must have this package installed and see the same paths);
+        ``"local"`` or ``"local:N"``: start a Dask ``LocalCluster`` of N
+        worker processes on 127.0.0.1 for this batch.  Needs the ``cluster``
+        extra (``pip install 'spherical[cluster]'``).
+    force : bool, default: False
+        Redo meshes whose outputs are complete and newer than the input.
+    progress : bool, default: False
+        Show a tqdm bar (meshes done / failed / remaining).
+    map_format : {"ply", "obj", "npz"}, default: "ply"
+        Format of the maps (PLY/OBJ: the sphere as vertex positions; NPZ:
+        arrays ``V``, ``F``, ``S``).
+
+    Returns
+    -------
+    rows : list of dict
+        One per mesh, in input order, keys :data:`SUMMARY_FIELDS`;
+        ``status`` is ``"ok"``, ``"skipped"`` (complete outputs kept) or
+        ``"failed"`` (``error`` is the exception class, e.g. ``GenusError``,
+        ``MeshReadError``, ``WorkerDied``, and ``message`` says what).
+
+    Raises
+    ------
+    NoInputMatched
+        No input named or matched a mesh file.
+    ClusterUnavailable
+        ``cluster`` was given and ``dask.distributed`` is not installed.
+    ValueError
+        Unknown method, bad ``cluster`` or ``workers``.
+    OSError
+        The output folder cannot be made.
+    KeyboardInterrupt
+        Re-raised after the workers are stopped and the summary is written
+        (the meshes not finished have status ``"interrupted"``).
+
+    Notes
+    -----
+    Inputs matching nothing are warned about (``UserWarning``).  Faults never
+    stop the batch (see the module documentation); a rerun with the same
+    arguments resumes.  In a script run with the process pool, call
+    :func:`batch` under ``if __name__ == "__main__":`` (worker processes are
+    spawned and import the main module).
+
+    Examples
+    --------
+    >>> import tempfile, spherical
+    >>> from spherical.cli.batch import batch
+    >>> out = tempfile.mkdtemp()
+    >>> rows = batch([spherical.bundled_mesh()], out, workers=1)  # doctest: +SKIP
+    >>> rows[0]["status"], rows[0]["flips"]  # doctest: +SKIP
+    ('ok', 0)
+    """
+    meshes, unmatched = find_meshes(inputs, exclude=outdir)
+    for text in unmatched:
+        warnings.warn(f"input {text} matched no mesh file", stacklevel=2)
+    if not meshes:
+        raise NoInputMatched(_no_input_message(inputs))
+    return _run(meshes, outdir, method=method, workers=workers, cluster=cluster,
+                force=force, progress=progress, map_format=map_format)
+
+
+def _no_input_message(inputs):
+    if isinstance(inputs, (str, os.PathLike)):
+        inputs = [inputs]
+    shown = ", ".join(os.fspath(x) for x in list(inputs)[:5])
+    return (f"no mesh file matched the inputs ({shown}); give mesh files "
+            "(" + ", ".join(MESH_SUFFIXES) + "), folders holding them or glob "
+            "patterns")
+
+
+# --- the command --------------------------------------------------------------
+
+
+def _sigterm(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _stop_on_sigterm():
+    """Let SIGTERM (``kill``, job schedulers) stop a batch as Ctrl-C does."""
+    try:
+        return signal.signal(signal.SIGTERM, _sigterm)
+    except (ValueError, OSError):  # not the main thread
+        return None
+
+
+def _cmd_batch(args):
+    meshes, unmatched = find_meshes(args.inputs, exclude=args.outdir)
+    for text in unmatched:
+        print(f"warning: input {text} matched no mesh file", file=sys.stderr)
+    if not meshes:
+        print(f"error: {_no_input_message(args.inputs)}", file=sys.stderr)
+        return EXIT_INPUT
+    previous = _stop_on_sigterm()
+    try:
+        rows = _run(meshes, args.outdir, method=args.method,
+                    workers=args.workers, cluster=args.cluster,
+                    force=args.force, progress=not args.quiet,
+                    map_format=args.format)
+    except ClusterUnavailable as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        summary = Path(args.outdir) / f"{SUMMARY_NAME}.csv"
+        print(f"error: interrupted; finished results kept, summary in {summary}; "
+              "run the same command again to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    counts = _counts(rows)
+    for r in rows:
+        if r["status"] == "failed":
+            print(f"failed: {r['mesh']}: {r['error']}: {r['message']}",
+                  file=sys.stderr)
+    if not args.quiet:
+        print(f"{counts['total']} meshes: {counts.get('ok', 0)} mapped, "
+              f"{counts.get('skipped', 0)} skipped (up to date), "
+              f"{counts.get('failed', 0)} failed -> "
+              f"{Path(args.outdir) / (SUMMARY_NAME + '.csv')}")
+    return EXIT_SOME_FAILED if counts.get("failed", 0) else EXIT_OK
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number")
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"needs at least 1, got {value}")
+    return value
+
+
+def register_batch(sub):
+    """Add the ``batch`` sub-parser to the ``spherical`` command's sub-parsers."""
+    from ..maps.parameterize import available_methods
+
+    p = sub.add_parser(
+        "batch", help="map every mesh of files, folders and glob patterns",
+        description="Map every mesh of INPUTS (files, folders searched "
+        "recursively, glob patterns) onto the unit sphere in parallel. Writes "
+        "NAME_sphere.ply and NAME_report.json per mesh and summary.csv/.json "
+        "in OUTDIR; a rerun skips meshes whose outputs are up to date. Exit "
+        "status: 0 all mapped, 4 some failed (see the summary), 2 no input "
+        "matched or bad options, 130 interrupted.",
+    )
+    p.add_argument("inputs", nargs="+", metavar="INPUT",
+                   help="mesh file, folder or quoted glob pattern")
+    p.add_argument("-o", "--outdir", required=True, metavar="OUTDIR",
+                   help="output folder (created if missing)")
+    p.add_argument("--method", default="auto", choices=list(available_methods()),
+                   help="method (default: auto)")
+    p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                   help="worker processes (default: CPUs, fewer if memory is "
+                   "short)")
+    p.add_argument("--cluster", default=None, metavar="ADDRESS|local[:N]",
+                   help="run on a Dask cluster: a scheduler address "
+                   "(tcp://HOST:PORT) or local[:N] for a local cluster of N "
+                   "workers; needs pip install 'spherical[cluster]'")
+    p.add_argument("--force", action="store_true",
+                   help="redo meshes whose outputs are up to date")
+    p.add_argument("--format", default="ply", choices=("ply", "obj", "npz"),
+                   help="map file format (default: ply)")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress bar or closing line")
+    p.set_defaults(func=_cmd_batch)
+    return p
+
+
+def main(argv=None):
+    """``python -m spherical.batch ARGS``: the same as ``spherical batch ARGS``."""
+    parser = argparse.ArgumentParser(prog="spherical batch")
+    sub = parser.add_subparsers(dest="command")
+    register_batch(sub)
+    args = parser.parse_args(["batch", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return int(args.func(args))
+    except (errors.MeshError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+
+
+if __name__ == "__main__":  # pragma: no cover
+    # run the importable module's main, so that workers find its functions
+    from spherical.cli.batch import main as _main
+
+    sys.exit(_main())

@@ -1,0 +1,427 @@
+"""Nearly conformal sphere map: harmonic map through one triangle, refined at the pole.
+
+:func:`conformal_map` follows the two steps of Choi, Lam and Lui's FLASH
+("FLASH: Fast landmark aligned spherical harmonic parameterization for genus-0
+closed brain surfaces", SIAM J. Imaging Sciences 2015): a harmonic
+(cotangent-weight) map of the mesh minus one face onto a triangle similar to
+that face, lifted by inverse stereographic projection, then a second harmonic
+solve of the region around the removed face in the stereographic chart
+centred on it, where that region is well resolved.  The result is
+Möbius-centred with 3D areas as masses.
+
+Cotangent weights can be negative, so unlike the convex-combination map of
+:mod:`spherical.maps.tutte` this map is not an embedding by construction.  It is
+therefore checked face by face (:func:`spherical.sphere.metrics.flipped_faces`,
+:func:`spherical.sphere.metrics.collapsed_faces`); bad faces are first re-solved
+locally with convex weights, and if any remain the method falls back to the
+convex-weight Tutte map, then to the coarse-to-fine progressive map, and says
+so in its result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..mesh import errors
+from ..sphere.metrics import collapsed_faces, flipped_faces
+from ..sphere.mobius import MobiusInfo, _normalize
+from ..mesh.validate import validate_mesh
+from ..mesh.weights import cotangent_weights, mean_value_weights
+
+__all__ = ["conformal_map", "ConformalResult"]
+
+#: Angular radii (degrees) of the caps around the removed face tried by the
+#: second (south-pole) step, largest first.
+CAP_ANGLES = (150.0, 120.0, 90.0, 60.0, 30.0)
+
+
+@dataclass
+class ConformalResult:
+    """A spherical map from :func:`conformal_map` and what its check found.
+
+    Attributes
+    ----------
+    S : (n, 3) numpy float64 array
+        Unit vectors, one per vertex.
+    method : str
+        The map returned: ``"conformal"`` (the refined harmonic map),
+        ``"tutte"`` (fallback: the convex-weight map of
+        :func:`spherical.tutte_map`) or ``"progressive"`` (second fallback).
+    face : int
+        The removed face (index into ``F``).
+    flipped, collapsed : int
+        Counts of :func:`spherical.sphere.metrics.flipped_faces` and
+        :func:`spherical.sphere.metrics.collapsed_faces` on ``S``.
+    cap_angle : float or None
+        Angular radius (degrees) of the cap re-solved by the second step, or
+        None when no cap re-solve improved the map.
+    south_pass : bool
+        True when the second pass (the region around the opposite pole) was
+        re-solved and kept.
+    first_flipped : int
+        Flipped faces of the harmonic map before the second step.
+    repaired : int
+        Bad faces removed by the local convex-weight repair.
+    conformal_flipped, conformal_collapsed : int
+        Counts of the refined harmonic map itself (before any fallback).
+    mobius : MobiusInfo or None
+        What the Möbius normalisation did.
+    residual : float
+        Largest residual of the planar solve (relative to the triangle).
+    warnings : list of str
+        Notes for the report; a fallback is always explained here.
+    """
+
+    S: np.ndarray
+    method: str
+    face: int
+    flipped: int
+    collapsed: int
+    cap_angle: float | None = None
+    south_pass: bool = False
+    first_flipped: int = 0
+    repaired: int = 0
+    conformal_flipped: int = 0
+    conformal_collapsed: int = 0
+    mobius: MobiusInfo | None = None
+    residual: float = 0.0
+    warnings: list = field(default_factory=list)
+
+    @property
+    def ok(self):
+        """True when no face is flipped or collapsed."""
+        return self.flipped == 0 and self.collapsed == 0
+
+    @property
+    def fell_back(self):
+        """True when the returned map is not the refined harmonic map."""
+        return self.method != "conformal"
+
+
+def conformal_map(V, F, *, face=None, normalize=True, refine=3, cap_angles=CAP_ANGLES,
+                  passes=2, fallback=True, return_info=False):
+    """Map a closed genus-0 mesh to the unit sphere, nearly conformally.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+        Vertex positions.
+    F : (m, 3) array_like of int
+        Faces of a closed, manifold, genus-0 mesh (outward or inward wound).
+    face : int, optional
+        The face to remove.  Default: :func:`spherical.maps.tutte.choose_face`.
+    normalize : bool, default: True
+        Möbius-centre the result (3D vertex areas as masses).
+    refine : int, default: 3
+        Iterative-refinement steps of the planar solve.
+    cap_angles : sequence of float, default: CAP_ANGLES
+        Angular radii (degrees, in (0, 180)) of the caps around the removed
+        face tried by the second step; the first that leaves no bad face and
+        lowers the conformal distortion of the cap is kept.
+    passes : {1, 2}, default: 2
+        Cap re-solves: 1 re-solves the cap around the removed face; 2 then
+        also re-solves the rest of the sphere (the region around the opposite
+        pole) with the cap fixed, which costs one more sparse factorisation.
+    fallback : bool, default: True
+        When the refined map has a flipped or collapsed face, return the
+        convex-weight Tutte map instead (and the progressive map if that is
+        not bijective either).  With ``False`` the refined map is returned as
+        it is, with its counts.
+    return_info : bool, default: False
+        Return a :class:`ConformalResult` instead of the map alone.
+
+    Returns
+    -------
+    S : (n, 3) numpy float64 array
+        Unit vectors, or a :class:`ConformalResult` with ``return_info=True``
+        (its ``method`` says whether a fallback was used).
+
+    Raises
+    ------
+    MeshError
+        The mesh is not a valid closed genus-0 mesh, ``face`` is not a face
+        index, ``cap_angles`` is not a sequence of angles in (0, 180),
+        ``passes`` is not 1 or 2, or a
+        face has zero area (its cotangent weights are undefined).
+    MethodError
+        The sparse factorisation failed.
+
+    Notes
+    -----
+    Step 1 (Choi, Lam and Lui, FLASH, SIAM J. Imaging Sci. 2015, and
+    Angenent et al., "On the Laplace-Beltrami operator and brain surface
+    flattening", IEEE TMI 1999): the face chosen by
+    :func:`spherical.maps.tutte.choose_face` is removed, its vertices are fixed at
+    a triangle similar to it, and the open disc is mapped by the harmonic map
+    of the cotangent Laplacian (Pinkall and Polthier 1993), one sparse LU
+    factorisation for both coordinates, refined by residual correction.  The
+    plane is scaled so that half of the 3D area lies inside the unit circle
+    and lifted by inverse stereographic projection; the removed face lands
+    around the north pole.
+
+    Step 2: near the removed face the first map is poor (its three corners are
+    singular points of a harmonic map onto a triangle), but the rest of the
+    sphere is accurate.  The cap of the sphere around the removed face is
+    projected to the plane stereographically from the opposite pole, where it
+    is well resolved, and its interior vertices are solved again by the
+    cotangent Laplacian with the vertices around the cap fixed (FLASH
+    recomputes the same region with a quasi-conformal solve).  Several cap
+    sizes are tried, largest first; the first whose re-solve lowers the cap's
+    conformal distortion and flips none of its faces is kept.  With
+    ``passes=2`` the region outside the cap is then solved again the same way
+    in the chart centred on the opposite pole, with the (now accurate) cap
+    fixed: one step of the alternating Schwarz method, kept if it lowers the
+    distortion there.  On the corpus Igea (134k vertices) the two passes
+    give 1.00008 where one gives 1.00075 and the first map alone 1.016.
+
+    The map is then Möbius-centred (Baden, Crane and Kazhdan, "Möbius
+    registration", SGP 2018), a conformal bijection of the sphere.
+
+    Check and fallback: faces that come out flipped or collapsed are re-solved
+    locally with (positive) mean-value weights in a gnomonic chart (as the
+    repair of :func:`spherical.tutte_map`).  If any bad face remains and
+    ``fallback`` is True, the convex-weight Tutte map is returned instead,
+    and if that is not bijective, the progressive map
+    (:func:`spherical.progressive_map`, bijective by construction); the
+    result's ``method`` and ``warnings`` say which.  Flips are counted with
+    :func:`spherical.sphere.metrics.flipped_faces`, never with the cancellation-prone
+    ``a . (b x c)``.
+
+    Examples
+    --------
+    >>> import numpy as np, trimesh
+    >>> ico = trimesh.creation.icosphere(2)
+    >>> r = conformal_map(ico.vertices, ico.faces, return_info=True)
+    >>> r.method, r.flipped, r.collapsed
+    ('conformal', 0, 0)
+    >>> bool(np.allclose(np.linalg.norm(r.S, axis=1), 1))
+    True
+    """
+    check = validate_mesh(V, F)
+    res = _conformal_map_checked(check, face=face, normalize=normalize, refine=refine,
+                                 cap_angles=cap_angles, passes=passes,
+                                 fallback=fallback)
+    return res if return_info else res.S
+
+
+def _check_face(face, m):
+    if isinstance(face, (bool, np.bool_)) or not isinstance(face, (int, np.integer)):
+        raise errors.MeshError(f"face must be an integer face index, found {face!r}")
+    f = int(face)
+    if not 0 <= f < m:
+        raise errors.MeshError(
+            f"face {f} is out of range: the mesh has {m} faces (0..{m - 1})"
+        )
+    return f
+
+
+def _check_angles(cap_angles):
+    try:
+        ang = np.asarray(cap_angles, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        ang = None
+    if ang is None or not np.all(np.isfinite(ang)) or np.any((ang <= 0) | (ang >= 180)):
+        raise errors.MeshError(
+            "cap_angles must be a sequence of angles in degrees strictly between 0 "
+            f"and 180, found {cap_angles!r}"
+        )
+    return [float(a) for a in ang]
+
+
+def _cap_resolve(S, F, W, A, p, theta, seed):
+    """Re-solve the spherical cap of angle ``theta`` around ``p`` (step 2).
+
+    The cap's vertices (the connected part of ``S . p > cos theta`` that holds
+    the vertex ``seed``) are mapped by stereographic projection from ``-p`` to
+    the plane, where the cap is well resolved; its interior is solved again
+    by the harmonic map of weights ``W`` with the vertices around the cap
+    fixed, and lifted back by the inverse projection.  Returns the new map,
+    or None when the cap is not usable (too small, no vertex around it, or
+    its system is singular).
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(S)
+    e1 = np.cross(p, [1.0, 0.0, 0.0])
+    if np.linalg.norm(e1) < 0.5:
+        e1 = np.cross(p, [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(p, e1)
+    cap = np.flatnonzero(S @ p > np.cos(theta))
+    if len(cap) < 4 or not np.any(cap == seed):
+        return None
+    _, lab = connected_components(A[cap][:, cap], directed=False)
+    inreg = np.zeros(n, dtype=bool)
+    inreg[cap[lab == lab[np.flatnonzero(cap == seed)[0]]]] = True
+    R = np.flatnonzero(inreg)
+    bnd = np.flatnonzero((A @ inreg.astype(np.float64) > 0) & ~inreg)
+    if len(bnd) < 3:
+        return None
+    den = 1.0 + S[bnd] @ p
+    if np.any(den <= 1e-12):
+        return None
+    zb = np.stack([S[bnd] @ e1, S[bnd] @ e2], axis=1) / den[:, None]
+    Wr = W[R]
+    d = np.asarray(Wr.sum(axis=1)).ravel()
+    M = sp.csc_matrix(sp.diags(d) - Wr[:, R])
+    try:
+        z = spla.splu(M).solve(Wr[:, bnd] @ zb)
+    except RuntimeError:  # a singular cap system: this cap is not usable
+        return None
+    if not np.isfinite(z).all():
+        return None
+    r2 = np.einsum("ij,ij->i", z, z)
+    X = (2.0 * z[:, :1] * e1 + 2.0 * z[:, 1:] * e2
+         + (1.0 - r2)[:, None] * p) / (1.0 + r2)[:, None]
+    S2 = S.copy()
+    S2[R] = X / np.linalg.norm(X, axis=1)[:, None]
+    return S2, R
+
+
+def _cap_conformal(V, F, S, faces):
+    """Area-weighted mean conformal distortion of ``faces`` (chordal map)."""
+    from ..sphere.metrics import distortion
+
+    d = distortion(V, F[faces], S)
+    ok = d.valid
+    if not ok.any() or d.flipped.any():
+        return np.inf
+    w = d.area3d[ok]
+    return float(np.dot(w, d.conformal[ok]) / w.sum())
+
+
+def _harmonic(V, F, f, mass, *, refine, W, cap_angles, passes=2):
+    """Steps 1 and 2 on outward faces.
+
+    Returns ``(S, residual, first_flipped, cap_angle, south)``.
+    """
+    from .tutte import _lift, _solve_fixed
+
+    a, b, c = (int(i) for i in F[f])
+    # the open disc's boundary runs a -> c -> b; counter-clockwise corners
+    ang = np.pi / 2 + 2.0 * np.pi * np.arange(3) / 3.0
+    corner = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    D, _, res = _solve_fixed(W, np.array([a, c, b]), corner, mass, refine=refine,
+                             step="conformal_map", symmetric=True)
+    S = _lift(D, mass)
+    first = len(flipped_faces(S, F))
+    # step 2: the cap around the removed face, in the chart centred on it
+    p = S[F[f]].sum(axis=0)
+    p = p / np.linalg.norm(p)
+    A = sp.csr_matrix((np.ones(W.nnz), W.indices, W.indptr), shape=W.shape)
+    A = ((A + A.T) > 0).astype(np.float64).tocsr()
+    VF = sp.csr_matrix((np.ones(F.size), (F.ravel(), np.repeat(np.arange(len(F)), 3))),
+                       shape=(len(V), len(F)))
+
+    def better(S2, R):
+        touched = np.unique(VF[R].indices)
+        if len(collapsed_faces(S2, F[touched])) > len(collapsed_faces(S, F[touched])):
+            return False
+        return _cap_conformal(V, F, S2, touched) < _cap_conformal(V, F, S, touched)
+
+    for deg in cap_angles:
+        out = _cap_resolve(S, F, W, A, p, np.radians(deg), a)
+        if out is None or not better(*out):
+            continue
+        S = out[0]
+        south = False
+        if passes > 1:
+            # the region left out of the cap (around the opposite pole), solved
+            # again with the vertices around it fixed (alternating, as in
+            # Schwarz's method)
+            out = _cap_resolve(S, F, W, A, -p, np.radians(deg), int(np.argmin(S @ p)))
+            if out is not None and better(*out):
+                S, south = out[0], True
+        return S, res, first, deg, south
+    return S, res, first, None, False
+
+
+def _conformal_map_checked(check, *, face=None, normalize=True, refine=3,
+                           cap_angles=CAP_ANGLES, passes=2, fallback=True):
+    """:func:`conformal_map` on a validated mesh (a :class:`MeshCheck`)."""
+    from .tutte import _repair, _vertex_area, choose_face
+
+    V = check.V
+    F = check.F_outward
+    f = choose_face(V, F) if face is None else _check_face(face, len(F))
+    angles = _check_angles(cap_angles)
+    if isinstance(passes, (bool, np.bool_)) or passes not in (1, 2):
+        raise errors.MeshError(f"passes must be 1 or 2, found {passes!r}")
+    mass = _vertex_area(V, F)
+    W = cotangent_weights(V, F)
+    S, res, first, chosen, south = _harmonic(V, F, f, mass, refine=refine, W=W,
+                                             cap_angles=angles, passes=int(passes))
+    info = None
+    if normalize:
+        S, it, mu, mu0 = _normalize(S, mass / mass.sum())
+        info = MobiusInfo(iterations=it, center_norm=mu, initial_center_norm=mu0)
+    n_bad = len(flipped_faces(S, F)) + len(collapsed_faces(S, F))
+    repaired = 0
+    if n_bad:
+        S2, _ = _repair(S, F, mean_value_weights(V, F))
+        n_bad2 = len(flipped_faces(S2, F)) + len(collapsed_faces(S2, F))
+        if n_bad2 < n_bad:
+            S, repaired = S2, n_bad - n_bad2
+            if normalize:
+                # the repair moved the centre a little: centre again if that
+                # keeps the repaired map as good as it is
+                S3, it, mu, _ = _normalize(S, mass / mass.sum())
+                if len(flipped_faces(S3, F)) + len(collapsed_faces(S3, F)) <= n_bad2:
+                    S = S3
+                    info = MobiusInfo(iterations=info.iterations + it, center_norm=mu,
+                                      initial_center_norm=info.initial_center_norm)
+                else:
+                    info = MobiusInfo(
+                        iterations=info.iterations,
+                        center_norm=float(np.linalg.norm(mass @ S) / mass.sum()),
+                        initial_center_norm=info.initial_center_norm)
+    n_fl = len(flipped_faces(S, F))
+    n_co = len(collapsed_faces(S, F))
+    warnings = list(check.warnings)
+    out = ConformalResult(
+        S=S, method="conformal", face=int(f), flipped=n_fl, collapsed=n_co,
+        cap_angle=chosen, south_pass=bool(south), first_flipped=int(first),
+        repaired=int(repaired), conformal_flipped=n_fl, conformal_collapsed=n_co,
+        mobius=info,
+        residual=float(res), warnings=warnings,
+    )
+    if out.ok or not fallback:
+        if not out.ok:
+            warnings.append(
+                f"conformal map is not bijective: {n_fl} flipped and {n_co} "
+                "collapsed faces (fallback=False, returned as is)"
+            )
+        return out
+    return _fall_back(check, out)
+
+
+def _fall_back(check, out):
+    """Replace a non-bijective refined map by the Tutte map (or its fallback)."""
+    from .tutte import _tutte_map_checked
+
+    why = (f"the cotangent (conformal) map had {out.conformal_flipped} flipped and "
+           f"{out.conformal_collapsed} collapsed faces after local repair")
+    F = check.F_outward
+    r = _tutte_map_checked(check)
+    out.S, out.method = r.S, r.method
+    if r.method == "tutte":
+        out.face = int(r.face)
+    out.flipped = len(flipped_faces(r.S, F))
+    out.collapsed = len(collapsed_faces(r.S, F))
+    if r.method == "tutte":
+        out.warnings.append(
+            f"{why}; fell back to the convex-weight Tutte map "
+            f"(weights={r.weights!r}), which has {out.flipped} flipped and "
+            f"{out.collapsed} collapsed faces"
+        )
+    else:
+        out.warnings.append(
+            f"{why}; the convex-weight Tutte map was not bijective in float64 "
+            f"either, so fell back to the progressive (coarse-to-fine) map, which "
+            f"has {out.flipped} flipped and {out.collapsed} collapsed faces"
+        )
+    return out

@@ -1,0 +1,372 @@
+"""Correspondence between two genus-0 meshes by overlaying their spherical maps.
+
+Once A's spherical map is aligned to B's (by landmark pairs, see
+:mod:`spherical.pairs.align`), every vertex of A is located in B's spherical
+triangulation: the face of B that contains it and its barycentric
+coordinates there give the corresponding point on B's surface.  The same is
+done the other way round (each vertex of B in A's aligned map).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..mesh import errors
+
+__all__ = ["Correspondence", "correspond", "read_landmarks"]
+
+
+def _as_map(mesh, name, method="conformal"):
+    """A SphericalMap for ``mesh`` (mapped with parameterize if needed)."""
+    from ..maps.parameterize import SphericalMap, parameterize
+
+    if isinstance(mesh, SphericalMap):
+        return mesh
+    if isinstance(mesh, (tuple, list)) and len(mesh) == 3:
+        from ..sphere.metrics import flipped_faces
+        from ..mesh.validate import validate_mesh
+
+        check = validate_mesh(mesh[0], mesh[1])
+        S = np.asarray(mesh[2], dtype=np.float64)
+        if S.shape != check.V.shape:
+            raise errors.ArrayShapeError(
+                f"mesh {name}: S must have one row per vertex, shape "
+                f"{check.V.shape}, found {S.shape}"
+            )
+        r = np.linalg.norm(S, axis=1)
+        if not np.isfinite(S).all() or np.any(r == 0):
+            raise errors.NonFiniteError(
+                f"mesh {name}: S has non-finite or zero rows; give unit vectors"
+            )
+        S = S / r[:, None]
+        flips = len(flipped_faces(S, check.F, orientation=check.orientation))
+        return SphericalMap(
+            V=check.V, F=check.F, S=S, method="given",
+            report={"flips": flips, "collapsed": 0,
+                    "orientation": "outward" if check.orientation > 0 else "inward"},
+        )
+    return parameterize(mesh, method=method)
+
+
+def _orientation(smap):
+    return -1 if smap.report.get("orientation") == "inward" else 1
+
+
+@dataclass
+class Correspondence:
+    """Point-to-point correspondence between meshes A and B.
+
+    Attributes
+    ----------
+    face : (nA,) numpy int64 array
+        For each vertex of A, the face of B that contains its image.
+    bary : (nA, 3) numpy float64 array
+        Its barycentric coordinates in ``B.F[face]`` (non-negative, sum 1).
+    points : (nA, 3) numpy float64 array
+        The corresponding points on B's surface,
+        ``sum_j bary[:, j] * B.V[B.F[face, j]]``.
+    reverse_face, reverse_bary, reverse_points : arrays
+        The same for each vertex of B, located in A's aligned map: shapes
+        (nB,), (nB, 3) and (nB, 3), points on A's surface.
+    residuals : (k,) numpy float64 array
+        Landmark residuals (radians) of the alignment.
+    S_a : (nA, 3) numpy float64 array
+        A's aligned spherical map.
+    S_b : (nB, 3) numpy float64 array
+        B's spherical map.
+    alignment : spherical.pairs.align.Alignment
+        The alignment that was used.
+    report : dict
+        JSON-serialisable summary: alignment report, flips of both maps,
+        queries that fell outside every face (0 on bijective maps).
+    """
+
+    face: np.ndarray
+    bary: np.ndarray
+    points: np.ndarray
+    reverse_face: np.ndarray
+    reverse_bary: np.ndarray
+    reverse_points: np.ndarray
+    residuals: np.ndarray
+    S_a: np.ndarray
+    S_b: np.ndarray
+    alignment: object = None
+    report: dict = field(default_factory=dict)
+
+    def save(self, path):
+        """Write the arrays to an ``.npz`` file (``face``, ``bary``, ``points``,
+        ``reverse_*``, ``residuals``, ``S_a``, ``S_b``)."""
+        import os
+
+        path = Path(path)
+        tmp = path.with_name(path.name + ".part")
+        with open(tmp, "wb") as fh:
+            np.savez(fh, face=self.face, bary=self.bary, points=self.points,
+                     reverse_face=self.reverse_face,
+                     reverse_bary=self.reverse_bary,
+                     reverse_points=self.reverse_points,
+                     residuals=self.residuals, S_a=self.S_a, S_b=self.S_b)
+        os.replace(tmp, path)
+        return path
+
+
+def correspond(A, B, *, landmarks=None, align="rotation", method="conformal",
+               **options):
+    """Correspondence between two genus-0 meshes through their spherical maps.
+
+    Parameters
+    ----------
+    A, B : SphericalMap, (V, F) pair, (V, F, S) triple, path or trimesh.Trimesh
+        The two meshes.  Anything but a :class:`spherical.SphericalMap` or a
+        triple with a map ``S`` is mapped with
+        ``spherical.parameterize(mesh, method=method)``.
+    landmarks : pair of (k,) array_like of int, optional
+        ``(la, lb)``: vertex ``la[i]`` of A corresponds to vertex ``lb[i]``
+        of B.  Without landmarks the maps are overlaid as they are
+        (``align`` must then be ``"none"`` or left at its default).
+    align : {"rotation", "mobius", "warp", "none"}, default: "rotation"
+        How A's map is aligned to B's (:func:`spherical.pairs.align.align_maps`).
+    method : str, default: "conformal"
+        The sphere map for meshes given without one.  Conformal maps of two
+        triangulations of one surface differ only by a Möbius map, which the
+        landmark alignment takes out (spot and a subdivided, renumbered copy
+        with 6 landmarks: mean error 0.1% of the bounding-box diagonal; with
+        ``tutte`` maps, which depend on the triangulation, 6 to 16%).
+        ``conformal`` falls back to a bijective map where it must.
+    **options
+        Passed to the alignment function (e.g. ``init`` or ``sigma`` for
+        the warp, ``weights`` for the rotation).
+
+    Returns
+    -------
+    Correspondence
+
+    Raises
+    ------
+    MeshError
+        A mesh is invalid, the landmarks are bad (lengths differ, indices out
+        of range or repeated, too few for the method), or the alignment is
+        unknown.
+    MethodError
+        A map or the alignment failed numerically.
+
+    Notes
+    -----
+    Correspondence by overlaying spherical parameterizations, as in Alexa,
+    "Merging polyhedral shapes with scattered features", The Visual Computer
+    16, 2000, and Praun and Hoppe, "Spherical parametrization and
+    remeshing", SIGGRAPH 2003.  Points are located with
+    :class:`spherical.sphere.locate.SphereLocator`.  The correspondence is a
+    bijection between the surfaces only when both maps (A's after the
+    alignment) have no flipped faces; ``report`` says how many each has.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spherical.mesh.icosphere import icosphere
+    >>> V, F = icosphere(2)
+    >>> c = correspond((V, F, V), (2 * V, F, V), align="none")
+    >>> bool(np.allclose(c.points, 2 * V))
+    True
+    """
+    from .align import align_maps as _align
+    from ..sphere.locate import SphereLocator
+
+    mA = _as_map(A, "A", method)
+    mB = _as_map(B, "B", method)
+    if landmarks is None:
+        if align not in ("rotation", "none"):
+            raise errors.MeshError(
+                f"alignment {align!r} needs landmarks: give landmarks=(la, lb)"
+            )
+        la = lb = None
+        method = "none"
+    else:
+        if not isinstance(landmarks, (tuple, list)) or len(landmarks) != 2:
+            raise errors.ArrayShapeError(
+                "landmarks must be a pair (la, lb) of vertex index lists, found "
+                f"{type(landmarks).__name__}"
+                + (f" of length {len(landmarks)}" if hasattr(landmarks, "__len__")
+                   else "")
+            )
+        la, lb = landmarks
+        method = align
+    oa, ob = _orientation(mA), _orientation(mB)
+    al = _align(mA.S, mA.F, mB.S, la, lb, method=method, orientation=oa, **options)
+    SA = al.S
+    locB = SphereLocator(mB.S, mB.F, orientation=ob)
+    face, bary, inside = locB.locate(SA, return_inside=True)
+    points = np.einsum("qi,qij->qj", bary, mB.V[mB.F[face]])
+    locA = SphereLocator(SA, mA.F, orientation=oa)
+    rface, rbary, rinside = locA.locate(mB.S, return_inside=True)
+    rpoints = np.einsum("qi,qij->qj", rbary, mA.V[mA.F[rface]])
+    report = {
+        "alignment": al.report,
+        "flips_a": int(locA.n_flipped),
+        "flips_b": int(locB.n_flipped),
+        "outside_a_to_b": int(np.count_nonzero(~inside)),
+        "outside_b_to_a": int(np.count_nonzero(~rinside)),
+        "vertices_a": int(len(mA.V)),
+        "vertices_b": int(len(mB.V)),
+        "bijective": bool(locA.n_flipped == 0 and locB.n_flipped == 0),
+        "orientation_a": "outward" if oa > 0 else "inward",
+        "orientation_b": "outward" if ob > 0 else "inward",
+        "method_a": mA.method,
+        "method_b": mB.method,
+    }
+    return Correspondence(face=face, bary=bary, points=points, reverse_face=rface,
+                          reverse_bary=rbary, reverse_points=rpoints,
+                          residuals=al.residuals, S_a=SA, S_b=mB.S,
+                          alignment=al, report=report)
+
+
+def read_landmarks(path):
+    """Read a landmark file: one vertex index per line.
+
+    Blank lines and lines starting with ``#`` are skipped.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    idx : (k,) numpy int64 array
+
+    Raises
+    ------
+    MeshError
+        The file is missing, empty, or a line is not a non-negative integer
+        (the message gives the line number).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise errors.MeshError(f"cannot read landmarks {path}: no such file")
+    out = []
+    for no, line in enumerate(path.read_text().splitlines(), start=1):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        try:
+            v = int(s)
+        except ValueError:
+            raise errors.MeshError(
+                f"landmarks {path}, line {no}: expected one vertex index, found "
+                f"{s[:40]!r}"
+            ) from None
+        if v < 0:
+            raise errors.MeshError(
+                f"landmarks {path}, line {no}: vertex index {v} is negative"
+            )
+        out.append(v)
+    if not out:
+        raise errors.MeshError(f"landmarks {path}: the file lists no vertex")
+    return np.asarray(out, dtype=np.int64)
+
+
+# --- the command ----------------------------------------------------------------
+
+
+def _add_common(p):
+    p.add_argument("mesh_a", metavar="A",
+                   help="first mesh file (OBJ, PLY, OFF, ...), or an .npz map "
+                   "written by 'spherical map' (its map is used as it is)")
+    p.add_argument("mesh_b", metavar="B", help="second mesh file or .npz map")
+    p.add_argument("--landmarks", nargs=2, metavar=("LA", "LB"), default=None,
+                   help="landmark files, one vertex index per line (line i of "
+                   "LA corresponds to line i of LB)")
+    p.add_argument("--align", default="rotation",
+                   choices=("rotation", "mobius", "warp", "none"),
+                   help="alignment of A's map to B's (default: rotation; "
+                   "without --landmarks: none)")
+    p.add_argument("--method", default="conformal",
+                   help="sphere map for mesh files (default: conformal, whose "
+                   "maps of two triangulations differ only by a Moebius map)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no summary line")
+
+
+def _run_correspond(args):
+    """Read, map and correspond the two meshes of ``args``."""
+    from ..cli import CommandError
+
+    for m in (args.mesh_a, args.mesh_b):
+        if not Path(m).is_file():
+            raise CommandError(f"cannot read {m}: no such file")
+    meshes = []
+    for m in (args.mesh_a, args.mesh_b):
+        if Path(m).suffix.lower() == ".npz":  # a map saved by `spherical map`
+            from ..mesh.io import read_map
+
+            V, F, S = read_map(m)
+            meshes.append((V, F) if S is None else (V, F, S))
+        else:
+            meshes.append(m)
+    landmarks = None
+    if args.landmarks is not None:
+        landmarks = (read_landmarks(args.landmarks[0]),
+                     read_landmarks(args.landmarks[1]))
+    elif args.align not in ("rotation", "none"):
+        raise CommandError(f"--align {args.align} needs --landmarks LA LB")
+    from ..maps.parameterize import available_methods
+
+    if args.method not in available_methods():
+        raise CommandError(
+            f"unknown --method {args.method!r}; choose one of "
+            + ", ".join(available_methods())
+        )
+    return correspond(meshes[0], meshes[1], landmarks=landmarks,
+                      align=args.align if landmarks is not None else "none",
+                      method=args.method)
+
+
+def _summary(args, corr):
+    r = corr.report
+    res = corr.residuals
+    text = (f"{Path(args.mesh_a).name} -> {Path(args.mesh_b).name}: "
+            f"{r['vertices_a']} and {r['vertices_b']} vertices, align "
+            f"{r['alignment']['method']}")
+    if len(res):
+        text += (f", {len(res)} landmarks, residual max {res.max():.3g} mean "
+                 f"{res.mean():.3g} rad")
+    text += f", flipped faces {r['flips_a']} (A aligned) / {r['flips_b']} (B)"
+    return text
+
+
+def _cmd_correspond(args):
+    from ..cli import CommandError, _check_output, _write_json
+
+    out = _check_output(args.output, [args.mesh_a, args.mesh_b])
+    if out.suffix.lower() != ".npz":
+        raise CommandError(f"output {out} must end in .npz")
+    if args.report is not None:
+        _check_output(args.report, [args.mesh_a, args.mesh_b])
+    corr = _run_correspond(args)
+    corr.save(out)
+    if args.report is not None:
+        rep = dict(corr.report)
+        rep.update(a=str(args.mesh_a), b=str(args.mesh_b), output=str(out),
+                   residuals=[float(x) for x in corr.residuals])
+        _write_json(args.report, rep)
+    if not args.quiet:
+        print(_summary(args, corr) + f" -> {out}")
+    return 0
+
+
+def register_correspond(sub):
+    """Add the ``correspond`` sub-parser to the ``spherical`` command."""
+    p = sub.add_parser(
+        "correspond", help="point correspondence of two meshes by their maps",
+        description="Map A and B onto the sphere, align A's map to B's by "
+        "landmark pairs and write, for every vertex of A, the face of B, the "
+        "barycentric coordinates and the 3D point on B (arrays face, bary, "
+        "points), the same from B to A (reverse_*), and the landmark "
+        "residuals in radians (residuals).",
+    )
+    _add_common(p)
+    p.add_argument("-o", "--output", required=True, help="output .npz")
+    p.add_argument("--report", default=None, help="write a JSON report")
+    p.set_defaults(func=_cmd_correspond)
+    return p
