@@ -27,12 +27,12 @@ from ._common import Remesh
 from .pull_back import _check_attributes, interpolate
 from .quality import remesh_quality
 from .sample_sphere import sample_faces
+from spherical.mesh.errors import SHOW, first_indices
 
 __all__ = ["ChartRemesh", "chart_remesh", "CHART_SAMPLINGS"]
 
 CHART_SAMPLINGS = ("grid", "area")
 
-_SHOW = 5  # offending indices listed in a message
 _BAND = 0.5  # interior points closer than this many spacings to the boundary go
 _MAX_RESOLUTION = 4096
 _ROUNDS = 20  # rounds of splits before the welding gives up
@@ -66,9 +66,6 @@ class ChartRemesh(Remesh):
     attributes: dict = field(default_factory=dict)
 
 
-def _first(idx, k=_SHOW):
-    idx = np.asarray(idx).ravel()
-    return ", ".join(str(int(i)) for i in idx[:k]) + (", ..." if len(idx) > k else "")
 
 
 # ---------------------------------------------------------------------------
@@ -112,7 +109,7 @@ def _check_atlas(V, F, atlas):
         bad = np.flatnonzero(~np.isfinite(UV).all(axis=1))
         raise MeshError(
             f"the chart has {len(bad)} non-finite (u, v), first at cut "
-            f"vertices {_first(bad)}"
+            f"vertices {first_indices(bad)}"
         )
     parent = parent.astype(np.int64)
     if parent.min() < 0 or parent.max() >= len(V):
@@ -127,19 +124,19 @@ def _check_atlas(V, F, atlas):
         raise MeshError(
             f"the atlas is not a chart of this mesh: {len(wrong)} faces of "
             f"the cut mesh differ from F or V (parent[F_cut] != F or "
-            f"V_cut[F_cut] != V[F]), first at faces {_first(wrong)}; "
+            f"V_cut[F_cut] != V[F]), first at faces {first_indices(wrong)}; "
             "pass the mesh the atlas was made from",
-            indices=wrong[:_SHOW],
+            indices=wrong[:SHOW],
         )
     area = _orient(UV[Fc[:, 0]], UV[Fc[:, 1]], UV[Fc[:, 2]])
     flipped = np.flatnonzero(area <= 0)
     if len(flipped):
         raise MeshError(
             f"the chart has {len(flipped)} flipped or collapsed faces (signed "
-            f"(u, v) area <= 0), first at faces {_first(flipped)}; chart "
+            f"(u, v) area <= 0), first at faces {first_indices(flipped)}; chart "
             "remeshing needs a flip-free chart (cutting.disk_atlas with "
             "method='slim' gives one)",
-            indices=flipped[:_SHOW],
+            indices=flipped[:SHOW],
         )
     return Vc, Fc, UV, parent
 
@@ -176,7 +173,7 @@ def _boundary(Fc, nc):
         pinch = np.flatnonzero(np.bincount(starts, minlength=nc) > 1)
         raise MeshError(
             f"the chart is not a disc: its boundary touches itself at "
-            f"{len(pinch)} cut vertices, first {_first(pinch)}"
+            f"{len(pinch)} cut vertices, first {first_indices(pinch)}"
         )
     out[starts] = np.arange(len(bnd))
     order = np.empty(len(bnd), dtype=np.int64)
@@ -419,7 +416,7 @@ def _cdt(P, nb):
         raise MethodError(
             f"chart_remesh: Delaunay triangulation left out "
             f"{len(tri.coplanar)} coincident chart points, first "
-            f"{_first(tri.coplanar[:, 0])}"
+            f"{first_indices(tri.coplanar[:, 0])}"
         )
     T = tri.simplices.astype(np.int64)
     X = P[T]
@@ -846,8 +843,8 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
         if len(out):
             raise MeshError(
                 f"{len(out)} of the points lie outside the chart, first at rows "
-                f"{_first(out)} ((u, v) = {Q[out[0]].round(6).tolist()})",
-                indices=out[:_SHOW],
+                f"{first_indices(out)} ((u, v) = {Q[out[0]].round(6).tolist()})",
+                indices=out[:SHOW],
             )
     elif sampling == "grid":
         Q = _lattice(UV.min(axis=0), UV.max(axis=0), h)

@@ -15,14 +15,17 @@ Every public name is re-exported here and imported on first use, so
 ``import spherical`` is cheap and a command loads only what it needs.
 """
 
-from .mesh.errors import *  # noqa: F401,F403
-from .mesh import errors as _errors_module
+from .mesh import errors as _errors
 from .mesh.lazy import exports as _exports
+
+# the exception classes, imported at once: ``except spherical.MeshError``
+globals().update({name: getattr(_errors, name) for name in _errors.EXCEPTIONS})
 
 _EXPORTS = {
     "errors": "spherical.mesh.errors",
     # mesh
     "MeshCheck": "spherical.mesh.validate",
+    "prepare": "spherical.mesh.validate",
     "check_arrays": "spherical.mesh.validate",
     "mesh_info": "spherical.mesh.validate",
     "validate_mesh": "spherical.mesh.validate",
@@ -95,6 +98,5 @@ _EXPORTS = {
     "batch": "spherical.cli.batch",
 }
 
-__all__ = list(_errors_module.__all__) + list(_EXPORTS)
+__all__ = list(_errors.EXCEPTIONS) + list(_EXPORTS)
 __getattr__, __dir__ = _exports(__name__, _EXPORTS)
-del _errors_module

@@ -11,7 +11,10 @@ Numerical failure of a method on a valid input is a :class:`RuntimeError`
 
 from __future__ import annotations
 
-__all__ = [
+import numpy as np
+
+#: The exception classes (what ``from spherical import *`` takes from here).
+EXCEPTIONS = (
     "MeshError",
     "MeshReadError",
     "EmptyMeshError",
@@ -29,7 +32,21 @@ __all__ = [
     "OrientationError",
     "NotStarShaped",
     "MethodError",
-]
+)
+
+__all__ = ["SHOW", "first_indices", "EXCEPTIONS", *EXCEPTIONS]
+
+
+#: How many offending indices an error message lists.
+SHOW = 5
+
+
+def first_indices(idx, k=SHOW):
+    """The first ``k`` indices of ``idx`` as text for a message, ``", ..."``
+    appended when there are more (``"3, 17, 40, ..."``)."""
+    flat = [int(i) for i in np.asarray(idx).ravel()[: k + 1]]
+    shown = ", ".join(str(i) for i in flat[:k])
+    return shown + (", ..." if len(flat) > k else "")
 
 
 class MeshError(ValueError):

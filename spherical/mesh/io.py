@@ -15,7 +15,8 @@ import numpy as np
 
 from .errors import MeshReadError
 
-__all__ = ["read_mesh", "write_mesh", "read_map", "bundled_mesh", "MESH_SUFFIXES"]
+__all__ = ["read_mesh", "write_mesh", "read_map", "bundled_mesh", "jsonable",
+           "MESH_SUFFIXES"]
 
 MESH_SUFFIXES = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
 
@@ -267,3 +268,20 @@ def bundled_mesh():
     ``spherical map`` command when it is given no mesh.
     """
     return _DATA / "blob.ply"
+
+
+def jsonable(x):
+    """``x`` with numpy values turned into plain Python ones, for JSON.
+
+    Dicts (keys made strings), lists and tuples are converted recursively,
+    numpy scalars become Python numbers and arrays become nested lists.
+    """
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, np.generic):
+        return x.item()
+    return x

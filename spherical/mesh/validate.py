@@ -21,17 +21,13 @@ from .topology import (
     unique_edges,
     vertex_fans,
 )
+from .errors import SHOW, first_indices
 
 __all__ = ["check_arrays", "check_sphere_points", "mesh_info", "validate_mesh",
-           "MeshCheck", "HalfEdges"]
-
-_SHOW = 5  # how many offending indices a message lists
+           "prepare", "MeshCheck", "HalfEdges"]
 
 
-def _first(idx, k=_SHOW):
-    idx = np.asarray(idx).ravel()
-    shown = ", ".join(str(int(i)) for i in idx[:k])
-    return shown + (", ..." if len(idx) > k else "")
+
 
 
 def check_arrays(V, F):
@@ -101,18 +97,18 @@ def check_arrays(V, F):
     if len(bad):
         raise errors.FaceIndexError(
             f"face index out of range: {len(bad)} faces refer to vertices "
-            f"outside 0..{n - 1}, first at faces {_first(bad)} "
+            f"outside 0..{n - 1}, first at faces {first_indices(bad)} "
             f"(face {int(bad[0])} = {Fc[bad[0]].tolist()}); "
             "check that F is 0-based and matches V",
-            indices=bad[:_SHOW],
+            indices=bad[:SHOW],
         )
     badv = np.flatnonzero(~np.isfinite(Vc).all(axis=1))
     if len(badv):
         raise errors.NonFiniteError(
             f"non-finite coordinates: {len(badv)} vertices have NaN or "
-            f"infinite coordinates, first at vertices {_first(badv)}; "
+            f"infinite coordinates, first at vertices {first_indices(badv)}; "
             "remove or repair them",
-            indices=badv[:_SHOW],
+            indices=badv[:SHOW],
         )
     return Vc, Fc
 
@@ -168,7 +164,7 @@ def check_sphere_points(S, *, n=None, name="S", tol=1e-6):
         raise errors.NonFiniteError(
             f"{name} has {len(bad)} non-finite rows, first at vertex "
             f"{int(bad[0])}; pass the output of a spherical method",
-            indices=bad[:_SHOW],
+            indices=bad[:SHOW],
         )
     r = np.linalg.norm(Sc, axis=1)
     bad = np.flatnonzero(np.abs(r - 1.0) > tol)
@@ -178,7 +174,7 @@ def check_sphere_points(S, *, n=None, name="S", tol=1e-6):
             f"by more than {tol:g}, first at vertex {int(bad[0])} (norm "
             f"{r[bad[0]]:.6g}); a spherical map must hold unit vectors: "
             "normalise it or recompute it",
-            indices=bad[:_SHOW],
+            indices=bad[:SHOW],
         )
     return Sc / r[:, None]
 
@@ -286,7 +282,7 @@ def _geometry(V, F, rep, info, problems, zero_area_tol):
         problems.append((
             errors.DegenerateFaceError,
             f"degenerate faces: {len(zero)} faces have zero area, first at "
-            f"faces {_first(zero)} (face {int(zero[0])} = "
+            f"faces {first_indices(zero)} (face {int(zero[0])} = "
             f"{F[zero[0]].tolist()}); collapse or remove them",
             zero,
         ))
@@ -377,7 +373,7 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
         problems.append((
             errors.DegenerateFaceError,
             f"degenerate faces: {len(rep)} faces repeat a vertex index, first "
-            f"at faces {_first(rep)} (face {int(rep[0])} = "
+            f"at faces {first_indices(rep)} (face {int(rep[0])} = "
             f"{F[rep[0]].tolist()}); remove them",
             rep,
         ))
@@ -400,7 +396,7 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
         problems.append((
             errors.DuplicateFaceError,
             f"duplicate faces: {info['duplicate_faces']} faces repeat the vertices "
-            f"of another face, first at faces {_first(dup)} (face "
+            f"of another face, first at faces {first_indices(dup)} (face "
             f"{int(dup[0])} = {F[dup[0]].tolist()}); remove the copies "
             "(e.g. igl.resolve_duplicated_faces)",
             dup,
@@ -418,7 +414,7 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
             f"non-manifold edges: {len(nm_edges)} edges are shared by more "
             f"than two faces, first edge ({int(e0[0])}, {int(e0[1])}) with "
             f"{int(count[nm_edges[0]])} faces; split or remove the extra faces",
-            E[nm_edges[:_SHOW]],
+            E[nm_edges[:SHOW]],
         ))
 
     k, labels = face_components(F, halfedge_edge=he)
@@ -449,7 +445,7 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
             f"{'s' if len(loops) != 1 else ''} ({len(bnd)} edges), first at "
             f"vertex {first_v}; fill the holes (e.g. "
             "trimesh.repair.fill_holes) before mapping to the sphere",
-            np.array([int(lp.min()) for lp in loops[:_SHOW]]),
+            np.array([int(lp.min()) for lp in loops[:SHOW]]),
         ))
 
     # orientation consistency: an edge whose two faces traverse it in the
@@ -471,9 +467,9 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
                 errors.OrientationError,
                 f"inconsistent orientation: {len(twice)} edges are traversed "
                 f"in the same direction by both their faces, first edge "
-                f"({a}, {b}) in faces {_first(fa)}; re-orient the faces "
+                f"({a}, {b}) in faces {first_indices(fa)}; re-orient the faces "
                 "consistently (e.g. igl.bfs_orient or trimesh.repair.fix_winding)",
-                np.stack([twice // n, twice % n], axis=1)[:_SHOW],
+                np.stack([twice // n, twice % n], axis=1)[:SHOW],
             ))
     else:
         info["inconsistent_edges"] = None
@@ -497,7 +493,7 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
             problems.append((
                 errors.NonManifoldVertexError,
                 f"non-manifold vertices: {len(nm_v)} vertices join more than "
-                f"one fan of faces, first at vertex {_first(nm_v)} (vertex "
+                f"one fan of faces, first at vertex {first_indices(nm_v)} (vertex "
                 f"{int(nm_v[0])} at {V[nm_v[0]].tolist()} joins "
                 f"{int(fans[nm_v[0]])} fans); split them "
                 "(e.g. igl.split_nonmanifold)",
@@ -528,7 +524,7 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
         problems.append((
             errors.UnreferencedVertexError,
             f"unreferenced vertices: {len(unref)} vertices belong to no face, "
-            f"first at vertices {_first(unref)}; remove them "
+            f"first at vertices {first_indices(unref)}; remove them "
             "(e.g. igl.remove_unreferenced)",
             unref,
         ))
@@ -627,7 +623,7 @@ def _check_from(V, F, info):
             others = sorted({c.__name__ for c, _, _ in problems[1:]} - {cls.__name__})
             if others:
                 msg += f" (also found: {', '.join(others)})"
-        raise cls(msg, indices=None if idx is None else np.asarray(idx)[:_SHOW])
+        raise cls(msg, indices=None if idx is None else np.asarray(idx)[:SHOW])
     orientation = 1 if info["signed_volume"] > 0 else -1
     warnings = []
     if orientation < 0:
@@ -646,3 +642,44 @@ def _check_from(V, F, info):
         halfedges=info.get("_halfedges"),
         double_areas=info.get("_double_areas"),
     )
+
+
+def prepare(mesh, F=None):
+    """The validated form of a mesh that every method accepts.
+
+    Parameters
+    ----------
+    mesh : MeshCheck, (n, 3) array_like, path, trimesh.Trimesh or (V, F) pair
+        A :class:`MeshCheck` is returned as it is (nothing is validated
+        twice); an array is ``V`` with ``F`` as the second argument; any other
+        form is converted by :func:`spherical.mesh.convert.mesh_arrays`.
+    F : (m, 3) array_like of int, optional
+        Faces, when ``mesh`` is the vertex array.
+
+    Returns
+    -------
+    check : MeshCheck
+
+    Raises
+    ------
+    MeshError
+        As :func:`validate_mesh`.
+
+    Examples
+    --------
+    >>> from spherical import icosphere
+    >>> from spherical.mesh.validate import prepare
+    >>> check = prepare(*icosphere(1))
+    >>> prepare(check) is check
+    True
+    """
+    if isinstance(mesh, MeshCheck):
+        if F is not None:
+            raise errors.ArrayShapeError(
+                "a MeshCheck already holds its faces: pass it alone, without F")
+        return mesh
+    if F is None:
+        from .convert import mesh_arrays
+
+        mesh, F = mesh_arrays(mesh)
+    return validate_mesh(mesh, F)

@@ -15,10 +15,10 @@ from scipy.spatial import cKDTree
 
 from ..mesh import errors
 from ..mesh.validate import check_arrays
+from ..mesh.errors import SHOW, first_indices
 
 __all__ = ["SphereLocator", "locate"]
 
-_SHOW = 5  # how many offending indices a message lists
 _CELLS_PER_FACE = 8.0  # automatic grid: about this many cells per mesh face
 _AUTO_MAX = 1024  # automatic grid: at most this many cells along a cube edge
 _MAX_TOL = 1e-6  # above this the containment test stops meaning "on the face"
@@ -31,10 +31,6 @@ _SHRINK = 0.75  # ... or more if its longest child list is this much shorter
 _NEAREST = 16  # candidates of a query whose cell lists no face
 
 
-def _first(idx, k=_SHOW):
-    idx = np.asarray(idx).ravel()
-    shown = ", ".join(str(int(i)) for i in idx[:k])
-    return shown + (", ..." if len(idx) > k else "")
 
 
 def _check_queries(Q):
@@ -62,8 +58,8 @@ def _check_queries(Q):
         bad = np.flatnonzero(~np.isfinite(Qt).all(axis=0))
         raise errors.NonFiniteError(
             f"non-finite queries: {len(bad)} query points have NaN or infinite "
-            f"coordinates, first at rows {_first(bad)}; remove them",
-            indices=bad[:_SHOW],
+            f"coordinates, first at rows {first_indices(bad)}; remove them",
+            indices=bad[:SHOW],
         )
     return Qt
 
@@ -272,9 +268,9 @@ class SphereLocator:
         if len(zero):
             raise errors.DegenerateFaceError(
                 f"vertices at the origin: {len(zero)} vertices used by faces "
-                f"are the zero vector, first at vertices {_first(zero)}; a "
+                f"are the zero vector, first at vertices {first_indices(zero)}; a "
                 "spherical map needs a direction for every vertex",
-                indices=zero[:_SHOW],
+                indices=zero[:SHOW],
             )
         norms[norms == 0.0] = 1.0
         S = S / norms[:, None]
@@ -631,8 +627,8 @@ class SphereLocator:
             zero = np.sort(ci)
             raise errors.ArrayShapeError(
                 f"zero queries: {len(zero)} query points are the zero vector, "
-                f"first at rows {_first(zero)}; every query needs a direction",
-                indices=zero[:_SHOW],
+                f"first at rows {first_indices(zero)}; every query needs a direction",
+                indices=zero[:SHOW],
             )
         if fine:
             cell = (cube * R + (ci >> fine)) * R + (cj >> fine)

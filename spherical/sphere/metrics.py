@@ -67,6 +67,7 @@ import numpy as np
 from ..mesh import errors
 from ..mesh.geometry import cross, norms
 from ..mesh.validate import check_arrays
+from ..mesh.errors import SHOW, first_indices
 
 __all__ = [
     "Distortion",
@@ -79,7 +80,6 @@ __all__ = [
     "distortion_summary",
 ]
 
-_SHOW = 5
 _FOUR_PI = 4.0 * np.pi
 
 
@@ -88,10 +88,6 @@ _FOUR_PI = 4.0 * np.pi
 # --------------------------------------------------------------------------
 
 
-def _first(idx, k=_SHOW):
-    idx = np.asarray(idx).ravel()
-    shown = ", ".join(str(int(i)) for i in idx[:k])
-    return shown + (", ..." if len(idx) > k else "")
 
 
 def _check_orientation(orientation):
@@ -151,9 +147,9 @@ def _check_S_finite(S):
     if len(bad):
         raise errors.NonFiniteError(
             f"non-finite sphere points: {len(bad)} rows of S have NaN or "
-            f"infinite coordinates, first at vertices {_first(bad)}; the "
+            f"infinite coordinates, first at vertices {first_indices(bad)}; the "
             "spherical map is broken (check the method that produced it)",
-            indices=bad[:_SHOW],
+            indices=bad[:SHOW],
         )
 
 
