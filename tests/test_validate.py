@@ -176,7 +176,7 @@ def test_inconsistent_orientation():
 
 
 def test_every_error_is_a_value_error():
-    for name in errors.__all__:
+    for name in errors.EXCEPTIONS:
         cls = getattr(errors, name)
         if name == "MethodError":
             assert issubclass(cls, RuntimeError)
