@@ -55,17 +55,19 @@ print(f"{path.name}: {len(V)} vertices, {len(F)} faces")
 rj = relax_map(V, F, schedule="jacobi", max_sweeps=400, check_every=10)
 r = relax_map(V, F, check_every=1)  # the default: implicit steps
 for name, res in (("jacobi", rj), ("implicit", r)):
-    print(f"relax ({name}): {res.sweeps} sweeps, flips {res.flips_first} -> "
-          f"{res.flips}, first sweep with zero flips: {res.first_zero_sweep}, "
+    d = res.details
+    print(f"relax ({name}): {d.sweeps} sweeps, flips {d.flips_first} -> "
+          f"{res.flipped}, first sweep with zero flips: {d.first_zero_sweep}, "
           f"{res.seconds:.2f} s")
 
 # %% 2. Flip-safe area refinement of a bijective map
-S0 = tutte_map(V, F)
+S0 = tutte_map(V, F).S
 s0 = distortion_summary(V, F, S0)
 ref = refine_area(V, F, S0, iters=25)
-print(f"refine_area: {ref.iterations} steps, mean |log area ratio| "
-      f"{ref.mean_abs_log_area_ratio_before:.3f} -> "
-      f"{ref.mean_abs_log_area_ratio_after:.4f}, flips {s0['flipped']} -> {ref.flips}")
+d = ref.details
+print(f"refine_area: {d.iterations} steps, mean |log area ratio| "
+      f"{d.mean_abs_log_area_ratio_before:.3f} -> "
+      f"{d.mean_abs_log_area_ratio_after:.4f}, flips {s0['flipped']} -> {ref.flipped}")
 
 # %% 3. Flip-safe isometric refinement of the same map
 iso = refine_isometric(V, F, S0)
@@ -74,8 +76,9 @@ for name, S in (("Tutte map", S0), ("refine_area", ref.S), ("refine_isometric", 
     print(f"{name:17s} flips {s['flipped']}, conformal {s['conformal']['mean']:.3f}, "
           f"mean |log area ratio| {s['mean_abs_log_area_ratio']:.3f}, "
           f"largest area ratio {s['max_area_ratio']:.3g}")
-print(f"refine_isometric: {iso.iterations} steps ({iso.stopped}), energy "
-      f"{iso.energy_before:.4g} -> {iso.energy_after:.4g}, {iso.seconds:.2f} s")
+d = iso.details
+print(f"refine_isometric: {d.iterations} steps ({d.stopped}), energy "
+      f"{d.energy_before:.4g} -> {d.energy_after:.4g}, {iso.seconds:.2f} s")
 
 # %% The plot: flips and area distortion against sweeps / steps
 plotter = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1400, 600))
@@ -85,19 +88,19 @@ plotter.subplot(0, 0)
 chart = pv.Chart2D(x_label="relaxation sweep", y_label="count / value")
 for res, name, color, area_color in ((rj, "jacobi", "tab:red", "tab:blue"),
                                      (r, "implicit", "tab:orange", "tab:cyan")):
-    sweeps = np.asarray(res.history["sweep"], dtype=float)
-    flips = np.asarray(res.history["flips"], dtype=float)
+    sweeps = np.asarray(res.details.history["sweep"], dtype=float)
+    flips = np.asarray(res.details.history["flips"], dtype=float)
     chart.line(sweeps, flips / max(flips.max(), 1.0), color=color, width=3.0,
                label=f"{name}: flipped faces / {int(flips.max())}")
-    chart.line(sweeps, np.asarray(res.history["area"]), color=area_color,
+    chart.line(sweeps, np.asarray(res.details.history["area"]), color=area_color,
                width=3.0, label=f"{name}: mean abs log area ratio")
 chart.title = "relax: Jacobi sweeps and implicit steps"
 plotter.add_chart(chart)
 
 plotter.subplot(0, 1)
 chart2 = pv.Chart2D(x_label="refinement step", y_label="mean abs log area ratio")
-steps = np.arange(len(ref.history["mean_abs_log_area_ratio"]), dtype=float)
-chart2.line(steps, np.asarray(ref.history["mean_abs_log_area_ratio"]),
+steps = np.arange(len(ref.details.history["mean_abs_log_area_ratio"]), dtype=float)
+chart2.line(steps, np.asarray(ref.details.history["mean_abs_log_area_ratio"]),
             color="tab:blue", width=3.0, label="mean abs log area ratio")
 chart2.line(steps, np.zeros_like(steps), color="tab:red", width=3.0,
             label="flipped faces (always 0)")

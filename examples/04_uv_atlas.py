@@ -43,7 +43,7 @@ else:
 
 result = spherical.parameterize((V, F))
 print(f"{name}: {len(V)} vertices, sphere map by {result.method}, "
-      f"{result.flips} flipped faces")
+      f"{result.flipped} flipped faces")
 
 # %% The two atlases
 atlases = {

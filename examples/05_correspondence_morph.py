@@ -67,8 +67,8 @@ VA = (VA - 0.5 * (VA.min(0) + VA.max(0))) / np.linalg.norm(np.ptp(VA, axis=0))
 VB = (VB - 0.5 * (VB.min(0) + VB.max(0))) / np.linalg.norm(np.ptp(VB, axis=0))
 A = spherical.parameterize((VA, FA), method=METHOD_A)
 B = spherical.parameterize((VB, FB))
-print(f"A = {names[0]}: {len(VA)} vertices, {A.method} map, {A.flips} flipped faces")
-print(f"B = {names[1]}: {len(VB)} vertices, {B.method} map, {B.flips} flipped faces")
+print(f"A = {names[0]}: {len(VA)} vertices, {A.method} map, {A.flipped} flipped faces")
+print(f"B = {names[1]}: {len(VB)} vertices, {B.method} map, {B.flipped} flipped faces")
 
 # %% Align and correspond
 for method in ("rotation", "mobius"):

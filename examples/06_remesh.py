@@ -32,7 +32,7 @@ V, F = read_mesh(path)
 # progressive map (long thin protrusions) gives way to a more conformal one
 result = remeshing_map((V, F))
 print(f"{path.name}: {len(V)} vertices, mapped by {result.method}, "
-      f"{result.flips} flipped faces")
+      f"{result.flipped} flipped faces")
 
 # %% Four schemes
 schemes = {

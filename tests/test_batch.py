@@ -85,7 +85,7 @@ def check_good(out, good, rows):
         V0, F0 = read_mesh(src)
         assert np.array_equal(F, F0) and S.shape == V0.shape
         assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-12)
-        assert independent_flips(S, F) == 0 == r["flips"]
+        assert independent_flips(S, F) == 0 == r["flipped"]
         assert r["vertices"] == len(V0) and r["faces"] == len(F0)
         report = json.loads((out / f"{name}_report.json").read_text())
         assert report["status"] == "ok" and report["input"] == str(src.resolve())

@@ -46,12 +46,12 @@ def test_map_kernel_report_and_npz(tmp_path, corpus):
     assert np.array_equal(V, V0) and np.array_equal(F, F0)
     assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-12)
     report = json.loads(rep.read_text())
-    for key in ("method", "vertices", "faces", "seconds", "flips",
+    for key in ("method", "vertices", "faces", "seconds", "flipped",
                 "distortion", "warnings"):
         assert key in report
     assert report["method"] == "kernel"
     assert report["vertices"] == len(V0) and report["faces"] == len(F0)
-    assert report["flips"] == independent_flips(S, F) == 0
+    assert report["flipped"] == independent_flips(S, F) == 0
     assert report["distortion"]["conformal"]["mean"] >= 1.0
 
 
@@ -83,7 +83,7 @@ def test_inward_star_shaped_mesh_maps_without_flips(tmp_path, corpus):
     report = json.loads(rep.read_text())
     assert report["orientation"] == "inward"
     assert any("inward" in w for w in report["warnings"])
-    assert report["flips"] == 0 == independent_flips(S, F2, orientation=-1)
+    assert report["flipped"] == 0 == independent_flips(S, F2, orientation=-1)
 
 
 def test_not_star_shaped_exits_2_and_writes_nothing(tmp_path, corpus, capsys):
@@ -172,15 +172,17 @@ def test_picture(tmp_path, corpus):
     assert pic.stat().st_size > 10_000
 
 
-def _flipping_method(check, *, progress=False):
+def _flipping_method(check, **options):
+    from spherical.maps.result import finish
+
     S = check.V - check.V.mean(axis=0)
     S = S / np.linalg.norm(S, axis=1)[:, None]
     S[0] = -S[0]  # a deliberate fold
-    return S, {}
+    return finish(check, S, method="kernel")
 
 
 def test_require_bijective_exit_3_and_warning(tmp_path, monkeypatch, capsys):
-    monkeypatch.setitem(param_mod._METHODS, "kernel", _flipping_method)
+    monkeypatch.setattr("spherical.maps.kernel.kernel_map", _flipping_method)
     out = tmp_path / "o.ply"
     assert main(["map", "--method", "kernel", "-o", str(out), "-q",
                  "--require-bijective"]) == 3
@@ -191,15 +193,15 @@ def test_require_bijective_exit_3_and_warning(tmp_path, monkeypatch, capsys):
                  "--report", str(rep)]) == 0
     S, F = read_mesh(out)
     report = json.loads(rep.read_text())
-    assert report["flips"] == independent_flips(S, F) > 0
+    assert report["flipped"] == independent_flips(S, F) > 0
     assert "warning: the map is not bijective" in capsys.readouterr().err
 
 
 def test_internal_failure_exit_1(tmp_path, monkeypatch, capsys):
-    def broken(check, *, progress=False):
+    def broken(check, **options):
         raise errors.MethodError("solve step failed")
 
-    monkeypatch.setitem(param_mod._METHODS, "kernel", broken)
+    monkeypatch.setattr("spherical.maps.kernel.kernel_map", broken)
     out = tmp_path / "o.ply"
     assert main(["map", "--method", "kernel", "-o", str(out), "-q"]) == 1
     assert "internal failure: solve step failed" in capsys.readouterr().err

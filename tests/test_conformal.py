@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import spherical.maps.conformal as conformal_mod
-from spherical.maps.conformal import ConformalResult, conformal_map
+from spherical.maps.conformal import conformal_map
+from spherical.maps.result import SphericalMap
 from spherical.mesh.errors import MeshError
 from spherical.mesh.io import read_mesh
 from spherical.sphere.metrics import collapsed_faces, distortion_summary, flipped_faces
@@ -43,8 +44,8 @@ def _conf_mean(V, F, S):
 def test_bijective_unit_and_more_conformal_than_mean_value(corpus, name):
     V, F = _mesh(corpus, name)
     V0, F0 = V.copy(), F.copy()
-    r = conformal_map(V, F, return_info=True)
-    assert isinstance(r, ConformalResult)
+    r = conformal_map(V, F)
+    assert isinstance(r, SphericalMap)
     assert np.array_equal(V, V0) and np.array_equal(F, F0)  # inputs untouched
     S = r.S
     assert S.shape == V.shape and S.dtype == np.float64
@@ -55,7 +56,7 @@ def test_bijective_unit_and_more_conformal_than_mean_value(corpus, name):
     s = distortion_summary(V, F, S)
     assert s["degree"] == pytest.approx(1.0, abs=1e-9)
     if r.method == "conformal":
-        assert _conf_mean(V, F, S) <= _conf_mean(V, F, tutte_map(V, F)) + 1e-12
+        assert _conf_mean(V, F, S) <= _conf_mean(V, F, tutte_map(V, F).S) + 1e-12
     # centred: the 3D-area-weighted centre of the map is at the origin
     area = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]],
                                          V[F[:, 2]] - V[F[:, 0]]), axis=1)
@@ -67,10 +68,10 @@ def test_bijective_unit_and_more_conformal_than_mean_value(corpus, name):
 
 def test_refined_map_is_used_and_nearly_conformal_on_spot(corpus):
     V, F = read_mesh(corpus("good/spot.obj"))
-    r = conformal_map(V, F, return_info=True)
-    assert r.method == "conformal" and not r.fell_back
-    assert r.cap_angle is not None  # the second step improved the map
-    first = conformal_map(V, F, cap_angles=[], return_info=True)
+    r = conformal_map(V, F)
+    assert r.method == "conformal" and r.requested_method == "conformal"
+    assert r.details.cap_angle is not None  # the second step improved the map
+    first = conformal_map(V, F, cap_angles=[])
     assert _conf_mean(V, F, r.S) < _conf_mean(V, F, first.S)
     assert _conf_mean(V, F, r.S) < 1.02
 
@@ -79,7 +80,7 @@ def test_icosphere_maps_to_itself_nearly_conformally():
     import trimesh
 
     ico = trimesh.creation.icosphere(3)
-    r = conformal_map(ico.vertices, ico.faces, return_info=True)
+    r = conformal_map(ico.vertices, ico.faces)
     assert r.ok and r.method == "conformal"
     assert _conf_mean(ico.vertices, ico.faces, r.S) < 1.005
 
@@ -87,18 +88,18 @@ def test_icosphere_maps_to_itself_nearly_conformally():
 def test_inward_wound_input(corpus):
     V, F = read_mesh(corpus("good/spot.obj"))
     Fi = F[:, ::-1].copy()
-    r = conformal_map(V, Fi, return_info=True)
+    r = conformal_map(V, Fi)
     assert r.ok
     # the same map as for outward faces; faces are inward on the sphere too
-    assert np.allclose(r.S, conformal_map(V, F), atol=1e-10)
+    assert np.allclose(r.S, conformal_map(V, F).S, atol=1e-10)
     assert len(flipped_faces(r.S, Fi, orientation=-1)) == 0
     assert len(flipped_faces(r.S, Fi)) == len(Fi)
 
 
 def test_explicit_face_and_no_normalisation(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
-    r = conformal_map(V, F, face=7, normalize=False, return_info=True)
-    assert r.face == 7 and r.mobius is None
+    r = conformal_map(V, F, face=7, normalize=False)
+    assert r.details.face == 7 and r.details.mobius is None
     assert r.ok
 
 
@@ -116,14 +117,14 @@ def test_falls_back_to_tutte_when_refined_map_flips(corpus, monkeypatch):
         return (_reflect(S, F_), *rest)
 
     monkeypatch.setattr(conformal_mod, "_harmonic", bad)
-    r = conformal_map(V, F, return_info=True)
-    assert r.method == "tutte" and r.fell_back
-    assert r.conformal_flipped > 0
+    r = conformal_map(V, F)
+    assert r.method == "tutte" and r.requested_method == "conformal"
+    assert r.attempts[0].method == "conformal" and r.attempts[0].flipped > 0
     assert r.ok
     assert len(flipped_faces(r.S, F)) == 0 and len(collapsed_faces(r.S, F)) == 0
     assert any("fell back to the convex-weight Tutte map" in w for w in r.warnings)
     # without fallback the bad map comes back with honest counts
-    r2 = conformal_map(V, F, fallback=False, return_info=True)
+    r2 = conformal_map(V, F, fallback=False)
     assert r2.method == "conformal" and not r2.ok
     assert r2.flipped == len(flipped_faces(r2.S, F)) > 0
     assert any("not bijective" in w for w in r2.warnings)
@@ -148,16 +149,18 @@ def test_falls_back_to_progressive_when_tutte_fails_too(corpus, monkeypatch):
 
     monkeypatch.setattr(conformal_mod, "_harmonic", bad_h)
     monkeypatch.setattr(tutte_mod, "_attempt", bad_attempt)
-    r = conformal_map(V, F, return_info=True)
+    r = conformal_map(V, F)
     assert r.method == "progressive" and r.ok
     assert len(flipped_faces(r.S, F)) == 0 and len(collapsed_faces(r.S, F)) == 0
     assert any("progressive" in w for w in r.warnings)
 
 
-def test_returns_array_by_default(corpus):
+def test_returns_the_map_result_whatever_the_options(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
-    S = conformal_map(V, F)
-    assert isinstance(S, np.ndarray) and S.shape == V.shape
+    for r in (conformal_map(V, F), conformal_map(V, F, fallback=False)):
+        assert isinstance(r, SphericalMap)
+        assert isinstance(r.S, np.ndarray) and r.S.shape == V.shape
+        assert np.asarray(r) is r.S  # the result converts to its array
 
 
 @pytest.mark.parametrize("face, match", [
@@ -179,9 +182,9 @@ def test_bad_passes(corpus, passes):
 
 def test_second_pass_does_not_worsen(corpus):
     V, F = read_mesh(corpus("good/spot.obj"))
-    one = conformal_map(V, F, passes=1, return_info=True)
-    two = conformal_map(V, F, passes=2, return_info=True)
-    assert not one.south_pass
+    one = conformal_map(V, F, passes=1)
+    two = conformal_map(V, F, passes=2)
+    assert not one.details.south_pass
     assert one.ok and two.ok
     assert _conf_mean(V, F, two.S) <= _conf_mean(V, F, one.S) + 1e-4
 

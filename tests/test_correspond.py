@@ -14,7 +14,9 @@ from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import read_mesh, write_mesh
 from spherical.sphere.metrics import flipped_faces
 from spherical.pairs.morph import pull_back, register_morph
-from spherical.maps.parameterize import SphericalMap, parameterize
+from spherical.maps.parameterize import parameterize
+from spherical.maps.result import finish
+from spherical.mesh.validate import validate_mesh
 
 
 def _diag(V):
@@ -58,7 +60,7 @@ def test_rigid_permuted_copy_kernel_maps(bumpy):
     # the reverse direction lands each vertex of B on its original in A
     rev = np.linalg.norm(c.reverse_points - V[np.argsort(inv)], axis=1).mean()
     assert rev / _diag(V) < 1e-3
-    assert c.report["bijective"] and c.report["flips_a"] == 0
+    assert c.report["bijective"] and c.report["flipped_a"] == 0
     assert c.face.shape == (len(V),) and c.bary.shape == (len(V), 3)
     assert np.all(c.bary >= 0) and np.allclose(c.bary.sum(axis=1), 1.0)
 
@@ -77,7 +79,7 @@ def test_rigid_permuted_copy_non_star_shaped(corpus):
         c = correspond(mA, (VB, FB, SB), landmarks=(la, inv[la]), align=method)
         err = np.linalg.norm(c.points - truth, axis=1).mean() / _diag(V)
         assert err < 1e-3, method
-        assert c.report["flips_a"] == 0
+        assert c.report["flipped_a"] == 0
 
 
 @pytest.mark.parametrize("method", ["rotation", "mobius", "warp"])
@@ -94,7 +96,7 @@ def test_retriangulated_surface(bumpy, method):
     c = correspond(mA, (VB, G), landmarks=(la, lb), align=method)
     err = np.linalg.norm(c.points - V, axis=1).mean() / _diag(V)
     assert err < 0.01
-    assert c.report["flips_a"] == 0 and c.report["flips_b"] == 0
+    assert c.report["flipped_a"] == 0 and c.report["flipped_b"] == 0
     assert len(flipped_faces(c.S_a, F)) == 0
 
 
@@ -119,7 +121,7 @@ def test_warp_ten_pairs_reports_residuals_zero_flips(corpus):
     c = correspond(A, B, landmarks=(la, lb), align="warp")
     assert c.residuals.shape == (10,)
     assert c.report["alignment"]["residual_max"] == pytest.approx(c.residuals.max())
-    assert c.report["flips_a"] == 0
+    assert c.report["flipped_a"] == 0
     assert len(flipped_faces(c.S_a, A.F)) == 0
     rot = correspond(A, B, landmarks=(la, lb), align="rotation")
     assert c.residuals.mean() < rot.residuals.mean()
@@ -136,8 +138,7 @@ def test_without_landmarks_overlays_as_is():
 
 def test_given_spherical_map_is_used_as_is():
     V, F = icosphere(2)
-    m = SphericalMap(V=3 * V, F=F, S=V, method="given",
-                     report={"flips": 0, "orientation": "outward"})
+    m = finish(validate_mesh(3 * V, F), V, method="given")
     c = correspond(m, m, align="none")
     assert np.allclose(c.points, 3 * V)
 

@@ -7,15 +7,12 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.maps.hemispheres import (
-    _hemispheres_map_checked,
-    hemispheres_map,
-    split_hemispheres,
-)
+from spherical.maps.hemispheres import hemispheres_map, split_hemispheres
 from spherical.mesh.io import read_mesh
 from spherical.sphere.metrics import collapsed_faces, flipped_faces
 from spherical.mesh.topology import boundary_edges, face_components, unique_edges
-from spherical.maps.tutte import COLLAPSE_TOL, face_orientation
+from spherical.maps.repair import COLLAPSE_TOL
+from spherical.sphere.metrics import face_orientation
 from spherical.mesh.validate import validate_mesh
 
 
@@ -34,7 +31,7 @@ def _areas(V, F):
 
 def _check(r, V, F, orientation=1):
     assert np.allclose(np.linalg.norm(r.S, axis=1), 1.0)
-    det, h = face_orientation(r.S, F)
+    det, h, _ = face_orientation(r.S, F)
     assert r.flipped == int(np.sum(det * orientation <= 0)) == 0
     assert np.all(h > COLLAPSE_TOL)
     assert r.collapsed == len(collapsed_faces(r.S, F)) == 0
@@ -64,7 +61,7 @@ def test_split_gives_two_discs_of_about_half_the_area(corpus, name):
                                   "good/spot.obj", "good/decimated-max.obj"])
 def test_corpus_meshes_map_bijectively(corpus, name):
     V, F = read_mesh(corpus(name))
-    r = hemispheres_map(V, F, return_info=True)
+    r = hemispheres_map(V, F)
     _check(r, V, F)
     # centred on the 3D area
     m = np.zeros(len(V))
@@ -76,27 +73,27 @@ def test_corpus_meshes_map_bijectively(corpus, name):
 
 def test_before_normalisation_each_side_fills_its_hemisphere(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
-    r = hemispheres_map(V, F, normalize=False, repair=False, return_info=True)
+    r = hemispheres_map(V, F, normalize=False, repair=False)
     _check(r, V, F)
-    inA = np.unique(F[r.side])
-    inB = np.unique(F[~r.side])
-    only_a = np.setdiff1d(inA, r.loop)
-    only_b = np.setdiff1d(inB, r.loop)
+    inA = np.unique(F[r.details.side])
+    inB = np.unique(F[~r.details.side])
+    only_a = np.setdiff1d(inA, r.details.loop)
+    only_b = np.setdiff1d(inB, r.details.loop)
     assert np.all(r.S[only_a, 2] < 0) and np.all(r.S[only_b, 2] > 0)
-    assert np.allclose(r.S[r.loop, 2], 0.0)
+    assert np.allclose(r.S[r.details.loop, 2], 0.0)
     # the loop at its chord-length positions on the equator
-    seg = np.linalg.norm(V[np.roll(r.loop, -1)] - V[r.loop], axis=1)
+    seg = np.linalg.norm(V[np.roll(r.details.loop, -1)] - V[r.details.loop], axis=1)
     t = np.concatenate([[0], np.cumsum(seg)[:-1]]) / seg.sum() * 2 * np.pi
-    assert np.allclose(r.S[r.loop, 0], np.cos(t))
-    assert np.allclose(np.abs(r.S[r.loop, 1]), np.abs(np.sin(t)))
+    assert np.allclose(r.S[r.details.loop, 0], np.cos(t))
+    assert np.allclose(np.abs(r.S[r.details.loop, 1]), np.abs(np.sin(t)))
 
 
 def test_icosphere_and_uniform_weights():
     ico = trimesh.creation.icosphere(3)
     V, F = np.asarray(ico.vertices), np.asarray(ico.faces, dtype=np.int64)
-    r = hemispheres_map(V, F, weights="uniform", return_info=True)
+    r = hemispheres_map(V, F, weights="uniform")
     _check(r, V, F)
-    assert r.weights == "uniform"
+    assert r.details.weights == "uniform"
 
 
 def test_dumbbell_is_bijective():
@@ -108,10 +105,10 @@ def test_dumbbell_is_bijective():
     mesh = M.to_mesh()
     V = np.asarray(mesh.vert_properties[:, :3], dtype=np.float64)
     F = np.asarray(mesh.tri_verts, dtype=np.int64)
-    r = hemispheres_map(V, F, return_info=True)
+    r = hemispheres_map(V, F)
     _check(r, V, F)
     # the cut goes round the bar, between the two balls
-    assert np.all(np.abs(V[r.loop, 0]) < 2.0)
+    assert np.all(np.abs(V[r.details.loop, 0]) < 2.0)
 
 
 def test_inward_wound_copy(corpus):
@@ -119,7 +116,7 @@ def test_inward_wound_copy(corpus):
     Fin = F[:, ::-1].copy()
     check = validate_mesh(V, Fin)
     assert check.orientation == -1
-    r = _hemispheres_map_checked(check)
+    r = hemispheres_map(check)
     _check(r, V, Fin, orientation=-1)
     assert any("inward" in w for w in r.warnings)
 
@@ -139,7 +136,13 @@ def test_no_usable_cut_raises():
     V = np.array([[1.0, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]])
     F = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])
     with pytest.raises(errors.MethodError, match="splitting the surface"):
-        hemispheres_map(V, F)
+        hemispheres_map(V, F, fallback=False)
+    # with the fallback the progressive map takes over, and says why
+    r = hemispheres_map(V, F)
+    assert r.method == "progressive" and r.requested_method == "hemispheres"
+    assert r.bijective and len(flipped_faces(r.S, F)) == 0
+    assert r.attempts[0].outcome == "failed"
+    assert any("splitting the surface" in w for w in r.warnings)
 
 
 def test_resolve_grows_collapsed_faces_instead_of_falling_back():
@@ -147,11 +150,11 @@ def test_resolve_grows_collapsed_faces_instead_of_falling_back():
 
 
     V, F = _octopus(legs=6, length=5.0, r=0.06, edge=0.2)
-    raw = hemispheres_map(V, F, fallback=False, return_info=True)
+    raw = hemispheres_map(V, F, fallback=False)
     assert raw.flipped == 0 and raw.collapsed > 1000  # the case is real
-    r = hemispheres_map(V, F, fallback=False, resolve=True, return_info=True)
-    assert r.method == "hemispheres" and r.ok and r.resolved > 0
+    r = hemispheres_map(V, F, fallback=False, resolve=True)
+    assert r.method == "hemispheres" and r.ok and r.details.resolved > 0
     assert len(flipped_faces(r.S, F)) == len(collapsed_faces(r.S, F)) == 0
     assert any("resolved" in w and "collapsed faces" in w for w in r.warnings)
     # the cut is the same: only the vertices moved
-    assert np.array_equal(r.side, raw.side)
+    assert np.array_equal(r.details.side, raw.details.side)

@@ -94,7 +94,7 @@ def assert_good_map(V, F, S, orientation=1):
 def test_corpus_star_shaped_maps_without_flips(corpus, name):
     V, F = read_mesh(corpus(name))
     V0, F0 = V.copy(), F.copy()
-    S = kernel_map(V, F)
+    S = kernel_map(V, F).S
     assert_good_map(V, F, S)
     np.testing.assert_array_equal(V, V0)  # inputs untouched
     np.testing.assert_array_equal(F, F0)
@@ -155,7 +155,7 @@ def test_convex_mesh_is_its_own_kernel():
     assert K.n_planes == len(F)
     np.testing.assert_allclose(K.center, 0.0, atol=1e-12)
     # a unit icosphere maps to itself
-    np.testing.assert_allclose(kernel_map(V, F), V, atol=1e-12)
+    np.testing.assert_allclose(kernel_map(V, F).S, V, atol=1e-12)
 
 
 def test_box_with_coplanar_faces_is_its_own_kernel():
@@ -165,13 +165,13 @@ def test_box_with_coplanar_faces_is_its_own_kernel():
     assert K.volume == pytest.approx(6.0, rel=1e-12)
     assert len(K.vertices) == 8  # the 6 planes repeat over 192 faces
     assert K.relative_inradius == pytest.approx(0.5 / np.sqrt(14.0))
-    assert_good_map(V, F, kernel_map(V, F))
+    assert_good_map(V, F, kernel_map(V, F).S)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
 def test_perturbed_icospheres_map_without_flips(seed):
     V, F = bumpy(seed)
-    S = kernel_map(V, F)
+    S = kernel_map(V, F).S
     assert_good_map(V, F, S)
     K = kernel(V, F)
     assert K.volume < volume(V, F)  # non-convex
@@ -199,15 +199,15 @@ def test_l_shape_kernel_is_the_corner_cube():
     np.testing.assert_allclose(K.center, 0.5, atol=1e-12)
     np.testing.assert_allclose(K.chebyshev_center, 0.5, atol=1e-7)
     assert K.inradius == pytest.approx(0.5, abs=1e-9)
-    assert_good_map(V, F, kernel_map(V, F))
+    assert_good_map(V, F, kernel_map(V, F).S)
 
 
 def test_inward_wound_copy_maps_with_its_own_winding(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
     Fin = F[:, ::-1].copy()
     assert validate_mesh(V, Fin).orientation == -1
-    S_out = kernel_map(V, F)
-    S_in = kernel_map(V, Fin)
+    S_out = kernel_map(V, F).S
+    S_in = kernel_map(V, Fin).S
     np.testing.assert_allclose(S_in, S_out, atol=1e-14)  # per vertex: same map
     assert (dets(S_in, Fin) < 0).all()  # correct for inward faces
     assert_good_map(V, Fin, S_in, orientation=-1)
@@ -218,21 +218,23 @@ def test_inward_wound_copy_maps_with_its_own_winding(corpus):
 def test_inward_perturbed_icosphere():
     V, F = bumpy(7)
     Fin = F[:, ::-1]
-    S = kernel_map(V, Fin)
+    S = kernel_map(V, Fin).S
     assert (dets(S, Fin) < 0).all()
 
 
-def test_checked_variant_reuses_a_validation(corpus):
+def test_a_validated_mesh_is_reused(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
     check = validate_mesh(V, F)
-    S, K = kernel_module._kernel_map_checked(check)
-    np.testing.assert_array_equal(S, kernel_map(V, F))
+    r = kernel_map(check)
+    S, K = r.S, r.details.kernel
+    np.testing.assert_array_equal(S, kernel_map(V, F).S)
     np.testing.assert_array_equal(K.center, kernel(V, F).center)
     check_in = validate_mesh(V, F[:, ::-1])
-    S_in, _ = kernel_module._kernel_map_checked(check_in)
+    S_in = kernel_map(check_in).S
     assert_good_map(V, check_in.F, S_in, -1)
     # with a given centre the kernel is not computed
-    S_c, K_c = kernel_module._kernel_map_checked(check, center=K.center)
+    r_c = kernel_map(check, center=K.center)
+    S_c, K_c = r_c.S, r_c.details.kernel
     assert K_c is None
     np.testing.assert_allclose(S_c, S)
 
@@ -244,8 +246,8 @@ def test_checked_variant_reuses_a_validation(corpus):
 def test_given_center_inside_the_kernel(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
     K = kernel(V, F)
-    np.testing.assert_allclose(kernel_map(V, F, center=K.center), kernel_map(V, F))
-    S = kernel_map(V, F, center=list(K.chebyshev_center))
+    np.testing.assert_allclose(kernel_map(V, F, center=K.center).S, kernel_map(V, F).S)
+    S = kernel_map(V, F, center=list(K.chebyshev_center)).S
     assert_good_map(V, F, S)
     Y = V - K.chebyshev_center
     np.testing.assert_allclose(S, Y / np.linalg.norm(Y, axis=1)[:, None], atol=1e-12)
@@ -333,7 +335,7 @@ def test_thin_kernel_raises():
     assert not ok and margin == pytest.approx(info.value.inradius, rel=1e-3)
     assert is_star_shaped(V, F, min_inradius=0.0)[0] is True
     # with a smaller safe margin it maps fine
-    assert_good_map(V, F, kernel_map(V, F, min_inradius=1e-9))
+    assert_good_map(V, F, kernel_map(V, F, min_inradius=1e-9).S)
 
 
 def test_min_inradius_threshold_on_a_real_mesh(corpus):
@@ -351,7 +353,7 @@ def test_flips_after_projection_are_never_returned(corpus, monkeypatch):
     good = kernel(V, F)
     wrong = good.center + np.array([2.0 * (V[:, 0].max() - good.center[0]), 0, 0])
     bad = Kernel(**{**good.__dict__, "center": wrong})
-    monkeypatch.setattr(kernel_module, "_kernel_checked", lambda check, **kw: bad)
+    monkeypatch.setattr(kernel_module, "kernel", lambda check, **kw: bad)
     with pytest.raises(errors.MethodError, match=r"flipped \d+ faces"):
         kernel_map(V, F)
 
@@ -381,9 +383,9 @@ def test_auto_decision_stops_early_with_a_true_bound(corpus, name):
     V, F = read_mesh(corpus(name))
     check = validate_mesh(V, F)
     with pytest.raises(errors.NotStarShaped) as exact:
-        kernel_module._kernel_checked(check)
+        kernel_module.kernel(check)
     with pytest.raises(errors.NotStarShaped, match="at least") as early:
-        kernel_module._kernel_checked(check, decide=True)
+        kernel_module.kernel(check, decide=True)
     assert exact.value.inradius <= early.value.inradius <= 0
     assert len(early.value.indices) > 0
 
@@ -401,7 +403,7 @@ def test_auto_decision_refutes_a_large_mesh_on_sampled_planes(corpus, monkeypatc
 
     monkeypatch.setattr(kernel_module, "_candidates", no_full_planes)
     with pytest.raises(errors.NotStarShaped, match="at least") as early:
-        kernel_module._kernel_checked(check, decide=True)
+        kernel_module.kernel(check, decide=True)
     # the violation found on the sample is a true lower bound of the exact one
     assert -0.381 - 2e-3 <= early.value.inradius <= 0
 
@@ -416,6 +418,6 @@ def test_auto_decision_keeps_a_large_star_shaped_mesh():
     V = V * (1.0 + 0.05 * rng.standard_normal(len(V)))[:, None]
     check = validate_mesh(V, F)
     assert len(check.F) > 4 * kernel_module._SAMPLE
-    a = kernel_module._kernel_checked(check, decide=True)
-    b = kernel_module._kernel_checked(check)
+    a = kernel_module.kernel(check, decide=True)
+    b = kernel_module.kernel(check)
     assert a.relative_inradius == pytest.approx(b.relative_inradius)

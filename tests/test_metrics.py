@@ -513,8 +513,12 @@ def test_error_bad_mesh_arrays():
 @pytest.mark.parametrize("orientation", [0, 2, -2, True, 0.5, "out", None])
 def test_error_orientation(orientation):
     V, F = _icosphere(1)
-    with pytest.raises(errors.MeshError, match=r"orientation must be \+1 .* or -1"):
-        distortion(V, F, V, orientation=orientation)
+    if orientation is None:  # the metrics' default: +1 for arrays
+        d = distortion(V, F, V, orientation=orientation)
+        assert not d.flipped.any()
+    else:
+        with pytest.raises(errors.MeshError, match=r"orientation must be \+1 .* or -1"):
+            distortion(V, F, V, orientation=orientation)
     with pytest.raises(errors.MeshError, match="orientation must be"):
         flipped_faces(V, F, orientation=orientation)
 

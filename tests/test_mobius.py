@@ -9,11 +9,12 @@ import trimesh
 from spherical import errors
 from spherical.sphere.mobius import (
     inverse_stereographic,
+    mobius_center,
     mobius_normalize,
     mobius_transform,
     stereographic,
 )
-from spherical.maps.tutte import face_orientation
+from spherical.sphere.metrics import face_orientation
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +83,7 @@ def test_mobius_transform_unit_inverse_and_identity():
 def test_mobius_transform_keeps_orientation(ico):
     V, F = ico
     T = mobius_transform(V, [0.5, 0.2, -0.3])
-    det, h = face_orientation(T, F)
+    det, h, _ = face_orientation(T, F)
     assert np.all(det > 0)
 
 
@@ -91,15 +92,18 @@ def test_normalize_centres_a_translated_sphere(ico):
     S = mobius_transform(V, [0.0, 0.6, 0.5])
     c0 = np.linalg.norm(S.mean(axis=0))
     assert c0 > 0.3
-    T, info = mobius_normalize(S, F, weights=np.ones(len(S)), return_info=True)
+    T = mobius_normalize(S, F, weights=np.ones(len(S)))
+    # the building block with the same (vertex) masses does the same steps
+    T2, info = mobius_center(S, np.full(len(S), 1.0 / len(S)))
+    np.testing.assert_allclose(T, T2, atol=1e-14)
     assert np.linalg.norm(T.mean(axis=0)) < 1e-10
     assert info.iterations < 15
     assert np.isclose(info.initial_center_norm, c0)
-    det, _ = face_orientation(T, F)
+    det, _, _ = face_orientation(T, F)
     assert np.all(det > 0)
     # the centred map is the sphere itself up to a rotation: its face areas
     # are those of the icosphere, so the orientation determinants match
-    d_ref, _ = face_orientation(V, F)
+    d_ref, _, _ = face_orientation(V, F)
     assert np.allclose(np.sort(det), np.sort(d_ref), rtol=1e-6)
 
 
@@ -120,7 +124,7 @@ def test_normalize_keeps_a_corpus_map_flip_free(corpus):
     from spherical.maps.tutte import tutte_map
 
     V, F = read_mesh(corpus("good/decimated-knight.off"))
-    r = tutte_map(V, F, normalize=False, return_info=True)
+    r = tutte_map(V, F, normalize=False)
     assert r.ok
     area = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]), axis=1)
     S = mobius_transform(r.S, [0.2, -0.3, 0.1])
@@ -129,7 +133,7 @@ def test_normalize_keeps_a_corpus_map_flip_free(corpus):
     for c in range(3):
         m += np.bincount(F[:, c], weights=area / 3, minlength=len(V))
     assert np.linalg.norm(m @ T) / m.sum() < 1e-8
-    det, h = face_orientation(T, F)
+    det, h, _ = face_orientation(T, F)
     assert np.all(det > 0)
 
 

@@ -29,52 +29,50 @@ def test_input_forms_give_the_same_map():
 
 def test_auto_star_shaped_uses_kernel_with_reason():
     r = parameterize(bundled_mesh())
-    assert r.method == "kernel" and r.report["requested_method"] == "auto"
-    assert "star-shaped" in r.report["reason"]
-    json.dumps(r.report, allow_nan=False)
+    assert r.method == "kernel" and r.report()["requested_method"] == "auto"
+    assert "star-shaped" in r.report()["reason"]
+    json.dumps(r.report(), allow_nan=False)
 
 
 def test_auto_non_star_shaped_is_bijective(corpus):
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     r = parameterize((V, F))
-    assert r.method != "kernel" and "not star-shaped" in r.report["reason"]
+    assert r.method != "kernel" and "not star-shaped" in r.report()["reason"]
     assert np.allclose(np.linalg.norm(r.S, axis=1), 1.0, atol=1e-12)
-    assert r.report["flips"] == independent_flips(r.S, F) == 0
-    assert r.report["collapsed"] == 0
-    json.dumps(r.report, allow_nan=False)
+    assert r.report()["flipped"] == independent_flips(r.S, F) == 0
+    assert r.report()["collapsed"] == 0
+    json.dumps(r.report(), allow_nan=False)
 
 
 def test_inward_non_star_shaped_maps_relative_to_own_winding(corpus):
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     r = parameterize((V, F[:, ::-1]))
-    assert r.report["orientation"] == "inward"
+    assert r.report()["orientation"] == "inward"
     assert independent_flips(r.S, F[:, ::-1], orientation=-1) == 0 == r.flips
 
 
 def test_report_flip_count_is_independent(monkeypatch):
-    import importlib
+    from spherical.maps.result import finish
 
-    mod = importlib.import_module("spherical.maps.parameterize")
-
-    def folding(check, *, progress=False):
+    def folding(check, **options):
         S = check.V / np.linalg.norm(check.V, axis=1)[:, None]
         S[3] = -S[3]
-        return S, {}
+        return finish(check, S, method="kernel")
 
-    monkeypatch.setitem(mod._METHODS, "kernel", folding)
+    monkeypatch.setattr("spherical.maps.kernel.kernel_map", folding)
     V, F = icosphere(2)
     r = parameterize(V * 2.0, F, method="kernel")
-    assert r.report["flips"] == independent_flips(r.S, F) > 0
+    assert r.report()["flipped"] == independent_flips(r.S, F) > 0
     assert not r.bijective
-    assert any("not bijective" in w for w in r.report["warnings"])
+    assert any("not bijective" in w for w in r.report()["warnings"])
 
 
 def test_method_returning_non_unit_vectors_is_an_internal_error(monkeypatch):
-    import importlib
+    from spherical.maps.result import finish
 
-    mod = importlib.import_module("spherical.maps.parameterize")
-    monkeypatch.setitem(mod._METHODS, "kernel",
-                        lambda check, progress=False: (2 * check.V, {}))
+    monkeypatch.setattr("spherical.maps.kernel.kernel_map",
+                        lambda check, **options: finish(check, 2 * check.V,
+                                                        method="kernel"))
     V, F = icosphere(1)
     with pytest.raises(errors.MethodError, match="not unit vectors"):
         parameterize(V, F, method="kernel")
@@ -107,11 +105,11 @@ def test_refine_area_halves_area_distortion_and_stays_bijective(corpus):
     V, F = read_mesh(corpus("good/spot.obj"))
     base = parameterize((V, F), method="tutte")
     ref = parameterize((V, F), method="tutte", refine="area")
-    d0 = base.report["distortion"]["mean_abs_log_area_ratio"]
-    d1 = ref.report["distortion"]["mean_abs_log_area_ratio"]
-    assert ref.report["refine"] == "area" and base.report["refine"] is None
+    d0 = base.report()["distortion"]["mean_abs_log_area_ratio"]
+    d1 = ref.report()["distortion"]["mean_abs_log_area_ratio"]
+    assert ref.report()["refine"]["method"] == "area" and base.report()["refine"] is None
     assert d1 <= 0.5 * d0
-    assert ref.report["flips"] == independent_flips(ref.S, F) == 0
+    assert ref.report()["flipped"] == independent_flips(ref.S, F) == 0
     with pytest.raises(ValueError, match="unknown refinement"):
         parameterize((V, F), refine="angle")
 
@@ -119,8 +117,8 @@ def test_refine_area_halves_area_distortion_and_stays_bijective(corpus):
 def test_relax_method_reports_its_sweeps():
     V, F = icosphere(2)
     r = parameterize(V * [1.4, 1.0, 0.8], F, method="relax")
-    assert r.report["relax"]["sweeps"] >= 1
-    assert r.report["flips"] == independent_flips(r.S, F)
+    assert r.report()["details"]["sweeps"] >= 1
+    assert r.report()["flipped"] == independent_flips(r.S, F)
 
 
 def test_auto_takes_the_two_hemisphere_map_where_the_tutte_map_collapses():
@@ -130,15 +128,15 @@ def test_auto_takes_the_two_hemisphere_map_where_the_tutte_map_collapses():
     # under the clamped cotangent Tutte map
     V, F = _octopus(edge=0.1)
     r = parameterize((V, F))
-    reason = r.report["reason"]
+    reason = r.report()["reason"]
     assert r.method == "hemispheres", reason
     assert "clamped cotangent Tutte map had 0 flipped and" in reason
     assert "two-hemisphere map is bijective" in reason
-    assert r.report["flips"] == independent_flips(r.S, F) == 0
+    assert r.report()["flipped"] == independent_flips(r.S, F) == 0
     a, b, c = (r.S[F[:, k]] for k in range(3))
     rel = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1) / (4 * np.pi / len(F))
-    assert r.report["collapsed"] == 0 and rel.min() > 1e-12
+    assert r.report()["collapsed"] == 0 and rel.min() > 1e-12
     # what auto used to return here: bijective too, but far more distorted
     p = parameterize((V, F), method="progressive")
-    conf = r.report["distortion"]["conformal"]["mean"]
-    assert conf < 0.1 * p.report["distortion"]["conformal"]["mean"]
+    conf = r.report()["distortion"]["conformal"]["mean"]
+    assert conf < 0.1 * p.report()["distortion"]["conformal"]["mean"]

@@ -9,11 +9,7 @@ import trimesh
 
 from spherical.mesh.errors import MeshError, MethodError, OpenBoundaryError
 from spherical.mesh.io import read_mesh
-from spherical.maps.progressive import (
-    _progressive_map_checked,
-    _verify,
-    progressive_map,
-)
+from spherical.maps.progressive import _verify, progressive_map
 from spherical.maps.hierarchy import build_hierarchy
 from spherical.mesh.validate import validate_mesh
 
@@ -76,10 +72,11 @@ def _assert_bijective(S, V, F, orientation=1):
 def test_corpus_meshes_map_bijectively(corpus, name):
     V, F = read_mesh(corpus(name))
     check = validate_mesh(V, F)
-    S, info = _progressive_map_checked(check, return_info=True)
+    r = progressive_map(check)
+    S, info = r.S, r.details
     _assert_bijective(S, V, F, check.orientation)
-    assert info["flipped"] == 0 and info["collapsed"] == 0
-    assert abs(info["degree"] - 1.0) < 1e-9
+    assert r.flipped == 0 and r.collapsed == 0
+    assert abs(info.degree - 1.0) < 1e-9
     # area distortion is that of a useful map (a Tutte map of the knight is
     # far worse); normalised chordal vs 3D areas
     F_out = check.F_outward
@@ -94,7 +91,7 @@ def test_corpus_meshes_map_bijectively(corpus, name):
 def test_long_thin_protrusions_map_bijectively():
     V, F = _octopus()
     assert validate_mesh(V, F).orientation == 1
-    S = progressive_map(V, F)
+    S = progressive_map(V, F).S
     _assert_bijective(S, V, F)
 
 
@@ -103,7 +100,7 @@ def test_inward_wound_input_keeps_its_winding(corpus):
     Fin = F[:, ::-1].copy()
     check = validate_mesh(V, Fin)
     assert check.orientation == -1
-    S = progressive_map(V, Fin)
+    S = progressive_map(V, Fin).S
     # flips are counted relative to the input's own (inward) winding
     _assert_bijective(S, V, Fin, orientation=-1)
     flipped_outward, _, _ = _independent_check(S, Fin, orientation=1)
@@ -114,7 +111,7 @@ def test_icosphere_maps_flip_free_and_close_to_itself():
     ico = trimesh.creation.icosphere(3)
     V = np.asarray(ico.vertices, dtype=np.float64)
     F = np.asarray(ico.faces, dtype=np.int64)
-    S = progressive_map(V, F)
+    S = progressive_map(V, F).S
     _assert_bijective(S, V, F)
 
 
@@ -130,14 +127,14 @@ def test_input_arrays_are_not_modified():
 
 def test_smooth_zero_is_still_bijective():
     V, F = _octopus(legs=3)
-    S = progressive_map(V, F, smooth=0)
+    S = progressive_map(V, F, smooth=0).S
     _assert_bijective(S, V, F)
 
 
 def test_tetrahedron_input():
     V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
     F = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
-    S = progressive_map(V, F)
+    S = progressive_map(V, F).S
     _assert_bijective(S, V, F)
 
 
@@ -159,7 +156,7 @@ def test_hierarchy_levels_are_closed_manifolds_and_restore(corpus):
 
 def test_progress_bar_runs(capsys):
     V, F = _octopus(legs=2)
-    S = progressive_map(V, F, progress=True)
+    S = progressive_map(V, F, progress=True).S
     _assert_bijective(S, V, F)
 
 
@@ -209,10 +206,11 @@ def test_a_failed_setting_is_retried_and_reported(monkeypatch):
 
     monkeypatch.setattr(prog, "_refine", flaky)
     V, F = _octopus(legs=2)
-    S, info = prog._progressive_map_checked(validate_mesh(V, F), return_info=True)
+    r = prog.progressive_map(validate_mesh(V, F))
+    S, info = r.S, r.details
     _assert_bijective(S, V, F)
-    assert info["attempt"] == 1
-    assert info["failed_attempts"] == [
+    assert info.attempt == 1
+    assert info.failed_attempts == [
         "progressive map, insertion at level 3: simulated"
     ]
 
@@ -253,9 +251,9 @@ def test_thin_margins_try_every_setting_and_keep_the_best(monkeypatch):
 
     monkeypatch.setattr(prog, "_HEALTHY", 2.0)  # no triangle is that large
     V, F = _octopus(legs=2)
-    S, info = prog._progressive_map_checked(validate_mesh(V, F), smooth=1,
-                                            return_info=True)
+    r = prog.progressive_map(validate_mesh(V, F), smooth=1)
+    S, info = r.S, r.details
     _assert_bijective(S, V, F)
-    assert len(info["failed_attempts"]) == len(prog._ATTEMPTS)
-    assert all("bijective, but" in msg for msg in info["failed_attempts"])
-    assert info["min_area"] == pytest.approx(_independent_check(S, F)[2])
+    assert len(info.failed_attempts) == len(prog._ATTEMPTS)
+    assert all("bijective, but" in msg for msg in info.failed_attempts)
+    assert info.min_area == pytest.approx(_independent_check(S, F)[2])

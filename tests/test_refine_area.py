@@ -9,11 +9,11 @@ from spherical.mesh.io import read_mesh
 import scipy.sparse as sp
 
 from spherical.maps.kernel import kernel_map
-from spherical.sphere.metrics import _triple, distortion_summary, flipped_faces
+from spherical.sphere.metrics import distortion_summary, flipped_faces, triple_products
+from spherical.maps.result import SphericalMap
 from spherical.sphere.mobius import mobius_transform
 from spherical.maps.progressive import progressive_map
-from spherical.maps.refine_area import (RefineResult, _colour_classes, _refine_area_checked,
-                                   _state, _System, refine_area)
+from spherical.maps.refine_area import _colour_classes, _state, _System, refine_area
 from spherical.maps.tutte import tutte_map
 from spherical.mesh.validate import validate_mesh
 
@@ -24,28 +24,28 @@ def _summary(V, F, S, orientation=1):
 
 def _check_result(r, V, F, orientation=1):
     """Invariants of every refinement result, checked independently."""
-    assert isinstance(r, RefineResult)
+    assert isinstance(r, SphericalMap)
     np.testing.assert_allclose(np.linalg.norm(r.S, axis=1), 1.0, atol=1e-12)
     s = _summary(V, F, r.S, orientation)
     assert r.flips == 0
     assert s["flipped"] == 0 and s["collapsed"] == 0
     assert len(flipped_faces(r.S, F, orientation=orientation)) == 0
     assert s["mean_abs_log_area_ratio"] == pytest.approx(
-        r.mean_abs_log_area_ratio_after, rel=1e-9)
+        r.details.mean_abs_log_area_ratio_after, rel=1e-9)
     return s
 
 
 def test_bumpy_kernel_map_halves_area_distortion(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
-    S0 = kernel_map(V, F)
+    S0 = kernel_map(V, F).S
     before = _summary(V, F, S0)["mean_abs_log_area_ratio"]
     r = refine_area(V, F, S0)
-    assert r.mean_abs_log_area_ratio_before == pytest.approx(before, rel=1e-9)
+    assert r.details.mean_abs_log_area_ratio_before == pytest.approx(before, rel=1e-9)
     _check_result(r, V, F)
-    assert r.mean_abs_log_area_ratio_after < 0.5 * before
-    assert r.iterations >= 1
+    assert r.details.mean_abs_log_area_ratio_after < 0.5 * before
+    assert r.details.iterations >= 1
     # the energy never goes up
-    assert np.all(np.diff(r.history["energy"]) < 0)
+    assert np.all(np.diff(r.details.history["energy"]) < 0)
 
 
 @pytest.mark.parametrize("name, at_most", [("good/spot.obj", 0.5),
@@ -53,12 +53,12 @@ def test_bumpy_kernel_map_halves_area_distortion(corpus):
 def test_non_star_shaped_meshes_from_a_tutte_map(corpus, name, at_most):
     V, F = read_mesh(corpus(name))
     c = validate_mesh(V, F)
-    S0 = tutte_map(V, F)
+    S0 = tutte_map(V, F).S
     s0 = _summary(c.V, c.F, S0, c.orientation)
     assert s0["flipped"] == 0  # a bijective start
-    r = _refine_area_checked(c, S0, iters=12)
+    r = refine_area(c, S=S0, iters=12)
     _check_result(r, c.V, c.F, c.orientation)
-    assert r.mean_abs_log_area_ratio_after < at_most * s0["mean_abs_log_area_ratio"]
+    assert r.details.mean_abs_log_area_ratio_after < at_most * s0["mean_abs_log_area_ratio"]
 
 
 def test_sliver_ridden_progressive_map_is_refined(corpus):
@@ -67,19 +67,19 @@ def test_sliver_ridden_progressive_map_is_refined(corpus):
     that measured chordal areas only stalled on it (1.236 -> 1.192)."""
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     c = validate_mesh(V, F)
-    S0 = progressive_map(V, F)
+    S0 = progressive_map(V, F).S
     s0 = _summary(c.V, c.F, S0, c.orientation)
     assert s0["flipped"] == 0 and s0["collapsed"] == 0  # a bijective start
     # nearly degenerate spherical triangles: chordal plane far from radial
-    det, N = _triple(S0, c.F_outward)
+    det, N = triple_products(S0, c.F_outward)
     slivers = np.sum(det < 0.1 * np.linalg.norm(N, axis=1))
     assert slivers > 50
-    r = _refine_area_checked(c, S0)
+    r = refine_area(c, S=S0)
     _check_result(r, c.V, c.F, c.orientation)
-    assert r.mean_abs_log_area_ratio_after < 0.5 * s0["mean_abs_log_area_ratio"]
-    assert np.all(np.diff(r.history["energy"]) < 0)
+    assert r.details.mean_abs_log_area_ratio_after < 0.5 * s0["mean_abs_log_area_ratio"]
+    assert np.all(np.diff(r.details.history["energy"]) < 0)
     # and the slivers are opened up
-    det1, N1 = _triple(r.S, c.F_outward)
+    det1, N1 = triple_products(r.S, c.F_outward)
     assert np.sum(det1 < 0.1 * np.linalg.norm(N1, axis=1)) < 0.1 * slivers
 
 
@@ -87,22 +87,22 @@ def test_clipped_residuals_that_point_uphill_do_not_stall_it(corpus):
     """On the progressive map of bumpy the step of the clipped residuals goes
     uphill for the true energy after a few steps (it stalled at 0.48)."""
     V, F = read_mesh(corpus("good/bumpy.off"))
-    S0 = progressive_map(V, F)
+    S0 = progressive_map(V, F).S
     r = refine_area(V, F, S0)
     _check_result(r, V, F)
-    assert r.stopped != "stalled"
-    assert r.mean_abs_log_area_ratio_after < 0.25 * r.mean_abs_log_area_ratio_before
+    assert r.details.stopped != "stalled"
+    assert r.details.mean_abs_log_area_ratio_after < 0.25 * r.details.mean_abs_log_area_ratio_before
 
 
 @pytest.mark.parametrize("kw", [{"sweeps": 0}, {"reuse": 1}, {"reuse": 3, "sweeps": 1}])
 def test_options_keep_the_invariants(corpus, kw):
     V, F = read_mesh(corpus("good/bumpy.off"))
-    S0 = kernel_map(V, F)
+    S0 = kernel_map(V, F).S
     r = refine_area(V, F, S0, iters=6, **kw)
     _check_result(r, V, F)
-    assert r.mean_abs_log_area_ratio_after < 0.5 * r.mean_abs_log_area_ratio_before
-    assert np.all(np.diff(r.history["energy"]) < 0)
-    assert len(r.history["stiffened"]) == r.iterations + 1
+    assert r.details.mean_abs_log_area_ratio_after < 0.5 * r.details.mean_abs_log_area_ratio_before
+    assert np.all(np.diff(r.details.history["energy"]) < 0)
+    assert len(r.details.history["stiffened"]) == r.details.iterations + 1
 
 
 def test_refinement_is_deterministic():
@@ -171,7 +171,7 @@ def test_vertices_of_high_degree_are_coloured_and_refined():
     S0 = (V - [0, 0, 0.3]) / np.linalg.norm(V - [0, 0, 0.3], axis=1)[:, None]
     r = refine_area(V, F, S0, iters=5)
     _check_result(r, V, F)
-    assert r.mean_abs_log_area_ratio_after < r.mean_abs_log_area_ratio_before
+    assert r.details.mean_abs_log_area_ratio_after < r.details.mean_abs_log_area_ratio_before
 
 
 def test_normal_matrix_pattern_matches_a_direct_assembly():
@@ -205,7 +205,7 @@ def test_zero_flips_in_zero_flips_out_on_crowded_maps(a):
     S0 = mobius_transform(V, [0.2, -0.1, a])  # bijective, area crowded at a pole
     r = refine_area(V, F, S0, iters=10)
     _check_result(r, V, F)
-    assert r.mean_abs_log_area_ratio_after < 0.2 * r.mean_abs_log_area_ratio_before
+    assert r.details.mean_abs_log_area_ratio_after < 0.2 * r.details.mean_abs_log_area_ratio_before
 
 
 def test_inward_wound_mesh():
@@ -215,17 +215,17 @@ def test_inward_wound_mesh():
     S0 = V / np.linalg.norm(V, axis=1)[:, None]
     r = refine_area(Vd, Fi, S0, iters=10)
     _check_result(r, Vd, Fi, orientation=-1)
-    assert r.mean_abs_log_area_ratio_after < 0.5 * r.mean_abs_log_area_ratio_before
+    assert r.details.mean_abs_log_area_ratio_after < 0.5 * r.details.mean_abs_log_area_ratio_before
 
 
 def test_zero_iterations_returns_the_start():
     V, F = icosphere(2)
     S0 = mobius_transform(V, [0.0, 0.0, 0.5])
     r = refine_area(V, F, S0, iters=0)
-    assert r.iterations == 0
+    assert r.details.iterations == 0
     np.testing.assert_allclose(r.S, S0, atol=1e-15)
-    assert r.mean_abs_log_area_ratio_after == pytest.approx(
-        r.mean_abs_log_area_ratio_before)
+    assert r.details.mean_abs_log_area_ratio_after == pytest.approx(
+        r.details.mean_abs_log_area_ratio_before)
 
 
 def test_inputs_are_not_modified():
@@ -241,9 +241,10 @@ def test_report_entries():
     V, F = icosphere(2)
     r = refine_area(V * [1.5, 1, 1], F, V, iters=3)
     rep = r.report()
-    assert rep["refine"] == "area" and rep["refine_iterations"] == r.iterations
-    assert rep["refine_mean_abs_log_area_ratio_after"] <= rep[
-        "refine_mean_abs_log_area_ratio_before"]
+    assert rep["method"] == "refine_area"
+    assert rep["details"]["iterations"] == r.details.iterations
+    assert rep["details"]["mean_abs_log_area_ratio_after"] <= rep["details"][
+        "mean_abs_log_area_ratio_before"]
 
 
 def test_flipped_start_is_rejected():
@@ -312,11 +313,11 @@ def test_start_with_nearly_collapsed_faces_stays_flip_free():
     from test_progressive import _octopus
 
     V, F = _octopus(edge=0.1)
-    S0 = tutte_map(V, F, weights="clamped_cotangent", reweight=0, fallback=False)
+    S0 = tutte_map(V, F, weights="clamped_cotangent", reweight=0, fallback=False).S
     s0 = _summary(V, F, S0)
     assert s0["flipped"] == 0 and s0["collapsed"] > 1000
     r = refine_area(V, F, S0, iters=4, target=0.0, tol=0.0)
-    det, _ = _triple(r.S, F)
+    det, _ = triple_products(r.S, F)
     assert r.flips == 0 and np.all(det > 0)
     s = _summary(V, F, r.S)
     assert s["flipped"] == 0 and s["collapsed"] < 0.7 * s0["collapsed"]
@@ -326,16 +327,16 @@ def test_uncollapse_stops_as_soon_as_no_face_is_collapsed():
     from test_progressive import _octopus
 
     V, F = _octopus(edge=0.2)
-    S0 = tutte_map(V, F, weights="clamped_cotangent", reweight=0, fallback=False)
+    S0 = tutte_map(V, F, weights="clamped_cotangent", reweight=0, fallback=False).S
     assert _summary(V, F, S0)["collapsed"] > 100
     r = refine_area(V, F, S0, iters=60, target=0.0, tol=0.0, uncollapse=True)
-    assert r.stopped == "uncollapsed" and 0 < r.iterations < 60
+    assert r.details.stopped == "uncollapsed" and 0 < r.details.iterations < 60
     s = _summary(V, F, r.S)
     assert s["flipped"] == 0 and s["collapsed"] == 0
     # and not one step later than needed: the step before still had some
-    again = refine_area(V, F, S0, iters=r.iterations - 1, target=0.0, tol=0.0)
+    again = refine_area(V, F, S0, iters=r.details.iterations - 1, target=0.0, tol=0.0)
     assert _summary(V, F, again.S)["collapsed"] > 0
     # a start without collapsed faces comes back as it is (renormalised)
     r2 = refine_area(V, F, r.S, uncollapse=True)
-    assert r2.stopped == "uncollapsed" and r2.iterations == 0
+    assert r2.details.stopped == "uncollapsed" and r2.details.iterations == 0
     np.testing.assert_allclose(r2.S, r.S, rtol=0, atol=1e-15)

@@ -34,7 +34,7 @@ def symmetric_dirichlet(V, F, S):
 
 def _tutte(corpus, name):
     V, F = read_mesh(corpus(name))
-    return V, F, tutte_map(V, F)
+    return V, F, tutte_map(V, F).S
 
 
 def test_spot_tutte_map_gets_bounded_area_distortion_and_stays_bijective(corpus):
@@ -54,11 +54,11 @@ def test_spot_tutte_map_gets_bounded_area_distortion_and_stays_bijective(corpus)
     # ... and keeps the angles nearly right
     assert after["conformal"]["mean"] < 1.5
     # the energy is what the metrics' singular values say, and went down at every step
-    assert r.energy_after == pytest.approx(symmetric_dirichlet(V, F, r.S), rel=0.02)
-    assert r.energy_before == pytest.approx(symmetric_dirichlet(V, F, S0), rel=0.05)
-    h = np.array(r.history["energy"])
-    assert len(h) == r.iterations + 1 and np.all(np.diff(h) < 0)
-    assert r.stopped in ("tolerance", "iterations") and not r.area_first
+    assert r.details.energy_after == pytest.approx(symmetric_dirichlet(V, F, r.S), rel=0.02)
+    assert r.details.energy_before == pytest.approx(symmetric_dirichlet(V, F, S0), rel=0.05)
+    h = np.array(r.details.history["energy"])
+    assert len(h) == r.details.iterations + 1 and np.all(np.diff(h) < 0)
+    assert r.details.stopped in ("tolerance", "iterations") and not r.details.area_first
 
 
 def test_gradient_matches_finite_differences(corpus):
@@ -115,13 +115,13 @@ def test_short_proxy_steps_switch_to_newton_steps(corpus, monkeypatch):
     monkeypatch.setattr(ri, "_NEWTON_GAIN", 2.0)
     monkeypatch.setattr(ri, "_PROBE", 0)
     r = ri.refine_isometric(V, F, S)
-    assert any(r.history["newton"]) and not r.history["newton"][1]
-    assert all(r.history["newton"][2:])
+    assert any(r.details.history["newton"]) and not r.details.history["newton"][1]
+    assert all(r.details.history["newton"][2:])
     assert r.flips == 0 and independent_flips(r.S, F) == 0
     assert distortion_summary(V, F, r.S)["collapsed"] == 0
-    assert np.all(np.diff(r.history["energy"]) < 0)
-    assert r.energy_after == pytest.approx(slim.energy_after, rel=0.01)
-    assert r.report()["refine_newton_steps"] == sum(r.history["newton"])
+    assert np.all(np.diff(r.details.history["energy"]) < 0)
+    assert r.details.energy_after == pytest.approx(slim.details.energy_after, rel=0.01)
+    assert r.report()["details"]["newton_steps"] == sum(r.details.history["newton"])
 
 
 def test_knight_inward_winding_and_a_flipped_start(corpus):
@@ -143,7 +143,7 @@ def test_knight_inward_winding_and_a_flipped_start(corpus):
     with pytest.raises(errors.MeshError, match="tol"):
         ri.refine_isometric(V, F, S, tol=float("nan"))
     r0 = ri.refine_isometric(V, F, S, iters=0)
-    assert r0.iterations == 0 and np.allclose(r0.S, S, rtol=0, atol=1e-14)
+    assert r0.details.iterations == 0 and np.allclose(r0.S, S, rtol=0, atol=1e-14)
 
 
 def test_a_start_with_collapsed_faces_is_refused_and_uncollapsing_first_works():
@@ -154,17 +154,17 @@ def test_a_start_with_collapsed_faces_is_refused_and_uncollapsing_first_works():
     from spherical.maps.refine_area import refine_area
 
     V, F = _octopus(edge=0.2)
-    S0 = tutte_map(V, F, weights="clamped_cotangent", reweight=0, fallback=False)
+    S0 = tutte_map(V, F, weights="clamped_cotangent", reweight=0, fallback=False).S
     s0 = distortion_summary(V, F, S0)
     assert s0["flipped"] == 0 and s0["collapsed"] > 0
     with pytest.raises(errors.MeshError, match="collapsed faces .*uncollapse=True"):
         ri.refine_isometric(V, F, S0)
     r1 = refine_area(V, F, S0, iters=60, target=0.0, tol=0.0, uncollapse=True)
-    assert r1.stopped == "uncollapsed"
+    assert r1.details.stopped == "uncollapsed"
     r = ri.refine_isometric(V, F, r1.S, iters=3)
     s = distortion_summary(V, F, r.S)
     assert r.flips == 0 and s["flipped"] == 0 and s["collapsed"] == 0
-    assert r.energy_after < r.energy_before
+    assert r.details.energy_after < r.details.energy_before
 
 
 def test_short_steps_refine_the_areas_first(corpus, monkeypatch):
@@ -173,9 +173,9 @@ def test_short_steps_refine_the_areas_first(corpus, monkeypatch):
     V, F, S = _tutte(corpus, "good/decimated-knight.off")
     monkeypatch.setattr(ri, "_SHORT_STEP", 2.0)
     r = ri.refine_isometric(V, F, S, iters=20)
-    assert r.area_first and r.flips == 0 and independent_flips(r.S, F) == 0
-    assert r.energy_after < r.energy_before
-    assert r.report()["refine_area_first"] is True
+    assert r.details.area_first and r.flips == 0 and independent_flips(r.S, F) == 0
+    assert r.details.energy_after < r.details.energy_before
+    assert r.report()["details"]["area_first"] is True
 
 
 def test_parameterize_and_command_line_refine_isometric(tmp_path, corpus):
@@ -183,16 +183,16 @@ def test_parameterize_and_command_line_refine_isometric(tmp_path, corpus):
     V, F = read_mesh(mesh)
     base = parameterize((V, F), method="tutte")
     ref = parameterize((V, F), method="tutte", refine="isometric")
-    assert ref.report["refine"] == "isometric"
-    assert ref.report["refine_report"]["refine_energy_after"] < (
-        ref.report["refine_report"]["refine_energy_before"])
-    assert ref.report["flips"] == independent_flips(ref.S, F) == 0
-    assert (ref.report["distortion"]["mean_abs_log_area_ratio"]
-            < 0.5 * base.report["distortion"]["mean_abs_log_area_ratio"])
+    rep = ref.report()
+    assert rep["refine"]["method"] == "isometric"
+    assert rep["refine"]["energy_after"] < rep["refine"]["energy_before"]
+    assert rep["flipped"] == independent_flips(ref.S, F) == 0
+    assert (rep["distortion"]["mean_abs_log_area_ratio"]
+            < 0.5 * base.report()["distortion"]["mean_abs_log_area_ratio"])
     out, rep = tmp_path / "b.npz", tmp_path / "r.json"
     assert main(["map", str(mesh), "--method", "tutte", "--refine", "isometric",
                  "-o", str(out), "--report", str(rep), "-q"]) == 0
     _, F2, S2 = read_map(out)
     report = json.loads(rep.read_text())
-    assert report["refine"] == "isometric" and report["flips"] == 0
+    assert report["refine"]["method"] == "isometric" and report["flipped"] == 0
     assert independent_flips(S2, F2) == 0

@@ -9,7 +9,8 @@ from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import read_mesh
 from spherical.sphere.metrics import distortion_summary, flipped_faces
 from spherical.sphere.mobius import mobius_transform
-from spherical.maps.relax import RelaxResult, _relax_checked, relax_map
+from spherical.maps.relax import relax_map
+from spherical.maps.result import SphericalMap
 from spherical.mesh.validate import validate_mesh
 
 
@@ -25,7 +26,7 @@ def test_icosphere_stays_an_icosphere_up_to_rotation(weights):
     rot = Rotation.from_euler("xyz", [0.3, -1.1, 2.0])
     Vr = rot.apply(V) * 2.5 + [1.0, -2.0, 0.5]  # moved, scaled, rotated
     r = relax_map(Vr, F, weights=weights, schedule="jacobi")
-    assert r.flips == 0 and r.converged
+    assert r.flips == 0 and r.details.converged
     np.testing.assert_allclose(np.linalg.norm(r.S, axis=1), 1.0, atol=1e-12)
     assert _rotation_fit(r.S, V) < 2e-3
 
@@ -33,7 +34,7 @@ def test_icosphere_stays_an_icosphere_up_to_rotation(weights):
 def test_icosahedron_is_a_fixed_point_of_uniform_relaxation():
     V, F = icosphere(1)
     r = relax_map(V, F, weights="uniform", schedule="jacobi")
-    assert r.flips == 0 and r.converged
+    assert r.flips == 0 and r.details.converged
     assert _rotation_fit(r.S, V) < 1e-10
 
 
@@ -55,17 +56,17 @@ def test_perturbed_star_shaped_mesh_reaches_zero_flips():
     S0 = V + 0.04 * rng.normal(size=V.shape)  # a folded start on the sphere
     S0 /= np.linalg.norm(S0, axis=1)[:, None]
     assert len(flipped_faces(S0, F)) > 0
-    r = _relax_checked(c, S0=S0, max_sweeps=2000, schedule="jacobi")
-    assert r.flips_first > 0
+    r = relax_map(c, S0=S0, max_sweeps=2000, schedule="jacobi")
+    assert r.details.flips_first > 0
     assert r.flips == 0
-    assert r.first_zero_sweep is not None and r.first_zero_sweep <= r.sweeps
+    assert r.details.first_zero_sweep is not None and r.details.first_zero_sweep <= r.details.sweeps
 
 
 def test_bumpy_corpus_mesh_converges(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
     r = relax_map(V, F, max_sweeps=400, schedule="jacobi")
     assert r.flips == 0
-    assert r.flips_first >= r.flips
+    assert r.details.flips_first >= r.flips
 
 
 @pytest.mark.parametrize("a", [0.5, 0.9])
@@ -73,9 +74,9 @@ def test_recentring_prevents_collapse(a):
     V, F = icosphere(2)
     c = validate_mesh(V, F)
     S0 = mobius_transform(V, [0.0, 0.0, a])  # mass crowded near one pole
-    with_rc = _relax_checked(c, S0=S0, max_sweeps=1500, recenter_every=1,
+    with_rc = relax_map(c, S0=S0, max_sweeps=1500, recenter_every=1,
                              schedule="jacobi")
-    without = _relax_checked(c, S0=S0, max_sweeps=1500, recenter_every=0,
+    without = relax_map(c, S0=S0, max_sweeps=1500, recenter_every=0,
                              schedule="jacobi")
     spread = lambda S: float(np.max(np.linalg.norm(S - S.mean(axis=0), axis=1)))
     # re-centred: a proper map, centred and bijective
@@ -90,32 +91,32 @@ def test_recentring_prevents_collapse(a):
 def test_reported_flips_equal_an_independent_count(corpus):
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     c = validate_mesh(V, F)
-    r = _relax_checked(c, max_sweeps=30, check_every=7, schedule="jacobi")
+    r = relax_map(c, max_sweeps=30, check_every=7, schedule="jacobi")
     # independent count from the metrics module (a different formula path)
     s = distortion_summary(c.V, c.F, r.S, orientation=c.orientation)
     assert r.flips == s["flipped"] == len(flipped_faces(r.S, c.F,
                                                           orientation=c.orientation))
     assert r.flips > 0  # the knight is not star-shaped: 30 sweeps leave folds
     # the history's first entry is the centroid projection
-    assert r.history["flips"][0] == r.flips_first
-    assert r.history["sweep"][-1] == r.sweeps == 30
-    assert not r.converged
-    assert isinstance(r, RelaxResult) and r.S.shape == c.V.shape
+    assert r.details.history["flips"][0] == r.details.flips_first
+    assert r.details.history["sweep"][-1] == r.details.sweeps == 30
+    assert not r.details.converged
+    assert isinstance(r, SphericalMap) and r.S.shape == c.V.shape
 
 
 def test_inward_wound_mesh_counts_flips_with_its_orientation():
     V, F = icosphere(2)
     r = relax_map(V * [1.3, 1.0, 0.8], F[:, ::-1])
-    assert r.flips == 0 and r.converged
+    assert r.flips == 0 and r.details.converged
     assert len(flipped_faces(r.S, F[:, ::-1], orientation=-1)) == 0
 
 
 def test_report_entries():
     V, F = icosphere(1)
     rep = relax_map(V, F).report()
-    assert rep["flips_last"] == 0 and rep["first_zero_sweep"] == 0
-    assert rep["schedule"] == "implicit"  # the default
-    assert set(rep) >= {"sweeps", "flips_first", "flips_last", "converged"}
+    assert rep["flipped"] == 0 and rep["details"]["first_zero_sweep"] == 0
+    assert rep["details"]["schedule"] == "implicit"  # the default
+    assert set(rep["details"]) >= {"sweeps", "flips_first", "converged"}
 
 
 def test_input_does_not_change():
@@ -145,7 +146,7 @@ def test_bad_start_map():
     V, F = icosphere(1)
     c = validate_mesh(V, F)
     with pytest.raises(errors.ArrayShapeError, match="S0 must be a finite"):
-        _relax_checked(c, S0=V[:-1])
+        relax_map(c, S0=V[:-1])
 
 
 def test_invalid_mesh_is_rejected():
@@ -164,13 +165,13 @@ def test_implicit_schedule_keeps_an_icosphere_up_to_rotation(weights, fit):
     rot = Rotation.from_euler("xyz", [0.3, -1.1, 2.0])
     Vr = rot.apply(V) * 2.5 + [1.0, -2.0, 0.5]
     r = relax_map(Vr, F, weights=weights, schedule="implicit")
-    assert r.flips == 0 and r.converged and r.schedule == "implicit"
+    assert r.flips == 0 and r.details.converged and r.details.schedule == "implicit"
     np.testing.assert_allclose(np.linalg.norm(r.S, axis=1), 1.0, atol=1e-12)
     # uniform weights have a fixed point near, not at, the icosphere (as for
     # the Jacobi sweeps)
     assert _rotation_fit(r.S, V) < fit
     # factor once, solve many: it converges in a few steps, not hundreds
-    assert r.sweeps < 60
+    assert r.details.sweeps < 60
 
 
 def test_implicit_schedule_unfolds_a_perturbed_star_shaped_mesh():
@@ -181,8 +182,8 @@ def test_implicit_schedule_unfolds_a_perturbed_star_shaped_mesh():
     S0 = V + 0.04 * rng.normal(size=V.shape)
     S0 /= np.linalg.norm(S0, axis=1)[:, None]
     assert len(flipped_faces(S0, F)) > 0
-    r = _relax_checked(c, S0=S0, schedule="implicit", max_sweeps=200)
-    assert r.flips_first > 0 and r.flips == 0 and r.converged
+    r = relax_map(c, S0=S0, schedule="implicit", max_sweeps=200)
+    assert r.details.flips_first > 0 and r.flips == 0 and r.details.converged
     assert r.flips == len(flipped_faces(r.S, c.F, orientation=c.orientation))
 
 
@@ -195,15 +196,15 @@ def test_implicit_recentring_prevents_collapse():
     assert len(flipped_faces(S0, F)) > 0
     spread = lambda S: float(np.max(np.linalg.norm(S - S.mean(axis=0), axis=1)))
     kw = dict(S0=S0, schedule="implicit", max_sweeps=30, check_every=1)
-    with_rc = _relax_checked(c, **kw)
-    without = _relax_checked(c, recenter_every=0, **kw)
+    with_rc = relax_map(c, **kw)
+    without = relax_map(c, recenter_every=0, **kw)
     assert with_rc.flips == 0 and spread(with_rc.S) > 0.99
-    assert with_rc.history["center"][-1] < 0.05
+    assert with_rc.details.history["center"][-1] < 0.05
     # a heat step keeps the mean and damps the rest: without re-centring the
     # map shrinks into a point (its vertex centre of mass reaches the
     # sphere) and never unfolds
-    assert without.history["center"][-1] > 0.999
-    assert min(without.history["flips"][1:]) > 0
+    assert without.details.history["center"][-1] > 0.999
+    assert min(without.details.history["flips"][1:]) > 0
 
 
 def test_multires_schedule_on_a_star_shaped_mesh():
@@ -212,33 +213,33 @@ def test_multires_schedule_on_a_star_shaped_mesh():
     Vp = V * (1.0 + 0.2 * rng.random((len(V), 1)))
     r = relax_map(Vp, F, schedule="multires", max_sweeps=50)
     # the coarse-to-fine start is not a mirror image and not collapsed
-    assert r.flips_first == 0 and r.flips == 0 and r.first_zero_sweep == 0
-    assert r.coarse_sweeps > 0 and r.schedule == "multires"
+    assert r.details.flips_first == 0 and r.flips == 0 and r.details.first_zero_sweep == 0
+    assert r.details.coarse_sweeps > 0 and r.details.schedule == "multires"
     assert np.max(np.linalg.norm(r.S - r.S.mean(axis=0), axis=1)) > 0.99
-    assert r.report()["coarse_sweeps"] == r.coarse_sweeps
+    assert r.report()["details"]["coarse_sweeps"] == r.details.coarse_sweeps
 
 
 def test_multires_start_of_an_inward_wound_mesh_is_not_a_mirror():
     V, F = icosphere(3)
     r = relax_map(V * [1.3, 1.0, 0.8], F[:, ::-1], schedule="multires",
                   max_sweeps=50)
-    assert r.flips_first == 0 and r.flips == 0
+    assert r.details.flips_first == 0 and r.flips == 0
 
 
 @pytest.mark.parametrize("schedule", ["jacobi", "implicit", "multires"])
 def test_schedules_report_an_independent_flip_count(corpus, schedule):
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     c = validate_mesh(V, F)
-    r = _relax_checked(c, max_sweeps=20, check_every=7, schedule=schedule)
+    r = relax_map(c, max_sweeps=20, check_every=7, schedule=schedule)
     s = distortion_summary(c.V, c.F, r.S, orientation=c.orientation)
     assert r.flips == s["flipped"] > 0
-    assert r.history["flips"][0] == r.flips_first
-    assert r.sweeps == 20 and not r.converged
-    assert r.report()["schedule"] == schedule
+    assert r.details.history["flips"][0] == r.details.flips_first
+    assert r.details.sweeps == 20 and not r.details.converged
+    assert r.report()["details"]["schedule"] == schedule
     if schedule == "implicit":
         # it returns its map with the fewest flips, and says which one
-        assert r.flips <= min(r.history["flips"])
-        assert 0 <= r.returned_sweep <= r.sweeps
+        assert r.flips <= min(r.details.history["flips"])
+        assert 0 <= r.details.returned_sweep <= r.details.sweeps
 
 
 @pytest.mark.parametrize(
@@ -263,4 +264,4 @@ def test_multires_refuses_a_start_map():
     V, F = icosphere(1)
     c = validate_mesh(V, F)
     with pytest.raises(errors.MeshError, match="builds its own start map"):
-        _relax_checked(c, S0=V, schedule="multires")
+        relax_map(c, S0=V, schedule="multires")

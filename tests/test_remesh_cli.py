@@ -132,15 +132,9 @@ def test_remesh_uses_a_more_conformal_map_than_the_progressive_one(tmp_path, mon
 
     from spherical.mesh.io import write_mesh
 
-    P = importlib.import_module("spherical.maps.parameterize")
-
-    def progressive_auto(check, progress=False):
-        S, info = P._run_progressive(check)
-        info["chosen"] = "progressive"
-        info["reason"] = "forced by the test"
-        return S, info
-
-    monkeypatch.setattr(P, "_run_auto", progressive_auto)
+    policy = importlib.import_module("spherical.maps.policy")
+    # auto made to return the progressive map at once
+    monkeypatch.setitem(policy.POLICY, "auto", policy.POLICY["progressive"])
     V, F = _octopus(legs=6, length=5.0, r=0.06, edge=0.2)
     src = tmp_path / "octopus.ply"
     write_mesh(src, V, F)
@@ -149,7 +143,7 @@ def test_remesh_uses_a_more_conformal_map_than_the_progressive_one(tmp_path, mon
                  "--report", str(rep), "-q"]) == 0
     report = json.loads(rep.read_text())
     used = report["map"]["remeshing_map"]
-    assert report["map"]["method"] == "hemispheres" and report["map"]["flips"] == 0
+    assert report["map"]["method"] == "hemispheres" and report["map"]["flipped"] == 0
     assert used["replaced"] == "progressive"
     assert used["used_conformal"] < used["replaced_conformal"]
     assert report["map"]["distortion"]["conformal"]["mean"] == used["used_conformal"]
@@ -173,7 +167,7 @@ def test_remesh_through_the_isometric_refinement_samples_thin_parts(tmp_path, co
         reports[refine] = json.loads(rep.read_text())
         assert reports[refine]["closed"] and reports[refine]["genus"] == 0
     iso = reports["isometric"]
-    assert iso["map"]["refine"] == "isometric" and iso["map"]["flips"] == 0
+    assert iso["map"]["refine"]["method"] == "isometric" and iso["map"]["flipped"] == 0
     assert "remeshing_map" not in iso["map"]
     assert iso["normal_flips"] == 0
     assert iso["hausdorff"] < 0.25 * reports["none"]["hausdorff"]

@@ -10,14 +10,10 @@ from spherical import errors
 from spherical.mesh.boundary import boundary_loop, map_to_circle, map_to_polygon
 from spherical.mesh.io import read_mesh
 from spherical.sphere.metrics import collapsed_faces, flipped_faces
-from spherical.maps.tutte import (
-    COLLAPSE_TOL,
-    _tutte_map_checked,
-    choose_face,
-    face_orientation,
-    tutte_disc,
-    tutte_map,
-)
+from spherical.maps.repair import COLLAPSE_TOL
+from spherical.maps.tutte import choose_face, tutte_map
+from spherical.mesh.disc import tutte_disc
+from spherical.sphere.metrics import face_orientation
 from spherical.mesh.validate import validate_mesh
 
 
@@ -58,7 +54,7 @@ def _centre(S, V, F):
 def _assert_bijective(r, V, F, orientation=1):
     assert np.allclose(np.linalg.norm(r.S, axis=1), 1.0)
     assert r.flipped == 0 and r.collapsed == 0 and r.ok
-    det, h = face_orientation(r.S, F)
+    det, h, _ = face_orientation(r.S, F)
     assert np.all(det * orientation > 0)
     assert np.all(h > COLLAPSE_TOL)
     # the toolkit's own metrics agree
@@ -71,11 +67,11 @@ def _assert_bijective(r, V, F, orientation=1):
 def test_icosphere_is_bijective_and_centred():
     ico = trimesh.creation.icosphere(3)
     V, F = np.asarray(ico.vertices), np.asarray(ico.faces, dtype=np.int64)
-    r = tutte_map(V, F, return_info=True)
+    r = tutte_map(V, F)
     _assert_bijective(r, V, F)
     assert r.flipped == _independent_flips(r.S, F)
     assert _centre(r.S, V, F) < 1e-8
-    assert r.mobius is not None and r.mobius.center_norm < 1e-8
+    assert r.details.mobius is not None and r.details.mobius.center_norm < 1e-8
 
 
 @pytest.mark.parametrize("name", [
@@ -84,9 +80,9 @@ def test_icosphere_is_bijective_and_centred():
 ])
 def test_corpus_meshes_map_bijectively(corpus, name):
     V, F = read_mesh(corpus(name))
-    r = tutte_map(V, F, return_info=True)
+    r = tutte_map(V, F)
     _assert_bijective(r, V, F)
-    assert r.weights == "mean_value"
+    assert r.details.weights == "mean_value"
     assert r.flipped == _independent_flips(r.S, F)
     assert _centre(r.S, V, F) < 1e-8
 
@@ -94,7 +90,7 @@ def test_corpus_meshes_map_bijectively(corpus, name):
 @pytest.mark.parametrize("weights", ["uniform", "mean_value", "cotangent"])
 def test_knight_every_weighting(corpus, weights):
     V, F = read_mesh(corpus("good/decimated-knight.off"))
-    r = tutte_map(V, F, weights=weights, return_info=True)
+    r = tutte_map(V, F, weights=weights)
     _assert_bijective(r, V, F)
 
 
@@ -102,25 +98,25 @@ def test_dumbbell_is_bijective():
     V, F = _dumbbell()
     check = validate_mesh(V, F)
     assert check.orientation == 1
-    r = _tutte_map_checked(check, weights="uniform")
+    r = tutte_map(check, weights="uniform")
     _assert_bijective(r, V, F)
-    r = _tutte_map_checked(check, weights="mean_value")
+    r = tutte_map(check, weights="mean_value")
     _assert_bijective(r, V, F)
     # the removed face lies in one of the two balls, not on the thin bar
-    c = V[F[r.face]].mean(axis=0)
+    c = V[F[r.details.face]].mean(axis=0)
     assert abs(c[0]) > 1.0
 
 
 def test_inward_wound_copy_maps_for_its_own_winding(corpus):
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     Fin = F[:, ::-1].copy()
-    r = tutte_map(V, Fin, return_info=True)
+    r = tutte_map(V, Fin)
     assert validate_mesh(V, Fin).orientation == -1
     _assert_bijective(r, V, Fin, orientation=-1)
     assert _independent_flips(r.S, Fin, orientation=-1) == 0
     assert any("inward" in w for w in r.warnings)
     # the same map up to a reflection as the outward one: both embed
-    r2 = tutte_map(V, F, return_info=True)
+    r2 = tutte_map(V, F)
     _assert_bijective(r2, V, F)
 
 
@@ -158,18 +154,17 @@ def test_disc_map_on_a_circle_with_each_weighting():
 
 def test_explicit_face_is_removed(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
-    r = tutte_map(V, F, face=10, return_info=True, fallback=False)
-    assert r.face == 10
+    r = tutte_map(V, F, face=10, fallback=False)
+    assert r.details.face == 10
     assert r.flipped == _independent_flips(r.S, F)
 
 
 def test_no_normalisation_keeps_the_pole_at_the_removed_face(corpus):
     V, F = read_mesh(corpus("good/bumpy.off"))
-    r = tutte_map(V, F, normalize=False, repair=False, fallback=False,
-                  return_info=True)
-    assert r.mobius is None
+    r = tutte_map(V, F, normalize=False, repair=False, fallback=False)
+    assert r.details.mobius is None
     # the removed face surrounds the north pole
-    assert np.all(r.S[F[r.face], 2] > 0.9)
+    assert np.all(r.S[F[r.details.face], 2] > 0.9)
 
 
 def test_choose_face_candidates_are_distinct_and_regular(corpus):
@@ -186,13 +181,13 @@ def test_report_counts_flips_when_the_map_folds(corpus):
     # fallback leaves flipped faces: the result must say so, and repairing
     # must remove them
     V, F = read_mesh(corpus("good/decimated-knight.off"))
-    r = tutte_map(V, F, face=0, repair=False, fallback=False, return_info=True)
-    det, h = face_orientation(r.S, F)
+    r = tutte_map(V, F, face=0, repair=False, fallback=False)
+    det, h, _ = face_orientation(r.S, F)
     assert r.flipped > 0 and not r.ok
-    assert r.flipped == int(np.sum(det <= 0)) == len(r.flipped_faces)
-    assert np.array_equal(r.flipped_faces, np.flatnonzero(det <= 0))
+    assert r.flipped == int(np.sum(det <= 0)) == len(r.details.flipped_faces)
+    assert np.array_equal(r.details.flipped_faces, np.flatnonzero(det <= 0))
     assert any("not bijective" in w for w in r.warnings)
-    r2 = tutte_map(V, F, face=0, return_info=True)
+    r2 = tutte_map(V, F, face=0)
     assert r2.flipped < r.flipped
 
 
@@ -232,16 +227,16 @@ def test_collapsing_shape_is_still_mapped_bijectively():
     from spherical.maps.hemispheres import hemispheres_map
 
     V, F = _two_fingers()
-    raw = tutte_map(V, F, fallback=False, return_info=True)
+    raw = tutte_map(V, F, fallback=False)
     # the premise: the convex-combination map collapses faces of the fingers
     assert raw.method == "tutte" and raw.collapsed > 0
     assert raw.collapsed == len(collapsed_faces(raw.S, F))
-    for r in (tutte_map(V, F, return_info=True), hemispheres_map(V, F, return_info=True)):
+    for r in (tutte_map(V, F), hemispheres_map(V, F)):
         assert r.ok
         assert len(flipped_faces(r.S, F)) == 0 and len(collapsed_faces(r.S, F)) == 0
-    h_raw = hemispheres_map(V, F, fallback=False, return_info=True)
+    h_raw = hemispheres_map(V, F, fallback=False)
     assert h_raw.method == "hemispheres" and not h_raw.ok
-    h = hemispheres_map(V, F, return_info=True)
+    h = hemispheres_map(V, F)
     assert h.method == "progressive"
     assert any("fell back to the coarse-to-fine progressive map" in w
                for w in h.warnings)
@@ -256,11 +251,14 @@ def test_tutte_falls_back_to_the_progressive_map(monkeypatch):
 
     def collapsing(V_, F_, *a, **k):
         r = real(V_, F_, *a, **k)
-        r.collapsed = max(r.collapsed, 1)  # as if float64 had collapsed a face
+        # as if float64 had collapsed a face: two of its corners coincide
+        r.S = r.S.copy()
+        r.S[F_[0, 1]] = r.S[F_[0, 0]]
+        r.collapsed = max(r.collapsed, 1)
         return r
 
     monkeypatch.setattr(tutte_mod, "_attempt", collapsing)
-    r = tutte_map(V, F, return_info=True)
+    r = tutte_map(V, F)
     assert r.method == "progressive" and r.ok
     assert len(flipped_faces(r.S, F)) == 0 and len(collapsed_faces(r.S, F)) == 0
     assert any("fell back to the coarse-to-fine progressive map" in w
@@ -269,9 +267,9 @@ def test_tutte_falls_back_to_the_progressive_map(monkeypatch):
     res = parameterize((V, F), method="tutte")
     assert res.report["method"] == "progressive"
     assert res.report["requested_method"] == "tutte"
-    assert res.report["flips"] == 0 and res.report["collapsed"] == 0
+    assert res.report()["flipped"] == 0 and res.report()["collapsed"] == 0
     # without fallback the map comes back as it is
-    assert tutte_map(V, F, fallback=False, return_info=True).method == "tutte"
+    assert tutte_map(V, F, fallback=False).method == "tutte"
 
 
 @pytest.mark.parametrize("name, refined", [
@@ -284,12 +282,12 @@ def test_lazy_refinement_refines_only_a_map_that_needs_it(corpus, name, refined)
     tm = importlib.import_module("spherical.maps.tutte")
     check = validate_mesh(*read_mesh(corpus(name)))
     opts = dict(weights="clamped_cotangent", reweight=0, fallback=False)
-    lazy = tm._tutte_map_checked(check, refine=1, lazy_refine=True, **opts)
+    lazy = tm.tutte_map(check, refine=1, lazy_refine=True, **opts)
     # the same computation as the eager map with the refinement that ran
-    eager = tm._tutte_map_checked(check, refine=1 if refined else 0, **opts)
+    eager = tm.tutte_map(check, refine=1 if refined else 0, **opts)
     np.testing.assert_array_equal(lazy.S, eager.S)
     assert lazy.flipped == 0 and lazy.collapsed == 0
     assert len(flipped_faces(lazy.S, check.F_outward)) == 0
     if refined:  # and the map without refinement is not bijective here
-        raw = tm._tutte_map_checked(check, refine=0, repair=False, **opts)
+        raw = tm.tutte_map(check, refine=0, repair=False, **opts)
         assert raw.flipped + raw.collapsed > 0

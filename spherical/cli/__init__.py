@@ -77,21 +77,20 @@ def _write_json(path, data):
 
 def _cmd_info(args):
     from ..mesh.io import read_mesh
-    from ..mesh.validate import _analyse, _check_from, _public_info, check_arrays
+    from ..mesh.validate import diagnose
 
-    V, F = check_arrays(*read_mesh(args.mesh))
-    info = _analyse(V, F)
+    diag = diagnose(*read_mesh(args.mesh))
+    info = diag.info
     info["path"] = str(args.mesh)
     info["star_shaped"] = None
     info["star_margin"] = None
-    if not info["problems"]:
-        # a valid mesh: reuse the analysis instead of validating again
-        from ..maps.kernel import _is_star_shaped_checked
+    if diag.valid:
+        # a valid mesh: reuse its validation instead of validating again
+        from ..maps.kernel import is_star_shaped
 
-        star, margin = _is_star_shaped_checked(_check_from(V, F, info))
+        star, margin = is_star_shaped(diag.check)
         info["star_shaped"] = bool(star)
         info["star_margin"] = float(margin)
-    info = _public_info(info)
     if args.json:
         print(json.dumps(info, indent=2))
         return EXIT_OK
@@ -144,11 +143,11 @@ def _cmd_map(args):
             _check_output(extra, [mesh])
     result = parameterize(mesh, method=args.method, progress=not args.quiet,
                           refine=None if args.refine == "none" else args.refine)
-    report = dict(result.report)
+    report = dict(result.report())
     report["input"] = str(mesh)
     if args.require_bijective and not result.bijective:
         print(
-            f"error: the map is not bijective ({result.flips} flipped, "
+            f"error: the map is not bijective ({result.flipped} flipped, "
             f"{report['collapsed']} collapsed faces); nothing written",
             file=sys.stderr,
         )
@@ -159,7 +158,7 @@ def _cmd_map(args):
         from ..maps.picture import render_map
 
         render_map(result.V, result.F, result.S, args.picture,
-                   orientation=1 if report["orientation"] == "outward" else -1,
+                   orientation=result.orientation,
                    title=f"{mesh.name}: {result.method}")
         report["picture"] = str(args.picture)
     if args.report is not None:
@@ -171,7 +170,7 @@ def _cmd_map(args):
         print(
             f"{mesh.name}: {report['vertices']} vertices, {report['faces']} "
             f"faces -> {out} ({result.method}, {report['seconds']:.3f} s, "
-            f"{report['flips']} flipped faces, conformal "
+            f"{report['flipped']} flipped faces, conformal "
             f"{d['conformal']['mean']:.4f}, mean |log area ratio| "
             f"{d['mean_abs_log_area_ratio']:.4f})"
         )

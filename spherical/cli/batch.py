@@ -8,7 +8,7 @@ writes, in the output folder,
 - ``NAME_sphere.ply`` (or ``.obj`` / ``.npz``): the map, and
   ``NAME_report.json``: its report plus ``input``, ``map`` and ``status``;
 - ``summary.csv`` and ``summary.json``: one row per mesh (mesh, vertices,
-  faces, method, seconds, flips, the distortion summary, status, error class
+  faces, method, seconds, flipped and collapsed faces, the distortion summary, status, error class
   and message), rewritten atomically as results arrive.
 
 ``NAME`` is derived from the input's path: its stem, then, only when two
@@ -112,7 +112,7 @@ _DISTORTION_FIELDS = [
 #: Columns of ``summary.csv`` (and keys of each row of ``summary.json``).
 SUMMARY_FIELDS = [
     "mesh", "name", "status", "error", "message", "method", "requested_method",
-    "vertices", "faces", "seconds", "flips", "collapsed",
+    "vertices", "faces", "seconds", "flipped", "collapsed",
 ] + _DISTORTION_FIELDS + ["attempts", "map", "report"]
 
 _MAP_FORMATS = (".ply", ".obj", ".npz")
@@ -378,7 +378,7 @@ def _empty_row(task, status):
 def _row_from_report(task, report, status):
     row = _empty_row(task, status)
     for key in ("method", "requested_method", "vertices", "faces", "seconds",
-                "flips", "collapsed"):
+                "flipped", "collapsed"):
         row[key] = report.get(key)
     d = report.get("distortion") or {}
     for key in _DISTORTION_FIELDS:
@@ -490,7 +490,7 @@ def _run_task(task):
     try:
         result = parameterize(task.mesh, method=task.method)
         result.save(task.map)
-        report = dict(result.report)
+        report = dict(result.report())
         report.update(input=task.mesh, name=task.name, map=task.map,
                       status="ok")
         _write_atomic(task.report, json.dumps(report, indent=1) + "\n")
@@ -901,7 +901,7 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
     >>> from spherical.cli.batch import batch
     >>> out = tempfile.mkdtemp()
     >>> rows = batch([spherical.bundled_mesh()], out, workers=1)  # doctest: +SKIP
-    >>> rows[0]["status"], rows[0]["flips"]  # doctest: +SKIP
+    >>> rows[0]["status"], rows[0]["flipped"]  # doctest: +SKIP
     ('ok', 0)
     """
     meshes, unmatched = find_meshes(inputs, exclude=outdir)

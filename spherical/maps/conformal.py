@@ -20,19 +20,25 @@ so in its result.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import time
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..mesh import errors
-from ..sphere.metrics import collapsed_faces, flipped_faces
-from ..sphere.mobius import MobiusInfo, _normalize
-from ..mesh.validate import validate_mesh
+from ..mesh.disc import solve_disc
+from ..mesh.geometry import vertex_areas
+from ..mesh.validate import prepare
 from ..mesh.weights import cotangent_weights, mean_value_weights
+from ..sphere.metrics import collapsed_faces, flipped_faces
+from ..sphere.mobius import MobiusInfo, mobius_center, stereographic_lift
+from .repair import repair_map
+from .result import Details, finish
+from .tutte import choose_face
 
-__all__ = ["conformal_map", "ConformalResult"]
+__all__ = ["conformal_map", "ConformalDetails", "CAP_ANGLES"]
 
 #: Angular radii (degrees) of the caps around the removed face tried by the
 #: second (south-pole) step, largest first.
@@ -40,22 +46,13 @@ CAP_ANGLES = (150.0, 120.0, 90.0, 60.0, 30.0)
 
 
 @dataclass
-class ConformalResult:
-    """A spherical map from :func:`conformal_map` and what its check found.
+class ConformalDetails(Details):
+    """What :func:`conformal_map` did (``SphericalMap.details``).
 
     Attributes
     ----------
-    S : (n, 3) numpy float64 array
-        Unit vectors, one per vertex.
-    method : str
-        The map returned: ``"conformal"`` (the refined harmonic map),
-        ``"tutte"`` (fallback: the convex-weight map of
-        :func:`spherical.tutte_map`) or ``"progressive"`` (second fallback).
     face : int
         The removed face (index into ``F``).
-    flipped, collapsed : int
-        Counts of :func:`spherical.sphere.metrics.flipped_faces` and
-        :func:`spherical.sphere.metrics.collapsed_faces` on ``S``.
     cap_angle : float or None
         Angular radius (degrees) of the cap re-solved by the second step, or
         None when no cap re-solve improved the map.
@@ -66,50 +63,29 @@ class ConformalResult:
         Flipped faces of the harmonic map before the second step.
     repaired : int
         Bad faces removed by the local convex-weight repair.
-    conformal_flipped, conformal_collapsed : int
-        Counts of the refined harmonic map itself (before any fallback).
     mobius : MobiusInfo or None
         What the Möbius normalisation did.
     residual : float
         Largest residual of the planar solve (relative to the triangle).
-    warnings : list of str
-        Notes for the report; a fallback is always explained here.
     """
 
-    S: np.ndarray
-    method: str
     face: int
-    flipped: int
-    collapsed: int
     cap_angle: float | None = None
     south_pass: bool = False
     first_flipped: int = 0
     repaired: int = 0
-    conformal_flipped: int = 0
-    conformal_collapsed: int = 0
     mobius: MobiusInfo | None = None
     residual: float = 0.0
-    warnings: list = field(default_factory=list)
-
-    @property
-    def ok(self):
-        """True when no face is flipped or collapsed."""
-        return self.flipped == 0 and self.collapsed == 0
-
-    @property
-    def fell_back(self):
-        """True when the returned map is not the refined harmonic map."""
-        return self.method != "conformal"
 
 
-def conformal_map(V, F, *, face=None, normalize=True, refine=3, cap_angles=CAP_ANGLES,
-                  passes=2, fallback=True, return_info=False):
+def conformal_map(V, F=None, *, face=None, normalize=True, refine=3,
+                  cap_angles=CAP_ANGLES, passes=2, fallback=True):
     """Map a closed genus-0 mesh to the unit sphere, nearly conformally.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions.
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None).
     F : (m, 3) array_like of int
         Faces of a closed, manifold, genus-0 mesh (outward or inward wound).
     face : int, optional
@@ -129,16 +105,15 @@ def conformal_map(V, F, *, face=None, normalize=True, refine=3, cap_angles=CAP_A
     fallback : bool, default: True
         When the refined map has a flipped or collapsed face, return the
         convex-weight Tutte map instead (and the progressive map if that is
-        not bijective either).  With ``False`` the refined map is returned as
-        it is, with its counts.
-    return_info : bool, default: False
-        Return a :class:`ConformalResult` instead of the map alone.
+        not bijective either), as :data:`spherical.maps.policy.POLICY` says.
+        With ``False`` the refined map is returned as it is, with its counts.
 
     Returns
     -------
-    S : (n, 3) numpy float64 array
-        Unit vectors, or a :class:`ConformalResult` with ``return_info=True``
-        (its ``method`` says whether a fallback was used).
+    SphericalMap
+        Unit vectors ``.S``; its ``method`` says whether a fallback was used,
+        its ``attempts`` what each step found; :class:`ConformalDetails`
+        when the conformal map itself was kept.
 
     Raises
     ------
@@ -175,8 +150,9 @@ def conformal_map(V, F, *, face=None, normalize=True, refine=3, cap_angles=CAP_A
     ``passes=2`` the region outside the cap is then solved again the same way
     in the chart centred on the opposite pole, with the (now accurate) cap
     fixed: one step of the alternating Schwarz method, kept if it lowers the
-    distortion there.  On the corpus Igea (134k vertices) the two passes
-    give 1.00008 where one gives 1.00075 and the first map alone 1.016.
+    distortion there.  On a smooth, finely sampled head (134k vertices) the
+    two passes give 1.00008 where one gives 1.00075 and the first map alone
+    1.016.
 
     The map is then Möbius-centred (Baden, Crane and Kazhdan, "Möbius
     registration", SGP 2018), a conformal bijection of the sphere.
@@ -195,17 +171,61 @@ def conformal_map(V, F, *, face=None, normalize=True, refine=3, cap_angles=CAP_A
     --------
     >>> import numpy as np, trimesh
     >>> ico = trimesh.creation.icosphere(2)
-    >>> r = conformal_map(ico.vertices, ico.faces, return_info=True)
+    >>> r = conformal_map(ico.vertices, ico.faces)
     >>> r.method, r.flipped, r.collapsed
     ('conformal', 0, 0)
     >>> bool(np.allclose(np.linalg.norm(r.S, axis=1), 1))
     True
     """
-    check = validate_mesh(V, F)
-    res = _conformal_map_checked(check, face=face, normalize=normalize, refine=refine,
-                                 cap_angles=cap_angles, passes=passes,
-                                 fallback=fallback)
-    return res if return_info else res.S
+    t0 = time.perf_counter()
+    check = prepare(V, F)
+    options = dict(face=face, normalize=normalize, refine=refine,
+                   cap_angles=cap_angles, passes=passes)
+    if fallback:
+        from .policy import run
+
+        return run("conformal", check, options, started=t0)
+    V = check.V
+    F = check.F_outward
+    f = choose_face(check) if face is None else _check_face(face, len(F))
+    angles = _check_angles(cap_angles)
+    if isinstance(passes, (bool, np.bool_)) or passes not in (1, 2):
+        raise errors.MeshError(f"passes must be 1 or 2, found {passes!r}")
+    mass = vertex_areas(V, F, check.double_areas)
+    W = cotangent_weights(V, F)
+    S, res, first, chosen, south = _harmonic(V, F, f, mass, refine=refine, W=W,
+                                             cap_angles=angles, passes=int(passes))
+    info = None
+    m = mass / mass.sum()
+    if normalize:
+        S, info = mobius_center(S, m)
+    n_bad = len(flipped_faces(S, F)) + len(collapsed_faces(S, F))
+    repaired = 0
+    if n_bad:
+        S2, _ = repair_map(S, F, mean_value_weights(V, F))
+        n_bad2 = len(flipped_faces(S2, F)) + len(collapsed_faces(S2, F))
+        if n_bad2 < n_bad:
+            S, repaired = S2, n_bad - n_bad2
+            if normalize:
+                # the repair moved the centre a little: centre again if that
+                # keeps the repaired map as good as it is
+                S3, again = mobius_center(S, m)
+                if len(flipped_faces(S3, F)) + len(collapsed_faces(S3, F)) <= n_bad2:
+                    S = S3
+                    info = MobiusInfo(iterations=info.iterations + again.iterations,
+                                      center_norm=again.center_norm,
+                                      initial_center_norm=info.initial_center_norm)
+                else:
+                    info = MobiusInfo(
+                        iterations=info.iterations,
+                        center_norm=float(np.linalg.norm(m @ S)),
+                        initial_center_norm=info.initial_center_norm)
+    details = ConformalDetails(
+        face=int(f), cap_angle=chosen, south_pass=bool(south),
+        first_flipped=int(first), repaired=int(repaired), mobius=info,
+        residual=float(res))
+    return finish(check, S, method="conformal", details=details, started=t0,
+                  options=options)
 
 
 def _check_face(face, m):
@@ -299,15 +319,15 @@ def _harmonic(V, F, f, mass, *, refine, W, cap_angles, passes=2):
 
     Returns ``(S, residual, first_flipped, cap_angle, south)``.
     """
-    from .tutte import _lift, _solve_fixed
-
     a, b, c = (int(i) for i in F[f])
     # the open disc's boundary runs a -> c -> b; counter-clockwise corners
     ang = np.pi / 2 + 2.0 * np.pi * np.arange(3) / 3.0
     corner = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    D, _, res = _solve_fixed(W, np.array([a, c, b]), corner, mass, refine=refine,
-                             step="conformal_map", symmetric=True)
-    S = _lift(D, mass)
+    sol = solve_disc(W, np.array([a, c, b]), corner, mass, refine=refine,
+                     step="conformal_map", symmetric=True)
+    res = sol.residual
+    S = stereographic_lift(sol.D, mass)
+    del sol
     first = len(flipped_faces(S, F))
     # step 2: the cap around the removed face, in the chart centred on it
     p = S[F[f]].sum(axis=0)
@@ -338,90 +358,3 @@ def _harmonic(V, F, f, mass, *, refine, W, cap_angles, passes=2):
                 S, south = out[0], True
         return S, res, first, deg, south
     return S, res, first, None, False
-
-
-def _conformal_map_checked(check, *, face=None, normalize=True, refine=3,
-                           cap_angles=CAP_ANGLES, passes=2, fallback=True):
-    """:func:`conformal_map` on a validated mesh (a :class:`MeshCheck`)."""
-    from .tutte import _repair, _vertex_area, choose_face
-
-    V = check.V
-    F = check.F_outward
-    f = choose_face(V, F) if face is None else _check_face(face, len(F))
-    angles = _check_angles(cap_angles)
-    if isinstance(passes, (bool, np.bool_)) or passes not in (1, 2):
-        raise errors.MeshError(f"passes must be 1 or 2, found {passes!r}")
-    mass = _vertex_area(V, F)
-    W = cotangent_weights(V, F)
-    S, res, first, chosen, south = _harmonic(V, F, f, mass, refine=refine, W=W,
-                                             cap_angles=angles, passes=int(passes))
-    info = None
-    if normalize:
-        S, it, mu, mu0 = _normalize(S, mass / mass.sum())
-        info = MobiusInfo(iterations=it, center_norm=mu, initial_center_norm=mu0)
-    n_bad = len(flipped_faces(S, F)) + len(collapsed_faces(S, F))
-    repaired = 0
-    if n_bad:
-        S2, _ = _repair(S, F, mean_value_weights(V, F))
-        n_bad2 = len(flipped_faces(S2, F)) + len(collapsed_faces(S2, F))
-        if n_bad2 < n_bad:
-            S, repaired = S2, n_bad - n_bad2
-            if normalize:
-                # the repair moved the centre a little: centre again if that
-                # keeps the repaired map as good as it is
-                S3, it, mu, _ = _normalize(S, mass / mass.sum())
-                if len(flipped_faces(S3, F)) + len(collapsed_faces(S3, F)) <= n_bad2:
-                    S = S3
-                    info = MobiusInfo(iterations=info.iterations + it, center_norm=mu,
-                                      initial_center_norm=info.initial_center_norm)
-                else:
-                    info = MobiusInfo(
-                        iterations=info.iterations,
-                        center_norm=float(np.linalg.norm(mass @ S) / mass.sum()),
-                        initial_center_norm=info.initial_center_norm)
-    n_fl = len(flipped_faces(S, F))
-    n_co = len(collapsed_faces(S, F))
-    warnings = list(check.warnings)
-    out = ConformalResult(
-        S=S, method="conformal", face=int(f), flipped=n_fl, collapsed=n_co,
-        cap_angle=chosen, south_pass=bool(south), first_flipped=int(first),
-        repaired=int(repaired), conformal_flipped=n_fl, conformal_collapsed=n_co,
-        mobius=info,
-        residual=float(res), warnings=warnings,
-    )
-    if out.ok or not fallback:
-        if not out.ok:
-            warnings.append(
-                f"conformal map is not bijective: {n_fl} flipped and {n_co} "
-                "collapsed faces (fallback=False, returned as is)"
-            )
-        return out
-    return _fall_back(check, out)
-
-
-def _fall_back(check, out):
-    """Replace a non-bijective refined map by the Tutte map (or its fallback)."""
-    from .tutte import _tutte_map_checked
-
-    why = (f"the cotangent (conformal) map had {out.conformal_flipped} flipped and "
-           f"{out.conformal_collapsed} collapsed faces after local repair")
-    F = check.F_outward
-    r = _tutte_map_checked(check)
-    out.S, out.method = r.S, r.method
-    if r.method == "tutte":
-        out.face = int(r.face)
-    out.flipped = len(flipped_faces(r.S, F))
-    out.collapsed = len(collapsed_faces(r.S, F))
-    if r.method == "tutte":
-        out.warnings.append(
-            f"{why}; fell back to the convex-weight Tutte map "
-            f"(weights={r.weights!r}), which has {out.flipped} flipped and "
-            f"{out.collapsed} collapsed faces"
-        )
-    else:
-        out.warnings.append(
-            f"{why}; the convex-weight Tutte map was not bijective in float64 "
-            f"either, so fell back to the progressive (coarse-to-fine) map, which "
-            f"has {out.flipped} flipped and {out.collapsed} collapsed faces"
-        )
-    return out

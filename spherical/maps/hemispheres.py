@@ -12,41 +12,33 @@ loop simple.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
 from ..mesh import errors
-from ..mesh.geometry import double_areas
 from ..mesh.boundary import boundary_loop, map_to_circle
-from ..sphere.metrics import collapsed_faces, flipped_faces
-from ..sphere.mobius import MobiusInfo, _normalize, inverse_stereographic
+from ..mesh.disc import solve_disc
+from ..mesh.geometry import double_areas, vertex_areas
 from ..mesh.topology import boundary_edges, face_components, unique_edges
-from .tutte import (
-    _adopt_map,
-    _bad_faces,
-    _progressive_instead,
-    _repair,
-    _solve_fixed,
-    _vertex_area,
-    _weights,
-    face_orientation,
-)
-from ..mesh.validate import validate_mesh
-from ..mesh.weights import uniform_weights
+from ..mesh.validate import prepare
+from ..mesh.weights import edge_weights, uniform_weights
+from ..sphere.metrics import collapsed_faces, face_orientation, flipped_faces
+from ..sphere.mobius import MobiusInfo, inverse_stereographic, mobius_center
+from .repair import bad_faces, repair_map
+from .result import Details, finish
 
-__all__ = ["hemispheres_map", "HemispheresResult", "split_hemispheres"]
+__all__ = ["hemispheres_map", "HemispheresDetails", "split_hemispheres"]
 
 
 @dataclass
-class HemispheresResult:
-    """A two-hemisphere spherical map and what its check found.
+class HemispheresDetails(Details):
+    """What :func:`hemispheres_map` did (``SphericalMap.details``).
 
     Attributes
     ----------
-    S : (n, 3) numpy float64 array
-        Unit vectors, one per vertex.
     side : (m,) numpy bool array
         True for the faces of the first disc (mapped to the southern
         hemisphere before the Möbius normalisation).
@@ -56,47 +48,43 @@ class HemispheresResult:
         Share of the 3D area on the first side.
     weights : str
         The edge weights used.
-    flipped, collapsed : int
-        Flipped faces (``det[a, b, c] * orientation <= 0``) and collapsed
-        faces (chordal area at most 1e-12 of the mean), as
-        :func:`spherical.sphere.metrics.flipped_faces` and
-        :func:`spherical.sphere.metrics.collapsed_faces` count them.
-    flipped_faces, collapsed_faces : numpy int64 arrays
-        Their indices.
     min_height : float
         Smallest chordal height of a face.
     repaired : int
         Bad faces removed by the local re-solve.
     mobius : MobiusInfo or None
         The Möbius normalisation's iterations and final centre.
-    warnings : list of str
     resolved : int
         Area refinement steps that resolved collapsed faces (``resolve``).
-    method : str
-        ``"hemispheres"``, or ``"progressive"`` when no attempt was bijective
-        in float64 and ``fallback=True`` returned the coarse-to-fine map
-        instead (the other fields then describe the best two-disc attempt).
+    flipped_faces, collapsed_faces : numpy int64 arrays
+        Indices of the flipped and collapsed faces of the two-disc map
+        before any resolve (not in the report).
     """
 
-    S: np.ndarray
-    side: np.ndarray
-    loop: np.ndarray
+    side: np.ndarray = field(metadata={"report": False})
+    loop: np.ndarray = field(metadata={"report": False})
     area_fraction: float
     weights: str
-    flipped: int
-    collapsed: int
-    flipped_faces: np.ndarray
-    collapsed_faces: np.ndarray
     min_height: float
     repaired: int = 0
     mobius: MobiusInfo | None = None
-    warnings: list = field(default_factory=list)
-    method: str = "hemispheres"
     resolved: int = 0
+    flipped_faces: np.ndarray = field(default=None, metadata={"report": False})
+    collapsed_faces: np.ndarray = field(default=None, metadata={"report": False})
+
+
+@dataclass
+class _Try:
+    """One weighting of the two-disc map: the map, its details, its notes."""
+
+    S: np.ndarray
+    details: HemispheresDetails
+    flipped: int
+    collapsed: int
+    warnings: list
 
     @property
     def ok(self):
-        """True when no face is flipped or collapsed."""
         return self.flipped == 0 and self.collapsed == 0
 
 
@@ -117,10 +105,9 @@ def _harmonic(V, F, p, q):
     """Harmonic function (uniform weights), 0 at ``p`` and 1 at ``q``."""
     n = len(V)
     W = uniform_weights(F, n)
-    D, org, _ = _solve_fixed(W, np.array([p, q]), np.array([[0.0], [1.0]]),
-                             np.ones(n), refine=1, step="hemispheres_map",
-                             symmetric=True)
-    return (D + org)[:, 0]
+    sol = solve_disc(W, np.array([p, q]), np.array([[0.0], [1.0]]), np.ones(n),
+                     refine=1, step="hemispheres_map", symmetric=True)
+    return sol.X[:, 0]
 
 
 def _is_disc(F, n):
@@ -214,14 +201,15 @@ def _clean_side(F, n, side, *, max_iter=50):
     return None
 
 
-def split_hemispheres(V, F, *, fraction=0.5):
+def split_hemispheres(V, F=None, *, fraction=0.5):
     """Split a closed genus-0 mesh into two discs along an edge loop.
 
     Parameters
     ----------
-    V : (n, 3) numpy float64 array
-    F : (m, 3) numpy int64 array
-        A valid closed genus-0 mesh (see :func:`spherical.validate_mesh`).
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None).
+    F : (m, 3) array_like of int
+        A closed genus-0 mesh.
     fraction : float, default: 0.5
         Target share of the 3D area on the first side.
 
@@ -232,6 +220,8 @@ def split_hemispheres(V, F, *, fraction=0.5):
 
     Raises
     ------
+    MeshError
+        The mesh is not a valid closed genus-0 mesh.
     MethodError
         No level set near the target gave two discs with a simple loop.
 
@@ -247,6 +237,8 @@ def split_hemispheres(V, F, *, fraction=0.5):
     the other side.  If that fails,
     nearby quantiles are tried.
     """
+    check = prepare(V, F)
+    V, F = check.V, check.F_outward
     n = len(V)
     p, q = _far_pair(V, F)
     u = _harmonic(V, F, p, q)
@@ -271,14 +263,14 @@ def split_hemispheres(V, F, *, fraction=0.5):
     )
 
 
-def hemispheres_map(V, F, *, weights="mean_value", normalize=True, repair=True,
-                    fallback=True, resolve=False, return_info=False):
+def hemispheres_map(V, F=None, *, weights="mean_value", normalize=True, repair=True,
+                    fallback=True, retry=None, resolve=False, side=None):
     """Map a closed genus-0 mesh to the sphere as two discs on two hemispheres.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions.
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None).
     F : (m, 3) array_like of int
         Faces of a closed, manifold, genus-0 mesh (outward or inward wound).
     weights : {"mean_value", "uniform", "cotangent"}, default: "mean_value"
@@ -289,28 +281,33 @@ def hemispheres_map(V, F, *, weights="mean_value", normalize=True, repair=True,
         Re-solve small discs around flipped or collapsed faces (see
         :func:`spherical.tutte_map`).
     fallback : bool, default: True
-        If the map still has bad faces, map again with the other positive
-        weights (mean-value <-> uniform) and keep the better map; if
-        neither is bijective in float64 (long protrusions packed below what
-        float64 resolves), return the coarse-to-fine progressive map instead
-        (``method == "progressive"`` in the result).  The result's
-        ``warnings`` say what happened.
+        If the map is not bijective in float64 (a long thin protrusion
+        packed below what float64 resolves), or no cut loop is found (a mesh
+        of a few vertices), return the coarse-to-fine progressive map instead
+        (``method == "progressive"`` in the result), as
+        :data:`spherical.maps.policy.POLICY` says; the result's ``warnings``
+        and ``attempts`` say what happened.
+    retry : bool, optional
+        If the map has bad faces, map again with the other positive weights
+        (mean-value <-> uniform) and keep the better map.  Default: the
+        value of ``fallback``.
     resolve : bool, default: False
         When the map has collapsed but no flipped faces, first grow them by
         flip-safe area refinement until none is collapsed
         (:func:`spherical.refine_area` with ``uncollapse=True``, at most 60
         steps), which keeps the map close to the two conformal-ish discs
-        elsewhere; the progressive map only if that fails.  Slower (the
-        scorpion: about 50 s) but far more conformal than the progressive
-        map, which matters for pull-back remeshing.
-    return_info : bool, default: False
-        Return a :class:`HemispheresResult` instead of the map alone.
+        elsewhere; the progressive map only if that fails.  Slower (tens of
+        seconds on a shape with many long thin limbs) but far more conformal
+        than the progressive map, which matters for pull-back remeshing.
+    side : (m,) array_like of bool, optional
+        The split to use (True for the faces of the first disc), e.g. from
+        :func:`split_hemispheres`.  Default: :func:`split_hemispheres`.
 
     Returns
     -------
-    S : (n, 3) numpy float64 array
-        Unit vectors (or a :class:`HemispheresResult`), oriented like the
-        faces as given.
+    SphericalMap
+        Unit vectors ``.S``, oriented like the faces as given, the counts of
+        flipped and collapsed faces and :class:`HemispheresDetails`.
 
     Raises
     ------
@@ -335,24 +332,21 @@ def hemispheres_map(V, F, *, weights="mean_value", normalize=True, repair=True,
     --------
     >>> import numpy as np, trimesh
     >>> ico = trimesh.creation.icosphere(2)
-    >>> r = hemispheres_map(ico.vertices, ico.faces, return_info=True)
-    >>> r.flipped, r.collapsed, abs(r.area_fraction - 0.5) < 0.1
+    >>> r = hemispheres_map(ico.vertices, ico.faces)
+    >>> r.flipped, r.collapsed, abs(r.details.area_fraction - 0.5) < 0.1
     (0, 0, True)
     """
-    check = validate_mesh(V, F)
-    res = _hemispheres_map_checked(check, weights=weights, normalize=normalize,
-                                   repair=repair, fallback=fallback,
-                                   resolve=resolve)
-    return res if return_info else res.S
+    t0 = time.perf_counter()
+    check = prepare(V, F)
+    retry = fallback if retry is None else bool(retry)
+    options = dict(weights=weights, normalize=normalize, repair=repair,
+                   retry=retry, resolve=resolve)
+    if fallback:
+        from .policy import run
 
-
-def _hemispheres_map_checked(check, *, weights="mean_value", normalize=True,
-                             repair=True, fallback=True, side=None,
-                             progressive=True, resolve=False):
-    """:func:`hemispheres_map` on a validated mesh (a :class:`MeshCheck`);
-    ``progressive=False``: with ``fallback``, try the other weights but
-    return the better attempt even when it is not bijective; ``resolve``:
-    see :func:`hemispheres_map`."""
+        if side is not None:
+            options["side"] = side
+        return run("hemispheres", check, options, started=t0)
     if weights not in ("mean_value", "uniform", "cotangent"):
         raise errors.MeshError(
             f"unknown weights {weights!r}: choose one of mean_value, uniform, "
@@ -361,9 +355,16 @@ def _hemispheres_map_checked(check, *, weights="mean_value", normalize=True,
     V = check.V
     F = check.F_outward
     if side is None:
-        side = split_hemispheres(V, F)
+        side = split_hemispheres(check)
+    else:
+        side = np.asarray(side, dtype=bool)
+        if side.shape != (len(F),):
+            raise errors.ArrayShapeError(
+                f"side must have one bool per face ({len(F)}), found shape "
+                f"{side.shape}")
     r = _hemispheres_attempt(check, V, F, side, weights, normalize, repair)
-    if fallback and not r.ok:
+    notes = []
+    if retry and not r.ok:
         other = "uniform" if weights != "uniform" else "mean_value"
         r2 = _hemispheres_attempt(check, V, F, side, other, normalize, repair)
         note = (f"hemispheres map: weights={weights!r} gave {r.flipped} flipped "
@@ -371,46 +372,46 @@ def _hemispheres_map_checked(check, *, weights="mean_value", normalize=True,
                 f"{r2.flipped} and {r2.collapsed}")
         if (r2.flipped, r2.collapsed) < (r.flipped, r.collapsed):
             r = r2
-        r.warnings.insert(len(check.warnings), note + f"; kept {r.weights!r}")
+        notes.append(note + f"; kept {r.details.weights!r}")
+    notes += r.warnings
+    S = r.S
     if resolve and not r.ok and r.flipped == 0:
-        _resolve_collapsed(check, r)
-    if fallback and progressive and not r.ok:
-        _progressive_instead(check, r)
-    return r
+        S = _resolve_collapsed(check, r, notes)
+    return finish(check, S, method="hemispheres", details=r.details,
+                  warnings=notes, started=t0, options=options)
 
 
-# at most this many refinement steps to resolve collapsed faces (the
-# scorpion's 6,086 took 30, the octopus's clamped Tutte map's 1,788 took 32)
+# at most this many refinement steps to resolve collapsed faces (a shape with
+# many long thin limbs: 6,086 collapsed faces took 30)
 _RESOLVE_STEPS = 60
 
 
-def _resolve_collapsed(check, r):
+def _resolve_collapsed(check, r, notes):
     """Grow the collapsed faces of a flip-free map ``r`` by flip-safe area
     refinement, stopping as soon as none is collapsed
-    (:func:`spherical.refine_area` with ``uncollapse``); ``r`` takes the
-    refined map when it is bijective and says so in its warnings."""
-    from .refine_area import _refine_area_checked
+    (:func:`spherical.refine_area` with ``uncollapse``); returns the refined
+    map when it is bijective (else ``r.S``), and says what happened in
+    ``notes``."""
+    from .refine_area import refine_area
 
     n0 = r.collapsed
     try:
-        ref = _refine_area_checked(check, r.S, iters=_RESOLVE_STEPS, tol=0.0,
-                                   target=0.0, uncollapse=True)
+        ref = refine_area(check, S=r.S, iters=_RESOLVE_STEPS, tol=0.0,
+                          target=0.0, uncollapse=True)
     except errors.MethodError as exc:
-        r.warnings.append(f"resolving {n0} collapsed faces failed ({exc})")
-        return r
-    F = check.F_outward
-    flipped, collapsed = flipped_faces(ref.S, F), collapsed_faces(ref.S, F)
-    if len(flipped) or len(collapsed):
-        r.warnings.append(
-            f"{ref.iterations} steps of flip-safe area refinement left "
-            f"{len(flipped)} flipped and {len(collapsed)} of {n0} collapsed faces")
-        return r
-    _adopt_map(r, ref.S, F, flipped, collapsed)
-    r.resolved = int(ref.iterations)
-    r.warnings.append(
-        f"resolved {n0} collapsed faces by {ref.iterations} steps of flip-safe "
+        notes.append(f"resolving {n0} collapsed faces failed ({exc})")
+        return r.S
+    steps = ref.details.iterations
+    if not ref.bijective:
+        notes.append(
+            f"{steps} steps of flip-safe area refinement left "
+            f"{ref.flipped} flipped and {ref.collapsed} of {n0} collapsed faces")
+        return r.S
+    r.details.resolved = int(steps)
+    notes.append(
+        f"resolved {n0} collapsed faces by {steps} steps of flip-safe "
         "area refinement (refine_area, stopped when none was left)")
-    return r
+    return ref.S
 
 
 def _hemispheres_attempt(check, V, F, side, weights, normalize, repair):
@@ -419,19 +420,19 @@ def _hemispheres_attempt(check, V, F, side, weights, normalize, repair):
     FA, FB = F[side], F[~side]
     loop = boundary_loop(FA)
     UVb = map_to_circle(V, loop)
-    mass = _vertex_area(V, F)
-    W = _weights(V, F, weights)
+    mass = vertex_areas(V, F, check.double_areas)
+    W = edge_weights(check, kind=weights)
     z = np.zeros((n, 2))
     for Fs in (FA, FB):
         used = np.zeros(n, dtype=bool)
         used[Fs.ravel()] = True
         # weights of this side only: rows of its interior vertices see only
         # their own side's faces (all their faces are on this side)
-        D, org, _ = _solve_fixed(W, loop, UVb, mass * used, active=used,
-                                 step="hemispheres_map")
+        X = solve_disc(W, loop, UVb, mass * used, active=used,
+                       step="hemispheres_map").X
         inner = used.copy()
         inner[loop] = False
-        z[inner] = (D + org)[inner]
+        z[inner] = X[inner]
     z[loop] = UVb
     inA = np.zeros(n, dtype=bool)
     inA[FA.ravel()] = True
@@ -446,41 +447,31 @@ def _hemispheres_attempt(check, V, F, side, weights, normalize, repair):
     info = None
     m = mass / mass.sum()
     if normalize:
-        S, it, mu, mu0 = _normalize(S, m)
-        info = MobiusInfo(iterations=it, center_norm=mu, initial_center_norm=mu0)
+        S, info = mobius_center(S, m)
     repaired = 0
     if repair:
-        Wp = W if weights != "cotangent" else _weights(V, F, "mean_value")
-        S, repaired = _repair(S, F, Wp)
+        Wp = W if weights != "cotangent" else edge_weights(check, kind="mean_value")
+        S, repaired = repair_map(S, F, Wp)
         if repaired and normalize:
-            S2, it, mu, _ = _normalize(S, m)
-            if _bad_faces(S2, F).sum() <= _bad_faces(S, F).sum():
+            S2, again = mobius_center(S, m)
+            if bad_faces(S2, F).sum() <= bad_faces(S, F).sum():
                 S = S2
-                info = MobiusInfo(iterations=info.iterations + it, center_norm=mu,
+                info = MobiusInfo(iterations=info.iterations + again.iterations,
+                                  center_norm=again.center_norm,
                                   initial_center_norm=info.initial_center_norm)
-    _, hgt = face_orientation(S, F)
+    _, hgt, _ = face_orientation(S, F)
     flipped = flipped_faces(S, F)
     collapsed = collapsed_faces(S, F)
     area = 0.5 * double_areas(V, F)
-    warnings = list(check.warnings)
+    warnings = []
     if len(flipped) or len(collapsed):
         warnings.append(
             f"hemispheres map is not bijective in float64: {len(flipped)} flipped "
             f"and {len(collapsed)} collapsed faces (area below 1e-12 of the mean; "
             f"weights={weights!r})"
         )
-    return HemispheresResult(
-        S=S,
-        side=side,
-        loop=loop,
-        area_fraction=float(area[side].sum() / area.sum()),
-        weights=weights,
-        flipped=int(len(flipped)),
-        collapsed=int(len(collapsed)),
-        flipped_faces=flipped,
-        collapsed_faces=collapsed,
-        min_height=float(hgt.min()),
-        repaired=int(repaired),
-        mobius=info,
-        warnings=warnings,
-    )
+    details = HemispheresDetails(
+        side=side, loop=loop, area_fraction=float(area[side].sum() / area.sum()),
+        weights=weights, min_height=float(hgt.min()), repaired=int(repaired),
+        mobius=info, flipped_faces=flipped, collapsed_faces=collapsed)
+    return _Try(S, details, int(len(flipped)), int(len(collapsed)), warnings)

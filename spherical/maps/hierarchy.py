@@ -1,5 +1,6 @@
 """Coarsening of a closed triangle mesh to a tetrahedron by batches of
-half-edge collapses (private helper of :mod:`spherical.maps.progressive`).
+half-edge collapses: the hierarchy of :mod:`spherical.maps.progressive` and of
+the multiresolution schedule of :mod:`spherical.maps.relax`.
 
 Each level removes an independent set of vertices (no two adjacent), each by a
 half-edge collapse ``v -> u`` into one of its neighbours.  Because the removed
@@ -30,9 +31,11 @@ import scipy.sparse as sp
 
 from ..mesh.errors import MethodError
 
+__all__ = ["Level", "Hierarchy", "adjacency", "build_hierarchy"]
+
 
 @dataclass
-class _Level:
+class Level:
     """One batch of half-edge collapses ``removed[i] -> target[i]``."""
 
     removed: np.ndarray  # (k,) int64 vertices removed at this level
@@ -45,14 +48,31 @@ class _Level:
 
 
 @dataclass
-class _Hierarchy:
-    levels: list  # of _Level, finest first
+class Hierarchy:
+    """The levels of collapses from a mesh down to a tetrahedron."""
+
+    levels: list  # of Level, finest first
     F_coarse: np.ndarray  # (4, 3) faces of the final tetrahedron
     coarse_vertices: np.ndarray  # (4,) vertices of the tetrahedron
 
 
-def _adjacency(Fa, n):
-    """Undirected edges (a < b), CSR adjacency and degrees of alive faces."""
+def adjacency(Fa, n):
+    """Undirected edges and adjacency matrix of a set of faces.
+
+    Parameters
+    ----------
+    Fa : (k, 3) numpy int64 array
+        Faces (e.g. the alive faces of a level).
+    n : int
+        Number of vertices.
+
+    Returns
+    -------
+    E : (e, 2) numpy int64 array
+        The edges ``(a, b)`` with ``a < b`` as they occur in ``Fa``.
+    A : (n, n) scipy.sparse.csr_matrix of int32
+        Symmetric adjacency with sorted indices.
+    """
     H = np.concatenate([Fa[:, [0, 1]], Fa[:, [1, 2]], Fa[:, [2, 0]]])
     E = H[H[:, 0] < H[:, 1]]
     i = np.concatenate([E[:, 0], E[:, 1]])
@@ -131,7 +151,7 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
 
     Returns
     -------
-    hierarchy : _Hierarchy
+    hierarchy : Hierarchy
         The levels, finest first, and the final tetrahedron.
     Fc : (m, 3) int64 array
         The faces of the coarsest level (dead slots keep their last content);
@@ -166,7 +186,7 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
         Fl = loc[Fa]
         Vl = V[act]
         tl = tie[act]
-        E, A = _adjacency(Fl, nl)
+        E, A = adjacency(Fl, nl)
         deg = np.diff(A.indptr).astype(np.int64)
         # common neighbours of every directed edge (row v, column u)
         C = (A @ A).multiply(A).tocsr()
@@ -261,7 +281,7 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
         holds_u = (Fl[frow] == fu[:, None]).any(axis=1)
         dead_rows = frow[holds_u]
         mod_rows = frow[~holds_u]
-        lev = _Level(
+        lev = Level(
             removed=act[S],
             target=act[U],
             slots=fa[mod_rows],
@@ -291,7 +311,7 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
             f"progressive map, coarsening: ended with {len(coarse_vertices)} "
             f"vertices and {len(F_coarse)} faces instead of a tetrahedron"
         )
-    return _Hierarchy(levels=levels, F_coarse=F_coarse,
+    return Hierarchy(levels=levels, F_coarse=F_coarse,
                       coarse_vertices=coarse_vertices), Fc, alive
 
 

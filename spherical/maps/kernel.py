@@ -15,7 +15,8 @@ to the bounding-box diagonal.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from itertools import chain
 
 import numpy as np
@@ -24,9 +25,10 @@ from scipy.spatial import HalfspaceIntersection, QhullError
 
 from ..mesh import errors
 from ..mesh.geometry import cross
-from ..mesh.validate import validate_mesh
+from ..mesh.validate import prepare
+from .result import Details, finish
 
-__all__ = ["Kernel", "kernel", "kernel_map", "is_star_shaped"]
+__all__ = ["Kernel", "KernelDetails", "kernel", "kernel_map", "is_star_shaped"]
 
 # A cheap candidate (vertex, area or volume centroid) is used as the interior
 # point of the halfspace intersection when it lies at least this far (relative
@@ -87,6 +89,26 @@ class Kernel:
     relative_inradius: float
     volume: float
     n_planes: int
+
+
+@dataclass
+class KernelDetails(Details):
+    """What :func:`kernel_map` did (``SphericalMap.details``).
+
+    Attributes
+    ----------
+    center : (3,) numpy float64 array
+        The point every vertex was projected from.
+    relative_inradius : float or None
+        The kernel's inradius relative to the bounding-box diagonal (None
+        when a ``center`` was given and no kernel was computed).
+    kernel : Kernel or None
+        The kernel polyhedron (not in the report).
+    """
+
+    center: np.ndarray
+    relative_inradius: float | None
+    kernel: Kernel | None = field(default=None, metadata={"report": False})
 
 
 # ---------------------------------------------------------------------------
@@ -360,49 +382,6 @@ def _refute_on_a_sample(check):
         raise _not_star_error(r, faces[worst], bound=True)
 
 
-def _kernel_checked(check, *, min_inradius=1e-6, decide=False):
-    """:func:`kernel` on a mesh already validated (a :class:`MeshCheck`).
-
-    ``decide``: stop the Chebyshev LP at the first subset of planes that
-    proves the mesh is not star-shaped (the error's violation is then a lower
-    bound); used by ``--method auto``.
-    """
-    min_inradius = _check_min_inradius(min_inradius)
-    if decide and len(check.F) > 4 * _SAMPLE:
-        _refute_on_a_sample(check)
-    mid, diag, N, d, cand, margin = _candidates(check)
-    if margin >= max(_SAFE_INTERIOR, min_inradius):
-        interior = cand
-    else:
-        x, r, worst = _chebyshev(N, d, cand, stop_at_zero=decide)
-        if r <= 0:
-            raise _not_star_error(r, worst, bound=decide)
-        if r < min_inradius:
-            raise _thin_error(r, min_inradius, worst)
-        interior = x
-    Q, T, planes = _kernel_polytope(N, d, interior)
-    volume, centroid = _volume_centroid(Q, T)
-    # Chebyshev ball of the kernel: only its own planes matter
-    xc, rc, worst = _chebyshev(N[planes], d[planes], centroid)
-    if rc < min_inradius:
-        raise _thin_error(rc, min_inradius, planes[worst])
-    if float((d - N @ centroid).min()) <= 0:
-        raise errors.MethodError(
-            "kernel: the centroid of the kernel polyhedron is not strictly "
-            "inside every face plane (the kernel is numerically degenerate)"
-        )
-    return Kernel(
-        vertices=Q * diag + mid,
-        faces=T,
-        center=centroid * diag + mid,
-        chebyshev_center=xc * diag + mid,
-        inradius=rc * diag,
-        relative_inradius=rc,
-        volume=volume * diag**3,
-        n_planes=int(len(planes)),
-    )
-
-
 def _check_center(center):
     try:
         c = np.asarray(center, dtype=np.float64)
@@ -431,77 +410,27 @@ def _project_checked(check, center):
     return S, flipped
 
 
-def _kernel_map_checked(check, *, center=None, min_inradius=1e-6, decide=False):
-    """:func:`kernel_map` on a mesh already validated (a :class:`MeshCheck`).
-
-    Returns
-    -------
-    S : (n, 3) numpy float64 array
-        The map, checked for flips.
-    kern : Kernel or None
-        The kernel it was projected from (``kern.center``), or None when
-        ``center`` was given (the kernel is then not computed).
-    """
-    min_inradius = _check_min_inradius(min_inradius)
-    kern = None
-    if center is None:
-        kern = _kernel_checked(check, min_inradius=min_inradius, decide=decide)
-        c = kern.center
-    else:
-        c = _check_center(center)
-        mid, diag, Vn = _frame(check.V)
-        N, d = _planes(Vn, check.F_outward)[:2]
-        margin = d - N @ ((c - mid) / diag)
-        worst = int(np.argmin(margin))
-        if margin[worst] <= min_inradius:
-            bad = np.flatnonzero(margin <= min_inradius)
-            m0 = float(margin[worst])
-            where = (f"{-m0:.3g} of the bounding-box diagonal outside" if m0 <= 0
-                     else f"only {m0:.3g} of the bounding-box diagonal inside")
-            raise errors.NotStarShaped(
-                f"center {c.tolist()} is not inside the kernel by the safe margin "
-                f"min_inradius={min_inradius:g}: it is {where} the plane of face "
-                f"{worst} ({len(bad)} face planes closer than that); omit "
-                "center= to use the kernel's centroid, or pass a point of "
-                "spherical.kernel(V, F) such as its center",
-                indices=bad[np.argsort(margin[bad])][:5],
-            )
-    S, flipped = _project_checked(check, c)
-    if len(flipped):
-        raise errors.MethodError(
-            f"kernel_map: radial projection flipped {len(flipped)} faces, first "
-            f"at faces {', '.join(str(int(i)) for i in flipped[:5])}: the centre "
-            "is numerically too close to some face planes; use a bijective "
-            "method such as --method tutte"
-        )
-    return S, kern
-
-
-def _is_star_shaped_checked(check, *, min_inradius=1e-6):
-    """:func:`is_star_shaped` on a mesh already validated (a :class:`MeshCheck`)."""
-    min_inradius = _check_min_inradius(min_inradius)
-    _, _, N, d, cand, _ = _candidates(check)
-    r = _chebyshev(N, d, cand)[1]
-    return bool(r > min_inradius), float(r)
-
-
 # ---------------------------------------------------------------------------
 # public API
 
 
-def kernel(V, F, *, min_inradius=1e-6):
+def kernel(V, F=None, *, min_inradius=1e-6, decide=False):
     """Kernel of a closed mesh: the points that see every face from inside.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions.
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None).
     F : (m, 3) array_like of int
         Triangles of a closed, manifold, genus-0 surface, wound consistently
         (outward or inward: the winding is detected from the signed volume).
     min_inradius : float, default: 1e-6
         Smallest radius, relative to the bounding-box diagonal, of a ball
         inside the kernel for the kernel to count as usable.
+    decide : bool, default: False
+        Stop the Chebyshev linear program at the first subset of planes that
+        proves the mesh is not star-shaped (the error's violation is then a
+        lower bound): faster refutation, as the automatic choice wants.
 
     Returns
     -------
@@ -552,10 +481,44 @@ def kernel(V, F, *, min_inradius=1e-6):
     >>> bool(np.isclose(K.volume, m.volume))
     True
     """
-    return _kernel_checked(validate_mesh(V, F), min_inradius=min_inradius)
+    check = prepare(V, F)
+    min_inradius = _check_min_inradius(min_inradius)
+    if decide and len(check.F) > 4 * _SAMPLE:
+        _refute_on_a_sample(check)
+    mid, diag, N, d, cand, margin = _candidates(check)
+    if margin >= max(_SAFE_INTERIOR, min_inradius):
+        interior = cand
+    else:
+        x, r, worst = _chebyshev(N, d, cand, stop_at_zero=decide)
+        if r <= 0:
+            raise _not_star_error(r, worst, bound=decide)
+        if r < min_inradius:
+            raise _thin_error(r, min_inradius, worst)
+        interior = x
+    Q, T, planes = _kernel_polytope(N, d, interior)
+    volume, centroid = _volume_centroid(Q, T)
+    # Chebyshev ball of the kernel: only its own planes matter
+    xc, rc, worst = _chebyshev(N[planes], d[planes], centroid)
+    if rc < min_inradius:
+        raise _thin_error(rc, min_inradius, planes[worst])
+    if float((d - N @ centroid).min()) <= 0:
+        raise errors.MethodError(
+            "kernel: the centroid of the kernel polyhedron is not strictly "
+            "inside every face plane (the kernel is numerically degenerate)"
+        )
+    return Kernel(
+        vertices=Q * diag + mid,
+        faces=T,
+        center=centroid * diag + mid,
+        chebyshev_center=xc * diag + mid,
+        inradius=rc * diag,
+        relative_inradius=rc,
+        volume=volume * diag**3,
+        n_planes=int(len(planes)),
+    )
 
 
-def kernel_map(V, F, *, center=None, min_inradius=1e-6):
+def kernel_map(V, F=None, *, center=None, min_inradius=1e-6, decide=False):
     """Map a star-shaped mesh to the unit sphere by radial projection.
 
     Every vertex is projected onto the unit sphere from the centre ``c`` of
@@ -565,8 +528,8 @@ def kernel_map(V, F, *, center=None, min_inradius=1e-6):
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions.
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None).
     F : (m, 3) array_like of int
         Triangles of a closed, manifold, genus-0 surface, wound consistently.
     center : (3,) array_like of float, optional
@@ -576,12 +539,14 @@ def kernel_map(V, F, *, center=None, min_inradius=1e-6):
     min_inradius : float, default: 1e-6
         Safe margin, relative to the bounding-box diagonal: the smallest
         inradius of the kernel (or distance of ``center`` to a face plane).
+    decide : bool, default: False
+        As in :func:`kernel`.
 
     Returns
     -------
-    S : (n, 3) numpy float64 array
-        Unit vectors, one per vertex; the faces ``F`` on ``S`` have the same
-        winding as on ``V`` (zero flipped faces).
+    SphericalMap
+        Unit vectors ``.S``, one per vertex; the faces ``F`` on ``S`` have the
+        same winding as on ``V`` (zero flipped faces); :class:`KernelDetails`.
 
     Raises
     ------
@@ -607,21 +572,61 @@ def kernel_map(V, F, *, center=None, min_inradius=1e-6):
     >>> import numpy as np, trimesh
     >>> from spherical.maps.kernel import kernel_map
     >>> m = trimesh.creation.icosphere(subdivisions=2)
-    >>> S = kernel_map(m.vertices * [1.0, 2.0, 0.5], m.faces)
-    >>> bool(np.allclose(np.linalg.norm(S, axis=1), 1.0))
-    True
+    >>> r = kernel_map(m.vertices * [1.0, 2.0, 0.5], m.faces)
+    >>> bool(np.allclose(np.linalg.norm(r.S, axis=1), 1.0)), r.flipped
+    (True, 0)
     """
-    return _kernel_map_checked(
-        validate_mesh(V, F), center=center, min_inradius=min_inradius
-    )[0]
+    t0 = time.perf_counter()
+    check = prepare(V, F)
+    min_inradius = _check_min_inradius(min_inradius)
+    kern = None
+    if center is None:
+        kern = kernel(check, min_inradius=min_inradius, decide=decide)
+        c = kern.center
+    else:
+        c = _check_center(center)
+        mid, diag, Vn = _frame(check.V)
+        N, d = _planes(Vn, check.F_outward)[:2]
+        margin = d - N @ ((c - mid) / diag)
+        worst = int(np.argmin(margin))
+        if margin[worst] <= min_inradius:
+            bad = np.flatnonzero(margin <= min_inradius)
+            m0 = float(margin[worst])
+            where = (f"{-m0:.3g} of the bounding-box diagonal outside" if m0 <= 0
+                     else f"only {m0:.3g} of the bounding-box diagonal inside")
+            raise errors.NotStarShaped(
+                f"center {c.tolist()} is not inside the kernel by the safe margin "
+                f"min_inradius={min_inradius:g}: it is {where} the plane of face "
+                f"{worst} ({len(bad)} face planes closer than that); omit "
+                "center= to use the kernel's centroid, or pass a point of "
+                "spherical.kernel(V, F) such as its center",
+                indices=bad[np.argsort(margin[bad])][:5],
+            )
+    S, flipped = _project_checked(check, c)
+    if len(flipped):
+        raise errors.MethodError(
+            f"kernel_map: radial projection flipped {len(flipped)} faces, first "
+            f"at faces {', '.join(str(int(i)) for i in flipped[:5])}: the centre "
+            "is numerically too close to some face planes; use a bijective "
+            "method such as --method tutte"
+        )
+    if kern is None:
+        details = KernelDetails(center=c.copy(), relative_inradius=None)
+    else:
+        details = KernelDetails(center=kern.center, relative_inradius=float(
+            kern.relative_inradius), kernel=kern)
+    return finish(check, S, method="kernel", details=details, started=t0,
+                  options=dict(center=center, min_inradius=min_inradius,
+                               decide=decide))
 
 
-def is_star_shaped(V, F, *, min_inradius=1e-6):
+def is_star_shaped(V, F=None, *, min_inradius=1e-6):
     """Whether a closed mesh is star-shaped, and by how much.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None).
     F : (m, 3) array_like of int
         A closed, manifold, genus-0 surface, wound consistently.
     min_inradius : float, default: 1e-6
@@ -651,4 +656,8 @@ def is_star_shaped(V, F, *, min_inradius=1e-6):
     >>> ok, round(margin, 3)
     (True, 0.284)
     """
-    return _is_star_shaped_checked(validate_mesh(V, F), min_inradius=min_inradius)
+    check = prepare(V, F)
+    min_inradius = _check_min_inradius(min_inradius)
+    _, _, N, d, cand, _ = _candidates(check)
+    r = _chebyshev(N, d, cand)[1]
+    return bool(r > min_inradius), float(r)

@@ -20,11 +20,48 @@ import time
 import numpy as np
 import scipy.sparse as sp
 
-from .hierarchy import _adjacency, build_hierarchy
-from ..mesh.errors import MethodError
-from ..mesh.validate import validate_mesh
+from dataclasses import dataclass, field
 
-__all__ = ["progressive_map"]
+from ..mesh.errors import MethodError
+from ..mesh.geometry import cross
+from ..sphere.tangent import tangent_basis
+from ..mesh.validate import prepare
+from .hierarchy import adjacency, build_hierarchy
+from .result import Details, finish
+
+__all__ = ["progressive_map", "ProgressiveDetails"]
+
+
+@dataclass
+class ProgressiveDetails(Details):
+    """What :func:`progressive_map` did (``SphericalMap.details``).
+
+    Attributes
+    ----------
+    levels : int
+        Levels of the hierarchy, the tetrahedron included.
+    attempt : int
+        The relaxation setting that succeeded (0-based).
+    failed_attempts : list of str
+        The messages of the settings that failed before it.
+    fallbacks : int
+        Vertices placed by the fall-back rule (bisector of the wedge).
+    seconds_coarsen, seconds_refine : float
+        Time of the two phases.
+    min_area : float
+        Smallest chordal triangle area, relative to ``4 pi / m``.
+    degree : float
+        Covering degree from the sum of spherical excesses (1 for a bijection).
+    """
+
+    levels: int
+    attempt: int
+    failed_attempts: list = field(default_factory=list)
+    fallbacks: int = 0
+    seconds_coarsen: float = 0.0
+    seconds_refine: float = 0.0
+    min_area: float = 0.0
+    degree: float = 1.0
 
 # relative thresholds, in units of the mean face area 4 pi / m of a level
 _VALID = 1e-12  # a spherical triangle must keep at least this area
@@ -53,22 +90,12 @@ _ATTEMPTS = (
 _HEALTHY = 1e-10
 
 
-def _cross(a, b):
-    return np.stack(
-        [
-            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
-        ],
-        axis=1,
-    )
-
-
 def _rowdot(a, b):
     return np.einsum("ij,ij->i", a, b)
 
 
-def _normalize(P):
+def _unit(P):
+    """Each row of ``P`` divided by its length."""
     return P / np.linalg.norm(P, axis=1, keepdims=True)
 
 
@@ -105,7 +132,7 @@ class _Level:
         self.cols = tuple(np.ascontiguousarray(Fl[:, k]) for k in range(3))
         m = len(Fl)
         self.m = m
-        _, A = _adjacency(Fl, nl)
+        _, A = adjacency(Fl, nl)
         self.A = A.astype(np.float64)
         self.deg = np.diff(A.indptr).astype(np.float64)
         self.ei = np.repeat(np.arange(nl), np.diff(A.indptr))
@@ -176,7 +203,7 @@ def _newton_step(X, L):
     d2 = 2.0 / (r**3 * T)
     h = 0.5 / ln  # unit normal, times the 1/2 of the area gradient
     nx, ny, nz = nx * h, ny * h, nz * h
-    t1, t2 = _tangent_basis(X)
+    t1, t2 = tangent_basis(X)
     t1x, t1y, t1z = np.ascontiguousarray(t1.T)
     t2x, t2y, t2z = np.ascontiguousarray(t2.T)
     G1 = np.zeros(n)
@@ -223,15 +250,6 @@ def _newton_step(X, L):
     e1 = np.where(ok, (H22 * G1 - H12 * G2) / det, 0.0)
     e2 = np.where(ok, (-H12 * G1 + H11 * G2) / det, 0.0)
     return -(e1[:, None] * t1 + e2[:, None] * t2)
-
-
-def _tangent_basis(X):
-    helper = np.zeros_like(X)
-    use_x = np.abs(X[:, 0]) < 0.9
-    helper[use_x, 0] = 1.0
-    helper[~use_x, 1] = 1.0
-    t1 = _normalize(_cross(X, helper))
-    return t1, _cross(X, t1)
 
 
 def _relax(X, L, sweeps, *, only=None, step=0.8, backtracks=6):
@@ -339,7 +357,7 @@ def _analytic_centre(X, S, SF, own, iters=10):
     isv = SF == S[own][:, None]
     r = np.argmax(isv, axis=1)
     ar = np.arange(len(SF))
-    N = _normalize(_cross(X[SF[ar, (r + 1) % 3]], X[SF[ar, (r + 2) % 3]]))
+    N = _unit(cross(X[SF[ar, (r + 1) % 3]], X[SF[ar, (r + 2) % 3]]))
     order = np.argsort(own, kind="stable")
     cnt = np.bincount(own, minlength=k)
     dmax = int(cnt.max())
@@ -353,8 +371,8 @@ def _analytic_centre(X, S, SF, own, iters=10):
     helper = np.where(
         np.abs(p[:, :1]) < 0.9, np.array([[1.0, 0.0, 0.0]]), np.array([[0.0, 1.0, 0.0]])
     )
-    t1 = _normalize(_cross(p, helper))
-    t2 = _cross(p, t1)
+    t1 = _unit(cross(p, helper))
+    t2 = cross(p, t1)
     c = np.where(msk, np.einsum("kdj,kj->kd", NN, p), 1.0)
     a1 = np.where(msk, np.einsum("kdj,kj->kd", NN, t1), 0.0)
     a2 = np.where(msk, np.einsum("kdj,kj->kd", NN, t2), 0.0)
@@ -391,7 +409,7 @@ def _analytic_centre(X, S, SF, own, iters=10):
             step[bad] = 0.0
         s1 += step * e1
         s2 += step * e2
-    return _normalize(p + s1[:, None] * t1 + s2[:, None] * t2)
+    return _unit(p + s1[:, None] * t1 + s2[:, None] * t2)
 
 
 def _insert(X, lev, Fc, thr, level_no):
@@ -473,10 +491,10 @@ def _wedge(X, lev, Fc, SF, own, pos, fail, thr, level_no):
     e1 = X[xw[fi]] - nu
     e2 = X[yw[fi]] - nu
     h0 = 0.5 * np.minimum(np.linalg.norm(e1, axis=1), np.linalg.norm(e2, axis=1))
-    e1 = _normalize(e1 - _rowdot(e1, nu)[:, None] * nu)
-    e2 = _normalize(e2 - _rowdot(e2, nu)[:, None] * nu)
-    th = np.mod(np.arctan2(_rowdot(nu, _cross(e1, e2)), _rowdot(e1, e2)), 2 * np.pi)
-    bis = np.cos(th / 2)[:, None] * e1 + np.sin(th / 2)[:, None] * _cross(nu, e1)
+    e1 = _unit(e1 - _rowdot(e1, nu)[:, None] * nu)
+    e2 = _unit(e2 - _rowdot(e2, nu)[:, None] * nu)
+    th = np.mod(np.arctan2(_rowdot(nu, cross(e1, e2)), _rowdot(e1, e2)), 2 * np.pi)
+    bis = np.cos(th / 2)[:, None] * e1 + np.sin(th / 2)[:, None] * cross(nu, e1)
     # scan distances along the bisector; keep the one with the largest
     # smallest orientation over the star
     sel = np.isin(own, fi)
@@ -484,14 +502,14 @@ def _wedge(X, lev, Fc, SF, own, pos, fail, thr, level_no):
     best_t = np.zeros(k)
     best_d = np.full(k, -np.inf)
     for t in 2.0 ** np.arange(3, -60, -1.0):
-        X[S[fi]] = _normalize(nu + (t * h0)[:, None] * bis)
+        X[S[fi]] = _unit(nu + (t * h0)[:, None] * bis)
         d = _det(X, SFs)
         mind = np.full(k, np.inf)
         np.minimum.at(mind, owns, d)
         better = mind > best_d
         best_d[better] = mind[better]
         best_t[better] = t
-    X[S[fi]] = _normalize(nu + (best_t[fi] * h0)[:, None] * bis)
+    X[S[fi]] = _unit(nu + (best_t[fi] * h0)[:, None] * bis)
     todo = fi[best_d[fi] <= thr]
     if len(todo) == 0:
         return
@@ -517,9 +535,9 @@ def _chebyshev_place(X, v, star, thr):
 
     r = np.argmax(star == v, axis=1)
     ar = np.arange(len(star))
-    N = _normalize(_cross(X[star[ar, (r + 1) % 3]], X[star[ar, (r + 2) % 3]]))
+    N = _unit(cross(X[star[ar, (r + 1) % 3]], X[star[ar, (r + 2) % 3]]))
     centre = X[v][None, :] / np.linalg.norm(X[v])
-    t1, t2 = _tangent_basis(centre)
+    t1, t2 = tangent_basis(centre)
     c0 = N @ centre[0]
     a1 = N @ t1[0]
     a2 = N @ t2[0]
@@ -536,7 +554,7 @@ def _chebyshev_place(X, v, star, thr):
     if res.status != 0 or res.x[2] <= 0:
         return False
     old = X[v].copy()
-    X[v] = _normalize(centre + res.x[0] * t1 + res.x[1] * t2)[0]
+    X[v] = _unit(centre + res.x[0] * t1 + res.x[1] * t2)[0]
     if (_det(X, star) > thr).all():
         return True
     X[v] = old
@@ -546,15 +564,15 @@ def _chebyshev_place(X, v, star, thr):
 def _face_areas(V, F):
     e1 = V[F[:, 1]] - V[F[:, 0]]
     e2 = V[F[:, 2]] - V[F[:, 0]]
-    return 0.5 * np.linalg.norm(_cross(e1, e2), axis=1)
+    return 0.5 * np.linalg.norm(cross(e1, e2), axis=1)
 
 
 def _verify(S, F, step):
     """Independent check of a spherical map; returns facts, raises if not bijective."""
     m = len(F)
     a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
-    d = _rowdot(a, _cross(b - a, c - a))
-    area = 0.5 * np.linalg.norm(_cross(b - a, c - a), axis=1)
+    d = _rowdot(a, cross(b - a, c - a))
+    area = 0.5 * np.linalg.norm(cross(b - a, c - a), axis=1)
     rel = area / (4.0 * np.pi / m)
     flipped = int((d <= 0).sum())
     collapsed = int((rel <= _COLLAPSED).sum())
@@ -628,88 +646,16 @@ def _refine(V, F, H, Fc, alive, smooth, params, bar):
             bar.update(len(lev.removed))
     if not (Fc == F).all() or not alive.all():
         raise MethodError("progressive map, refinement: the faces were not restored")
-    return _normalize(X), n_fallback
+    return _unit(X), n_fallback
 
 
-def _progressive_map_checked(check, *, smooth=3, progress=False, return_info=False):
-    """:func:`progressive_map` on a validated mesh (a :class:`MeshCheck`).
-
-    Returns ``S`` or, with ``return_info=True``, ``(S, info)`` where ``info``
-    holds the level count, the relaxation setting that succeeded
-    (``attempt``, 0-based, and the messages of the failed ones), fall-back
-    placements, timings and the facts of the final check (``flipped``,
-    ``collapsed``, ``min_area`` relative to ``4 pi / m``, ``degree``).
-    """
-    integral = isinstance(smooth, (int, np.integer)) and not isinstance(smooth, bool)
-    if not integral or smooth < 0:
-        raise ValueError(
-            f"smooth must be a non-negative int (relaxation sweeps per level), "
-            f"got {smooth!r}"
-        )
-    smooth = int(smooth)
-    t0 = time.perf_counter()
-    V = check.V
-    F = check.F_outward
-    n = len(V)
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=2 * (n - 4), desc="progressive map", unit="vertex")
-    H, Fc0, alive0 = build_hierarchy(V, F, progress=bar)
-    t1 = time.perf_counter()
-    failures = []
-    best = None
-    for attempt, params in enumerate(_ATTEMPTS):
-        try:
-            S, n_fallback = _refine(V, F, H, Fc0.copy(), alive0.copy(), smooth,
-                                    params, bar)
-            facts = _verify(S, F, "final check")
-        except MethodError as exc:
-            failures.append(str(exc))
-        else:
-            if best is None or facts["min_area"] > best[1]["min_area"]:
-                best = (S, facts, attempt, n_fallback)
-            if facts["min_area"] >= _HEALTHY:
-                break
-            failures.append(
-                f"setting {attempt}: bijective, but the smallest triangle has "
-                f"{facts['min_area']:.1e} of the mean area"
-            )
-        if bar is not None and attempt + 1 < len(_ATTEMPTS):
-            bar.total += n - 4  # the next setting redoes the refinement
-            bar.refresh()
-    if bar is not None:
-        bar.close()
-    if best is None:
-        raise MethodError(
-            f"progressive map failed with all {len(_ATTEMPTS)} relaxation settings: "
-            + "; ".join(failures)
-        )
-    S, facts, attempt, n_fallback = best
-    t2 = time.perf_counter()
-    if return_info:
-        info = dict(
-            levels=len(H.levels),
-            attempt=attempt,
-            failed_attempts=failures,
-            fallbacks=n_fallback,
-            seconds_coarsen=t1 - t0,
-            seconds_refine=t2 - t1,
-            seconds=t2 - t0,
-            **facts,
-        )
-        return S, info
-    return S
-
-
-def progressive_map(V, F, *, smooth=3, progress=False):
+def progressive_map(V, F=None, *, smooth=3, progress=False):
     """Bijective map of a closed genus-0 mesh onto the unit sphere, coarse to fine.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions.
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None).
     F : (m, 3) array_like of int
         Triangles of a closed, manifold, connected genus-0 surface, wound
         consistently (outward or inward).
@@ -723,10 +669,11 @@ def progressive_map(V, F, *, smooth=3, progress=False):
 
     Returns
     -------
-    S : (n, 3) numpy float64 array
-        Unit vectors, one per vertex; every face keeps its orientation
+    SphericalMap
+        Unit vectors ``.S``, one per vertex; every face keeps its orientation
         (``det[S[a], S[b], S[c]] * orientation > 0``, with the orientation of
-        ``validate_mesh``) and no chordal triangle is collapsed.
+        ``validate_mesh``) and no chordal triangle is collapsed;
+        :class:`ProgressiveDetails`.
 
     Raises
     ------
@@ -771,11 +718,64 @@ def progressive_map(V, F, *, smooth=3, progress=False):
     >>> import trimesh
     >>> from spherical.maps.progressive import progressive_map
     >>> ico = trimesh.creation.icosphere(2)
-    >>> S = progressive_map(ico.vertices * [1.0, 2.0, 3.0], ico.faces)
-    >>> S.shape
-    (162, 3)
-    >>> bool(np.allclose(np.linalg.norm(S, axis=1), 1.0))
+    >>> r = progressive_map(ico.vertices * [1.0, 2.0, 3.0], ico.faces)
+    >>> r.S.shape, r.flipped, r.collapsed
+    ((162, 3), 0, 0)
+    >>> bool(np.allclose(np.linalg.norm(r.S, axis=1), 1.0))
     True
     """
-    check = validate_mesh(V, F)
-    return _progressive_map_checked(check, smooth=smooth, progress=progress)
+    t0 = time.perf_counter()
+    check = prepare(V, F)
+    integral = isinstance(smooth, (int, np.integer)) and not isinstance(smooth, bool)
+    if not integral or smooth < 0:
+        raise ValueError(
+            f"smooth must be a non-negative int (relaxation sweeps per level), "
+            f"got {smooth!r}"
+        )
+    smooth = int(smooth)
+    V = check.V
+    F = check.F_outward
+    n = len(V)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=2 * (n - 4), desc="progressive map", unit="vertex")
+    H, Fc0, alive0 = build_hierarchy(V, F, progress=bar)
+    t1 = time.perf_counter()
+    failures = []
+    best = None
+    for attempt, params in enumerate(_ATTEMPTS):
+        try:
+            S, n_fallback = _refine(V, F, H, Fc0.copy(), alive0.copy(), smooth,
+                                    params, bar)
+            facts = _verify(S, F, "final check")
+        except MethodError as exc:
+            failures.append(str(exc))
+        else:
+            if best is None or facts["min_area"] > best[1]["min_area"]:
+                best = (S, facts, attempt, n_fallback)
+            if facts["min_area"] >= _HEALTHY:
+                break
+            failures.append(
+                f"setting {attempt}: bijective, but the smallest triangle has "
+                f"{facts['min_area']:.1e} of the mean area"
+            )
+        if bar is not None and attempt + 1 < len(_ATTEMPTS):
+            bar.total += n - 4  # the next setting redoes the refinement
+            bar.refresh()
+    if bar is not None:
+        bar.close()
+    if best is None:
+        raise MethodError(
+            f"progressive map failed with all {len(_ATTEMPTS)} relaxation settings: "
+            + "; ".join(failures)
+        )
+    S, facts, attempt, n_fallback = best
+    t2 = time.perf_counter()
+    details = ProgressiveDetails(
+        levels=len(H.levels), attempt=attempt, failed_attempts=failures,
+        fallbacks=int(n_fallback), seconds_coarsen=t1 - t0, seconds_refine=t2 - t1,
+        min_area=float(facts["min_area"]), degree=float(facts["degree"]))
+    return finish(check, S, method="progressive", details=details, started=t0,
+                  options=dict(smooth=smooth))

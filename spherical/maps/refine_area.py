@@ -92,13 +92,15 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..mesh import errors
-from ..mesh.geometry import cross as _cross
-from ..mesh.geometry import double_areas
+from ..mesh.geometry import cross, double_areas
 from ..mesh.sparse import SPDSequence
-from ..sphere.metrics import _collapsed_mask, _triple
-from ..mesh.validate import MeshCheck, check_sphere_points, validate_mesh
+from ..sphere.metrics import collapsed_mask, distortion_summary, triple_products
+from ..sphere.mobius import mobius_normalize
+from ..sphere.tangent import tangent_basis
+from .refinement import check_iteration_options, check_start, start_map
+from .result import Details, finish
 
-__all__ = ["RefineResult", "refine_area"]
+__all__ = ["RefineDetails", "refine_area"]
 
 _CLIP = 4.0  # a step aims to change no log area ratio by more than this
 _KAPPA = 0.05  # no face shrinks by more than 1 / _KAPPA in one step
@@ -118,56 +120,38 @@ _SWEEP_SHARE = 0.25  # a further sweep when the last gained this share of the st
 
 
 @dataclass
-class RefineResult:
-    """Result of :func:`refine_area`.
+class RefineDetails(Details):
+    """What :func:`refine_area` did (``SphericalMap.details``, or
+    ``SphericalMap.refinement`` after ``parameterize(..., refine="area")``).
 
     Attributes
     ----------
-    S : (n, 3) numpy float64 array
-        The refined map: unit vectors, no flipped face.
     iterations : int
         Accepted global steps.
     mean_abs_log_area_ratio_before, mean_abs_log_area_ratio_after : float
         Area-weighted mean ``|log area ratio|`` of the input and the output
         (:func:`spherical.sphere.metrics.distortion_summary`, which leaves out
         collapsed faces; the history counts every face).
-    flips : int
-        Flipped faces of the output, counted independently (always 0).
-    seconds : float
-        Time of the refinement.
     stopped : str
         Why it stopped: ``"iterations"``, ``"tolerance"``, ``"target"``,
         ``"uncollapsed"`` (with ``uncollapse``) or ``"stalled"`` (no step
         reduced the energy any more).
+    seconds : float
+        Time of the refinement.
     history : dict of str -> list
         Per accepted step (entry 0: the start): ``energy``,
         ``mean_abs_log_area_ratio`` (chordal areas, over all faces),
         ``step`` (the step length of the global step), ``stiffened`` (faces
         whose weight is raised) and ``seconds`` (since the start of the
-        refinement).
+        refinement); not in the report.
     """
 
-    S: np.ndarray
     iterations: int
     mean_abs_log_area_ratio_before: float
     mean_abs_log_area_ratio_after: float
-    flips: int
-    seconds: float = 0.0
     stopped: str = "iterations"
-    history: dict = field(default_factory=dict)
-
-    def report(self):
-        """JSON-ready entries for a method report."""
-        return {
-            "refine": "area",
-            "refine_iterations": int(self.iterations),
-            "refine_seconds": float(self.seconds),
-            "refine_stopped": self.stopped,
-            "refine_mean_abs_log_area_ratio_before": float(
-                self.mean_abs_log_area_ratio_before),
-            "refine_mean_abs_log_area_ratio_after": float(
-                self.mean_abs_log_area_ratio_after),
-        }
+    seconds: float = 0.0
+    history: dict = field(default_factory=dict, metadata={"report": False})
 
 
 # --------------------------------------------------------------------------
@@ -192,16 +176,6 @@ def _phi_derivatives(lr):
     return d1, d2
 
 
-def _tangent_basis(X):
-    helper = np.zeros_like(X)
-    use_x = np.abs(X[:, 0]) < 0.9
-    helper[use_x, 0] = 1.0
-    helper[~use_x, 1] = 1.0
-    t1 = _cross(X, helper)
-    t1 /= np.linalg.norm(t1, axis=1)[:, None]
-    return t1, _cross(X, t1)
-
-
 @dataclass
 class _State:
     """A map and its areas: ``det`` and ``|N|`` per face, both log ratios."""
@@ -217,7 +191,7 @@ class _State:
 
 def _state(X, F, w, log_w, det=None, nrm=None):
     if det is None:
-        det, N = _triple(X, F)  # the metrics' own flip determinant
+        det, N = triple_products(X, F)  # the metrics' own flip determinant
         nrm = np.sqrt(_dot(N, N))
     with np.errstate(divide="ignore", invalid="ignore"):
         lr_d = np.log(np.maximum(det, 0.0)) - np.log(det.sum()) - log_w
@@ -362,11 +336,11 @@ def _face_terms(system, st, w, t1, t2, mult, gradient_only=False):
     m = len(F)
     P = st.X[F]  # (m, 3 corners, 3)
     a, b, c = P[:, 0], P[:, 1], P[:, 2]
-    N = _cross(b - a, c - a)
+    N = cross(b - a, c - a)
     ln2 = _dot(N, N)
     det = st.det
-    gd = np.stack([_cross(b, c), _cross(c, a), _cross(a, b)], axis=1)  # d det
-    gc = np.stack([_cross(N, c - b), _cross(N, a - c), _cross(N, b - a)],
+    gd = np.stack([cross(b, c), cross(c, a), cross(a, b)], axis=1)  # d det
+    gc = np.stack([cross(N, c - b), cross(N, a - c), cross(N, b - a)],
                   axis=1)  # d |N|^2 / 2
     res_d = np.clip(st.lr_d - np.sum(w * st.lr_d), -_CLIP, _CLIP)
     res_c = np.clip(st.lr_c - np.sum(w * st.lr_c), -_CLIP, _CLIP)
@@ -405,7 +379,7 @@ def _face_terms(system, st, w, t1, t2, mult, gradient_only=False):
         Ts, Ps = T[sel], P[sel]
         for i, j, o in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
             for kj in range(2):
-                vc = _cross(Ts[:, j, kj], Ps[:, o])  # u . (v x c) for u = T_i^ki
+                vc = cross(Ts[:, j, kj], Ps[:, o])  # u . (v x c) for u = T_i^ki
                 for ki in range(2):
                     v = cH * _dot(Ts[:, i, ki], vc)
                     Hs[:, 2 * i + ki, 2 * j + kj] += v
@@ -419,50 +393,13 @@ def _face_terms(system, st, w, t1, t2, mult, gradient_only=False):
 
 
 # --------------------------------------------------------------------------
-# input checks
-# --------------------------------------------------------------------------
-
-
-def _check_S(check: MeshCheck, S, what="area refinement"):
-    S = check_sphere_points(S, n=len(check.V))
-    det, _ = _triple(S, check.F)
-    flipped = np.flatnonzero(~(check.orientation * det > 0))
-    if len(flipped):
-        raise errors.MeshError(
-            f"the starting map is not bijective: {len(flipped)} faces are flipped "
-            f"or collapsed, first at faces {', '.join(map(str, flipped[:5]))}; "
-            f"{what} needs a bijective start (use the kernel, tutte or "
-            "progressive method)", indices=flipped[:5])
-    return S
-
-
-def _is_count(x):
-    return not isinstance(x, bool) and isinstance(x, (int, np.integer))
-
-
-def _check_options(iters, tol, target=0.0, sweeps=0):
-    if isinstance(target, bool) or not isinstance(target, (int, float)) or not (
-            np.isfinite(target) and target >= 0):
-        raise errors.MeshError(f"target must be a non-negative number, got {target!r}")
-    if not _is_count(iters) or iters < 0:
-        raise errors.MeshError(f"iters must be a non-negative integer, got {iters!r}")
-    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not (
-            np.isfinite(tol) and tol >= 0):
-        raise errors.MeshError(f"tol must be a non-negative number, got {tol!r}")
-    if not _is_count(sweeps) or sweeps < 0:
-        raise errors.MeshError(f"sweeps must be a non-negative integer, got {sweeps!r}")
-
-
-# --------------------------------------------------------------------------
 # the refinement
 # --------------------------------------------------------------------------
 
 
 def _metric(check, S):
     """``mean_abs_log_area_ratio`` of :func:`spherical.sphere.metrics.distortion_summary`."""
-    from ..sphere.metrics import distortion_summary
-
-    summary = distortion_summary(check.V, check.F, S, orientation=check.orientation)
+    summary = distortion_summary(check, S=S)
     return float(summary["mean_abs_log_area_ratio"])
 
 
@@ -479,20 +416,234 @@ def _any_collapsed(st, F):
     """Whether a face of the state is collapsed, as
     :func:`spherical.sphere.metrics.collapsed_faces` counts them (``st.nrm`` is
     the ``|(b - a) x (c - a)|`` that it measures)."""
-    return bool(_collapsed_mask(st.X, F, 1e-12, cs=st.nrm).any())
+    return bool(collapsed_mask(st.X, F, 1e-12, st.nrm).any())
 
 
-def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05,
-                         damping=1e-2, reuse=2, sweeps=2, progress=False,
-                         uncollapse=False):
-    """:func:`refine_area` on a validated mesh (``check`` from validate_mesh)."""
-    _check_options(iters, tol, target, sweeps)
-    if not _is_count(reuse) or reuse < 1:
+def _line_search(st, D, F, w, log_w, margin):
+    """Flip-safe backtracking along ``D``: ``(accepted, new state, t)``.
+
+    The step ``t`` is halved (at most ``_LINE_STEPS`` times) until every face
+    stays above its floor and the energy decreases.  All vertices take the
+    same ``t``: holding back the vertices of the faces that would fall below
+    their floor (the first version did) shears their neighbours, which then
+    fall below theirs -- on the Tutte map of the bunny 65 such faces became
+    189 after the per-vertex halvings, on the progressive map of the scorpion
+    they froze most of the mesh.
+    """
+    floor = _floor(st.det, margin)
+    t = 1.0
+    for _ in range(_LINE_STEPS):
+        Y = st.X + t * D
+        Y /= np.linalg.norm(Y, axis=1)[:, None]
+        det, N = triple_products(Y, F)
+        if np.all(det > floor):
+            new = _state(Y, F, w, log_w, det, np.sqrt(_dot(N, N)))
+            if new.E < st.E:
+                return True, new, t
+        t *= 0.5
+    return False, st, 0.0
+
+
+def _sweep(st, F, w, log_w, classes, margin):
+    """One coloured Gauss-Seidel sweep of per-vertex Newton steps.
+
+    The vertices of one class share no face, so each face has at most one
+    moving vertex ``p`` and, with ``q, r`` the next corners,
+    ``det = p . (q x r)`` and ``N = q x r + p x (q - r)`` are affine in
+    ``p``: the energy of a star is evaluated exactly along the step.  Each
+    vertex halves its own step until its faces stay above their floor and
+    its star's energy (with the current sums) decreases, or stays put.
+    Returns the new state (its energy is checked by the caller).
+    """
+    X = st.X.copy()
+    det, nrm = st.det.copy(), st.nrm.copy()
+    floor = _floor(det, margin)
+    s_det, s_nrm = det.sum(), nrm.sum()
+    for C, f, loc, iq, ir in classes:
+        nc = len(C)
+        q, r = X[iq], X[ir]
+        nf = cross(q, r)
+        qr = q - r
+        wf = w[f]
+        off_d = -np.log(s_det) - log_w[f]
+        off_c = -np.log(s_nrm) - log_w[f]
+        p = X[C][loc]
+        dp = det[f]
+        Np = nf + cross(p, qr)
+        lr_d = np.log(dp) + off_d
+        lr_c = np.log(nrm[f]) + off_c
+        d1d, _ = _phi_derivatives(lr_d)
+        d1c, d2c = _phi_derivatives(lr_c)
+        e = np.exp(np.minimum(lr_d, 50.0))
+        # log det is the log of a linear function of p: exact Hessian
+        # (phi'' - phi') g g^T; Gauss-Newton for the chordal part
+        c_d = wf * (1.0 + e + lr_d * (e - 1.0))
+        c_c = wf * d2c
+        g_d = nf / dp[:, None]
+        g_c = cross(qr, Np) / (nrm[f] ** 2)[:, None]
+        t1, t2 = tangent_basis(X[C])
+        T1, T2 = t1[loc], t2[loc]
+        gr = (wf * d1d)[:, None] * g_d + (wf * d1c)[:, None] * g_c
+        g1 = np.bincount(loc, weights=_dot(gr, T1), minlength=nc)
+        g2 = np.bincount(loc, weights=_dot(gr, T2), minlength=nc)
+        a1, a2 = _dot(g_d, T1), _dot(g_d, T2)
+        b1, b2 = _dot(g_c, T1), _dot(g_c, T2)
+        H11 = np.bincount(loc, weights=c_d * a1 * a1 + c_c * b1 * b1, minlength=nc)
+        H12 = np.bincount(loc, weights=c_d * a1 * a2 + c_c * b1 * b2, minlength=nc)
+        H22 = np.bincount(loc, weights=c_d * a2 * a2 + c_c * b2 * b2, minlength=nc)
+        # the sphere's curvature term of the oriented part, where it helps
+        reg = np.maximum(-np.bincount(loc, weights=wf * d1d, minlength=nc), 0.0)
+        reg += 1e-9 * (H11 + H22)
+        H11 += reg
+        H22 += reg
+        dt = H11 * H22 - H12**2
+        ok = dt > 0
+        dt = np.where(ok, dt, 1.0)
+        u1 = np.where(ok, -(H22 * g1 - H12 * g2) / dt, 0.0)
+        u2 = np.where(ok, -(H11 * g2 - H12 * g1) / dt, 0.0)
+        Dv = u1[:, None] * t1 + u2[:, None] * t2
+        e0 = np.bincount(loc, weights=wf * (_phi(lr_d) + _phi(lr_c)), minlength=nc)
+        P0 = X[C]
+        step = np.ones(nc)
+        todo = ok.copy()
+        new_d, new_n = dp.copy(), nrm[f].copy()
+        for _ in range(_SWEEP_BACKTRACKS):
+            Pn = P0 + step[:, None] * Dv
+            Pn /= np.linalg.norm(Pn, axis=1)[:, None]
+            Pc = Pn[loc]
+            dn = _dot(Pc, nf)
+            Nn = nf + cross(Pc, qr)
+            nn = np.sqrt(_dot(Nn, Nn))
+            good = dn > floor[f]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                en = wf * (_phi(np.log(np.maximum(dn, 0.0)) + off_d)
+                           + _phi(np.log(nn) + off_c))
+            en = np.bincount(loc, weights=np.where(good, en, np.inf), minlength=nc)
+            valid = np.bincount(loc, weights=~good, minlength=nc) == 0
+            acc = todo & valid & (en < e0)
+            X[C[acc]] = Pn[acc]
+            corner = acc[loc]
+            new_d[corner], new_n[corner] = dn[corner], nn[corner]
+            todo &= ~acc
+            if not todo.any():
+                break
+            step[todo] *= 0.5
+        s_det += np.sum(new_d - det[f])
+        s_nrm += np.sum(new_n - nrm[f])
+        det[f], nrm[f] = new_d, new_n
+    # the determinants again with the metrics' own formula: on slivers of a
+    # start with nearly collapsed faces (det ~ 1e-30) the affine update above
+    # and _triple can round to different signs; a sweep that leaves one
+    # face non-positive by _triple's count gets infinite energy (rejected)
+    return _state(X, F, w, log_w)
+
+
+def refine_area(V, F=None, S=None, *, iters=40, tol=2e-3, target=0.05,
+                damping=1e-2, reuse=2, sweeps=2, progress=False, uncollapse=False):
+    """Move the vertices of a bijective spherical map towards equal areas.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float, MeshCheck or SphericalMap
+        Vertices of a closed genus-0 mesh; or a validated mesh (then ``F``
+        is None and ``S`` is given); or a map, refined as it is (then ``F``
+        and ``S`` are None).
+    F : (m, 3) array_like of int
+        Faces (outward or inward wound).
+    S : (n, 3) array_like of float
+        A bijective spherical map of the mesh: unit vectors, no flipped face
+        (with the mesh's winding).
+    iters : int, default: 40
+        At most this many global steps (each at most one sparse Cholesky
+        factorisation, a few when the damping has to grow).
+    tol : float, default: 2e-3
+        Stop when the last 5 steps lowered the energy by less than this
+        fraction per step on average, or (unless ``tol`` is 0) the mean
+        ``|log area ratio|`` by less than 1% per step.
+    target : float, default: 0.05
+        Stop when the mean ``|log area ratio|`` is at most this (0: never).
+    damping : float, default: 1e-2
+        Initial weight of the smoothness term (relative to the typical
+        diagonal of the Newton matrix); the first step also tries 30 times
+        this (see the module docstring), then it is adapted.
+    reuse : int, default: 2
+        One sparse Cholesky factorisation serves at most this many steps (a
+        step shorter than 1/2 always gets a fresh one).
+    sweeps : int, default: 2
+        At most this many coloured Gauss-Seidel sweeps of exact per-vertex
+        steps after each global step (a further one only while the last
+        lowered the energy by a quarter of what the global step did; 0:
+        none).
+    progress : bool, default: False
+        Show a tqdm bar.
+    uncollapse : bool, default: False
+        Also stop as soon as no face is collapsed (chordal area at most
+        1e-12 of the mean, as :func:`spherical.sphere.metrics.collapsed_faces`
+        counts them; ``stopped == "uncollapsed"``; a start without collapsed
+        faces is returned as it is).  A map whose faces are all positive but
+        some too small for float64 (a conformal or Tutte map of long
+        protrusions) becomes bijective by that standard with the fewest
+        steps, so it keeps as much of its conformality as it can.
+
+    Returns
+    -------
+    SphericalMap
+        The refined map (``method == "refine_area"``; no flipped face, by
+        construction and by an independent count) and :class:`RefineDetails`:
+        the area distortion before and after, the iterations, the history.
+
+    Raises
+    ------
+    MeshError
+        The mesh is not a valid closed genus-0 mesh; ``S`` has the wrong
+        shape, is not finite or not unit (subclasses say which); ``S`` has
+        flipped faces (the refinement needs a bijective start); an option is
+        out of range.
+    MethodError
+        The linear solve failed.
+
+    Notes
+    -----
+    The energy penalises the squared log of two normalised area ratios per
+    face, of the chordal area (what :func:`spherical.sphere.metrics.distortion_summary`
+    measures) and of the oriented area ``det[a, b, c] / 2`` (a barrier against
+    flips even for long thin triangles), weighted by the mean of the 3D and
+    the sphere area fractions (see the module docstring).  The global steps
+    are projected Newton steps (Teran, Sifakis, Irving and Fedkiw, "Robust
+    quasistatic finite elements and flesh simulation", SCA 2005: per-element
+    Hessians clamped to their positive eigenvalues) with a Levenberg-Marquardt
+    graph-Laplacian damping (Marquardt 1963) and iteratively reweighted faces;
+    the flip-safe line search follows the locally injective maps literature
+    (Smith and Schaefer, "Bijective parameterization with free boundaries",
+    SIGGRAPH 2015, bound the step by the first time a triangle degenerates).
+    The per-vertex sweeps are nonlinear Gauss-Seidel on a vertex colouring.
+    The goal is that of density-equalising maps (Gastner and Newman 2004;
+    Lyu, Lui and Choi, "Spherical density-equalizing map", SIAM J. Imaging
+    Sci. 2024), reached here by direct minimisation instead of a diffusion
+    flow.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spherical import icosphere
+    >>> V, F = icosphere(2)
+    >>> S = V / np.linalg.norm(V, axis=1)[:, None]
+    >>> r = refine_area(V * [1.6, 1.0, 0.8], F, S)
+    >>> d = r.details
+    >>> r.flipped, d.mean_abs_log_area_ratio_after < d.mean_abs_log_area_ratio_before / 2
+    (0, True)
+    """
+    t_start = time.perf_counter()
+    check, S = start_map(V, F, S)
+    options = dict(iters=iters, tol=tol, target=target, damping=damping,
+                   reuse=reuse, sweeps=sweeps, uncollapse=uncollapse)
+    check_iteration_options(iters, tol, target, sweeps)
+    if isinstance(reuse, bool) or not isinstance(reuse, (int, np.integer)) or reuse < 1:
         raise errors.MeshError(f"reuse must be a positive integer, got {reuse!r}")
     if not (isinstance(damping, (int, float)) and np.isfinite(damping) and damping > 0):
         raise errors.MeshError(f"damping must be a positive number, got {damping!r}")
-    t_start = time.perf_counter()
-    X = _check_S(check, S)
+    check_start(check, S, "area refinement")
+    X = S
     F = check.F_outward
     V = check.V
     n, m = len(V), len(F)
@@ -514,8 +665,6 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
         # a Moebius normalisation is a bijection of the sphere: keep it when
         # it lowers the energy (it removes the global, one-sided crowding
         # that the local steps below handle badly)
-        from ..sphere.mobius import mobius_normalize
-
         try:
             Xm = mobius_normalize(X, F, weights=a3)
         except errors.MethodError:
@@ -543,7 +692,7 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
             for attempt in range(2 * _DAMPING_TRIES):
                 fresh = solve is None or age >= reuse
                 if fresh:
-                    t1, t2 = _tangent_basis(st.X)
+                    t1, t2 = tangent_basis(st.X)
                     G, blocks, Jd = _face_terms(system, st, w, t1, t2, mult)
                     base = np.bincount(system.pos_h, weights=blocks.ravel(),
                                        minlength=system.nnz)
@@ -649,231 +798,16 @@ def _refine_area_checked(check: MeshCheck, S, *, iters=40, tol=2e-3, target=0.05
         if bar is not None:
             bar.close()
     X = st.X / np.linalg.norm(st.X, axis=1)[:, None]
-    det, _ = _triple(X, F)
+    det, _ = triple_products(X, F)
     flips = int(np.sum(~(det > 0)))
     if flips:  # cannot happen: every accepted state was checked
         raise errors.MethodError(
             f"refine_area: {flips} faces flipped after normalisation; please "
             "report this mesh")
     after = _metric(check, X)
-    return RefineResult(S=X, iterations=it, mean_abs_log_area_ratio_before=before,
-                        mean_abs_log_area_ratio_after=after, flips=flips,
-                        seconds=time.perf_counter() - t_start, stopped=stopped,
-                        history=hist)
-
-
-def _line_search(st, D, F, w, log_w, margin):
-    """Flip-safe backtracking along ``D``: ``(accepted, new state, t)``.
-
-    The step ``t`` is halved (at most ``_LINE_STEPS`` times) until every face
-    stays above its floor and the energy decreases.  All vertices take the
-    same ``t``: holding back the vertices of the faces that would fall below
-    their floor (the first version did) shears their neighbours, which then
-    fall below theirs -- on the Tutte map of the bunny 65 such faces became
-    189 after the per-vertex halvings, on the progressive map of the scorpion
-    they froze most of the mesh.
-    """
-    floor = _floor(st.det, margin)
-    t = 1.0
-    for _ in range(_LINE_STEPS):
-        Y = st.X + t * D
-        Y /= np.linalg.norm(Y, axis=1)[:, None]
-        det, N = _triple(Y, F)
-        if np.all(det > floor):
-            new = _state(Y, F, w, log_w, det, np.sqrt(_dot(N, N)))
-            if new.E < st.E:
-                return True, new, t
-        t *= 0.5
-    return False, st, 0.0
-
-
-def _sweep(st, F, w, log_w, classes, margin):
-    """One coloured Gauss-Seidel sweep of per-vertex Newton steps.
-
-    The vertices of one class share no face, so each face has at most one
-    moving vertex ``p`` and, with ``q, r`` the next corners,
-    ``det = p . (q x r)`` and ``N = q x r + p x (q - r)`` are affine in
-    ``p``: the energy of a star is evaluated exactly along the step.  Each
-    vertex halves its own step until its faces stay above their floor and
-    its star's energy (with the current sums) decreases, or stays put.
-    Returns the new state (its energy is checked by the caller).
-    """
-    X = st.X.copy()
-    det, nrm = st.det.copy(), st.nrm.copy()
-    floor = _floor(det, margin)
-    s_det, s_nrm = det.sum(), nrm.sum()
-    for C, f, loc, iq, ir in classes:
-        nc = len(C)
-        q, r = X[iq], X[ir]
-        nf = _cross(q, r)
-        qr = q - r
-        wf = w[f]
-        off_d = -np.log(s_det) - log_w[f]
-        off_c = -np.log(s_nrm) - log_w[f]
-        p = X[C][loc]
-        dp = det[f]
-        Np = nf + _cross(p, qr)
-        lr_d = np.log(dp) + off_d
-        lr_c = np.log(nrm[f]) + off_c
-        d1d, _ = _phi_derivatives(lr_d)
-        d1c, d2c = _phi_derivatives(lr_c)
-        e = np.exp(np.minimum(lr_d, 50.0))
-        # log det is the log of a linear function of p: exact Hessian
-        # (phi'' - phi') g g^T; Gauss-Newton for the chordal part
-        c_d = wf * (1.0 + e + lr_d * (e - 1.0))
-        c_c = wf * d2c
-        g_d = nf / dp[:, None]
-        g_c = _cross(qr, Np) / (nrm[f] ** 2)[:, None]
-        t1, t2 = _tangent_basis(X[C])
-        T1, T2 = t1[loc], t2[loc]
-        gr = (wf * d1d)[:, None] * g_d + (wf * d1c)[:, None] * g_c
-        g1 = np.bincount(loc, weights=_dot(gr, T1), minlength=nc)
-        g2 = np.bincount(loc, weights=_dot(gr, T2), minlength=nc)
-        a1, a2 = _dot(g_d, T1), _dot(g_d, T2)
-        b1, b2 = _dot(g_c, T1), _dot(g_c, T2)
-        H11 = np.bincount(loc, weights=c_d * a1 * a1 + c_c * b1 * b1, minlength=nc)
-        H12 = np.bincount(loc, weights=c_d * a1 * a2 + c_c * b1 * b2, minlength=nc)
-        H22 = np.bincount(loc, weights=c_d * a2 * a2 + c_c * b2 * b2, minlength=nc)
-        # the sphere's curvature term of the oriented part, where it helps
-        reg = np.maximum(-np.bincount(loc, weights=wf * d1d, minlength=nc), 0.0)
-        reg += 1e-9 * (H11 + H22)
-        H11 += reg
-        H22 += reg
-        dt = H11 * H22 - H12**2
-        ok = dt > 0
-        dt = np.where(ok, dt, 1.0)
-        u1 = np.where(ok, -(H22 * g1 - H12 * g2) / dt, 0.0)
-        u2 = np.where(ok, -(H11 * g2 - H12 * g1) / dt, 0.0)
-        Dv = u1[:, None] * t1 + u2[:, None] * t2
-        e0 = np.bincount(loc, weights=wf * (_phi(lr_d) + _phi(lr_c)), minlength=nc)
-        P0 = X[C]
-        step = np.ones(nc)
-        todo = ok.copy()
-        new_d, new_n = dp.copy(), nrm[f].copy()
-        for _ in range(_SWEEP_BACKTRACKS):
-            Pn = P0 + step[:, None] * Dv
-            Pn /= np.linalg.norm(Pn, axis=1)[:, None]
-            Pc = Pn[loc]
-            dn = _dot(Pc, nf)
-            Nn = nf + _cross(Pc, qr)
-            nn = np.sqrt(_dot(Nn, Nn))
-            good = dn > floor[f]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                en = wf * (_phi(np.log(np.maximum(dn, 0.0)) + off_d)
-                           + _phi(np.log(nn) + off_c))
-            en = np.bincount(loc, weights=np.where(good, en, np.inf), minlength=nc)
-            valid = np.bincount(loc, weights=~good, minlength=nc) == 0
-            acc = todo & valid & (en < e0)
-            X[C[acc]] = Pn[acc]
-            corner = acc[loc]
-            new_d[corner], new_n[corner] = dn[corner], nn[corner]
-            todo &= ~acc
-            if not todo.any():
-                break
-            step[todo] *= 0.5
-        s_det += np.sum(new_d - det[f])
-        s_nrm += np.sum(new_n - nrm[f])
-        det[f], nrm[f] = new_d, new_n
-    # the determinants again with the metrics' own formula: on slivers of a
-    # start with nearly collapsed faces (det ~ 1e-30) the affine update above
-    # and _triple can round to different signs; a sweep that leaves one
-    # face non-positive by _triple's count gets infinite energy (rejected)
-    return _state(X, F, w, log_w)
-
-
-def refine_area(V, F, S, *, iters=40, tol=2e-3, target=0.05, damping=1e-2,
-                reuse=2, sweeps=2, progress=False, uncollapse=False):
-    """Move the vertices of a bijective spherical map towards equal areas.
-
-    Parameters
-    ----------
-    V : (n, 3) array_like of float
-        Vertices of a closed genus-0 mesh.
-    F : (m, 3) array_like of int
-        Faces (outward or inward wound).
-    S : (n, 3) array_like of float
-        A bijective spherical map of the mesh: unit vectors, no flipped face
-        (with the mesh's winding).
-    iters : int, default: 40
-        At most this many global steps (each at most one sparse Cholesky
-        factorisation, a few when the damping has to grow).
-    tol : float, default: 2e-3
-        Stop when the last 5 steps lowered the energy by less than this
-        fraction per step on average, or (unless ``tol`` is 0) the mean
-        ``|log area ratio|`` by less than 1% per step.
-    target : float, default: 0.05
-        Stop when the mean ``|log area ratio|`` is at most this (0: never).
-    damping : float, default: 1e-2
-        Initial weight of the smoothness term (relative to the typical
-        diagonal of the Newton matrix); the first step also tries 30 times
-        this (see the module docstring), then it is adapted.
-    reuse : int, default: 2
-        One sparse Cholesky factorisation serves at most this many steps (a
-        step shorter than 1/2 always gets a fresh one).
-    sweeps : int, default: 2
-        At most this many coloured Gauss-Seidel sweeps of exact per-vertex
-        steps after each global step (a further one only while the last
-        lowered the energy by a quarter of what the global step did; 0:
-        none).
-    progress : bool, default: False
-        Show a tqdm bar.
-    uncollapse : bool, default: False
-        Also stop as soon as no face is collapsed (chordal area at most
-        1e-12 of the mean, as :func:`spherical.sphere.metrics.collapsed_faces`
-        counts them; ``stopped == "uncollapsed"``; a start without collapsed
-        faces is returned as it is).  A map whose faces are all positive but
-        some too small for float64 (a conformal or Tutte map of long
-        protrusions) becomes bijective by that standard with the fewest
-        steps, so it keeps as much of its conformality as it can.
-
-    Returns
-    -------
-    RefineResult
-        The refined map (no flipped face, by construction and by an
-        independent count), the area distortion before and after, the
-        iterations and the history.
-
-    Raises
-    ------
-    MeshError
-        The mesh is not a valid closed genus-0 mesh; ``S`` has the wrong
-        shape, is not finite or not unit (subclasses say which); ``S`` has
-        flipped faces (the refinement needs a bijective start); an option is
-        out of range.
-    MethodError
-        The linear solve failed.
-
-    Notes
-    -----
-    The energy penalises the squared log of two normalised area ratios per
-    face, of the chordal area (what :func:`spherical.sphere.metrics.distortion_summary`
-    measures) and of the oriented area ``det[a, b, c] / 2`` (a barrier against
-    flips even for long thin triangles), weighted by the mean of the 3D and
-    the sphere area fractions (see the module docstring).  The global steps
-    are projected Newton steps (Teran, Sifakis, Irving and Fedkiw, "Robust
-    quasistatic finite elements and flesh simulation", SCA 2005: per-element
-    Hessians clamped to their positive eigenvalues) with a Levenberg-Marquardt
-    graph-Laplacian damping (Marquardt 1963) and iteratively reweighted faces;
-    the flip-safe line search follows the locally injective maps literature
-    (Smith and Schaefer, "Bijective parameterization with free boundaries",
-    SIGGRAPH 2015, bound the step by the first time a triangle degenerates).
-    The per-vertex sweeps are nonlinear Gauss-Seidel on a vertex colouring.
-    The goal is that of density-equalising maps (Gastner and Newman 2004;
-    Lyu, Lui and Choi, "Spherical density-equalizing map", SIAM J. Imaging
-    Sci. 2024), reached here by direct minimisation instead of a diffusion
-    flow.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from spherical import icosphere
-    >>> V, F = icosphere(2)
-    >>> S = V / np.linalg.norm(V, axis=1)[:, None]
-    >>> r = refine_area(V * [1.6, 1.0, 0.8], F, S)
-    >>> r.flips, r.mean_abs_log_area_ratio_after < r.mean_abs_log_area_ratio_before / 2
-    (0, True)
-    """
-    check = validate_mesh(V, F)
-    return _refine_area_checked(check, S, iters=iters, tol=tol, target=target,
-                                damping=damping, reuse=reuse, sweeps=sweeps,
-                                progress=progress, uncollapse=uncollapse)
+    details = RefineDetails(
+        iterations=it, mean_abs_log_area_ratio_before=before,
+        mean_abs_log_area_ratio_after=after, stopped=stopped,
+        seconds=time.perf_counter() - t_start, history=hist)
+    return finish(check, X, method="refine_area", details=details,
+                  started=t_start, options=options)

@@ -77,14 +77,17 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..mesh import errors
-from ..mesh.geometry import cross as _cross
+from ..mesh.geometry import cross
 from ..mesh.sparse import SPDSequence
-from ..sphere.metrics import _collapsed_mask, _triple
-from .refine_area import _check_options, _check_S, _tangent_basis
-from ..mesh.weights import _halfedge_cotangents
-from ..mesh.validate import MeshCheck, validate_mesh
+from ..mesh.weights import halfedge_cotangents
+from ..sphere.metrics import collapsed_mask, triple_products
+from ..sphere.mobius import mobius_normalize
+from ..sphere.tangent import tangent_basis
+from .refine_area import refine_area
+from .refinement import check_iteration_options, check_start, start_map
+from .result import Details, finish
 
-__all__ = ["IsometricResult", "refine_isometric"]
+__all__ = ["IsometricDetails", "refine_isometric"]
 
 _ARMIJO = 1e-4  # sufficient decrease, times the step and the slope
 _LINE_STEPS = 40  # halvings of the step per iteration
@@ -97,58 +100,44 @@ _NEWTON_GAIN = 0.2  # ... that lowers the energy by less than this share: Newton
 
 
 @dataclass
-class IsometricResult:
-    """Result of :func:`refine_isometric`.
+class IsometricDetails(Details):
+    """What :func:`refine_isometric` did (``SphericalMap.details``, or
+    ``SphericalMap.refinement`` after ``parameterize(..., refine="isometric")``).
 
     Attributes
     ----------
-    S : (n, 3) numpy float64 array
-        The refined map: unit vectors, no flipped and no collapsed face.
     iterations : int
         Accepted steps.
     energy_before, energy_after : float
         Area-weighted mean of ``(|J|^2 + |J^-1|^2) / 4`` of the start and
         the result (1 for an isometry; see the module docstring).  When the
         areas were refined first, ``energy_before`` is the given start's.
-    flips : int
-        Flipped faces of the output, counted independently (always 0).
     area_first : bool
         Whether the map was first refined towards equal area (each of the
         first five steps from the given start was shorter than ``1e-3``).
-    seconds : float
-        Time of the refinement.
+    newton_steps : int
+        Steps that were projected Newton steps rather than proxy steps.
     stopped : str
         Why it stopped: ``"iterations"``, ``"tolerance"`` or ``"stalled"``
         (no step lowered the energy any more).
+    seconds : float
+        Time of the refinement.
     history : dict of str -> list
         Per accepted step (entry 0: the start of the iterations): ``energy``,
         ``step`` (the accepted step length; 0 for the start), ``newton``
         (whether it was a projected Newton step rather than a proxy step)
-        and ``seconds`` (since the start of the refinement).
+        and ``seconds`` (since the start of the refinement); not in the
+        report.
     """
 
-    S: np.ndarray
     iterations: int
     energy_before: float
     energy_after: float
-    flips: int
     area_first: bool = False
-    seconds: float = 0.0
+    newton_steps: int = 0
     stopped: str = "iterations"
-    history: dict = field(default_factory=dict)
-
-    def report(self):
-        """JSON-ready entries for a method report."""
-        return {
-            "refine": "isometric",
-            "refine_iterations": int(self.iterations),
-            "refine_seconds": float(self.seconds),
-            "refine_stopped": self.stopped,
-            "refine_area_first": bool(self.area_first),
-            "refine_newton_steps": int(sum(self.history.get("newton", []))),
-            "refine_energy_before": float(self.energy_before),
-            "refine_energy_after": float(self.energy_after),
-        }
+    seconds: float = 0.0
+    history: dict = field(default_factory=dict, metadata={"report": False})
 
 
 class _Energy:
@@ -158,7 +147,7 @@ class _Energy:
         self.F = F
         # half the cotangent of the corner opposite each half-edge (corners
         # 2, 0, 1 of each face) and twice each face's area
-        half, dbl = _halfedge_cotangents(V, F, double_areas)
+        half, dbl = halfedge_cotangents(V, F, double_areas)
         scale = 4.0 * np.pi / (0.5 * dbl.sum())  # area scale: the sphere's
         self.A = 0.5 * dbl * scale
         self.weight = 1.0 / (4.0 * self.A.sum())
@@ -186,7 +175,7 @@ class _Energy:
         e0, e1, e2 = c - b, a - c, b - a  # opposite vertices 0, 1, 2
         q0, q1, q2 = (np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2))
         D = (C[:, 0] * q0 + C[:, 1] * q1 + C[:, 2] * q2) / (2.0 * A)
-        bc = _cross(b, c)
+        bc = cross(b, c)
         det = 0.5 * np.einsum("ij,ij->i", a, bc)  # oriented area, as J's
         if not np.all(det > 0):
             return (np.inf, det) if not grad else (np.inf, det, None)
@@ -202,8 +191,8 @@ class _Energy:
         # ... and the area part, through det (d det / da = (b x c) / 2 ...)
         s = (-self.weight * A * A * A * D / (det * det * det))[:, None]
         gA += s * bc
-        gB += s * _cross(c, a)
-        gC += s * _cross(a, b)
+        gB += s * cross(c, a)
+        gC += s * cross(a, b)
         n = len(X)
         G = np.zeros_like(X)
         for j in range(3):
@@ -263,7 +252,7 @@ def _direction(en, proxy, X, G):
     q1, q2 = b - a, c - a
     g1 = q1 - np.einsum("ij,ij->i", q1, u)[:, None] * u
     g1 /= np.linalg.norm(g1, axis=1)[:, None]
-    P = np.stack([g1, _cross(u, g1)], axis=1)  # (m, 2, 3): the face's frame
+    P = np.stack([g1, cross(u, g1)], axis=1)  # (m, 2, 3): the face's frame
     Eimg = np.stack([np.einsum("mij,mj->mi", P, q1), np.einsum("mij,mj->mi", P, q2)],
                     axis=2)
     J = Eimg @ en.Binv
@@ -272,7 +261,7 @@ def _direction(en, proxy, X, G):
     w = np.sqrt(np.stack([(s1 + 1) * (s1 * s1 + 1) / s1**3,
                           (s2 + 1) * (s2 * s2 + 1) / s2**3], axis=1))
     W = U @ (w[:, :, None] * np.swapaxes(U, 1, 2))
-    T1, T2 = _tangent_basis(X)
+    T1, T2 = tangent_basis(X)
     T = np.stack([T1, T2], axis=2)  # (n, 3, 2)
     Binv = en.Binv
     coef = (-(Binv[:, 0, :] + Binv[:, 1, :]), Binv[:, 0, :], Binv[:, 1, :])
@@ -316,7 +305,7 @@ def _face_hessians(en, X):
     e0, e1, e2 = c - b, a - c, b - a
     D = (C[:, 0] * np.einsum("ij,ij->i", e0, e0) + C[:, 1] * np.einsum("ij,ij->i", e1, e1)
          + C[:, 2] * np.einsum("ij,ij->i", e2, e2)) / (2.0 * A)
-    bc, ca, ab = _cross(b, c), _cross(c, a), _cross(a, b)
+    bc, ca, ab = cross(b, c), cross(c, a), cross(a, b)
     det = 0.5 * np.einsum("ij,ij->i", a, bc)
     # energy A D (1 + A^2 / det^2) as f(D, det): its partial derivatives ...
     A3, r2 = A * A * A, (A / det) ** 2
@@ -354,7 +343,7 @@ def _newton_direction(en, proxy, X, G):
     F = en.F
     m = len(F)
     H, gf = _face_hessians(en, X)
-    T1, T2 = _tangent_basis(X)
+    T1, T2 = tangent_basis(X)
     T = np.stack([T1, T2], axis=2)  # (n, 3, 2)
     Tf = np.zeros((m, 9, 6))
     for k in range(3):
@@ -373,7 +362,7 @@ def _newton_direction(en, proxy, X, G):
 def _acceptable(en, Y):
     """No face flipped (``det > 0``, checked by the energy) and none
     collapsed by the metrics' standard."""
-    return not _collapsed_mask(Y, en.F, 1e-12).any()
+    return not collapsed_mask(Y, en.F, 1e-12).any()
 
 
 def _iterate(en, proxy, X, iters, tol, bar=None, t_start=None, probe=False):
@@ -429,77 +418,7 @@ def _iterate(en, proxy, X, iters, tol, bar=None, t_start=None, probe=False):
     return X, it, stopped, history
 
 
-def _refine_isometric_checked(check: MeshCheck, S, *, iters=100, tol=1e-3,
-                              progress=False):
-    """:func:`refine_isometric` on a validated mesh (``check`` from validate_mesh)."""
-    _check_options(iters, tol)
-    t_start = time.perf_counter()
-    X = _check_S(check, S, what="isometric refinement")
-    F = check.F_outward
-    en = _Energy(check.V, F, check.double_areas)
-    E0, det0 = en(X)
-    # _check_S rejects flipped faces; faces too small for float64 remain: a
-    # collapsed one (as collapsed_faces counts them) would make every step
-    # unacceptable, and one that rounds to det <= 0 here, or whose area ratio
-    # overflows, gives infinite energy
-    with np.errstate(divide="ignore", over="ignore"):
-        tiny = ~(det0 > 0) | ~np.isfinite((en.A / det0) ** 2)
-    bad = np.flatnonzero(tiny | _collapsed_mask(X, F, 1e-12))
-    if len(bad):
-        raise errors.MeshError(
-            f"the starting map has {len(bad)} collapsed faces (too small for "
-            f"float64), first at faces {', '.join(map(str, bad[:5]))}; "
-            "isometric refinement needs a bijective start without them: grow "
-            "them first with refine_area(..., uncollapse=True)", indices=bad[:5])
-    area_first = False
-    bar = None
-    if iters > 0:
-        from ..sphere.mobius import mobius_normalize
-
-        try:
-            Xm = mobius_normalize(X, F, weights=en.A)
-        except errors.MethodError:
-            Xm = None
-        if Xm is not None:
-            Em, _ = en(Xm)
-            if Em < E0 and _acceptable(en, Xm):
-                X = Xm
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=int(iters), desc="refine isometric", unit="step",
-                       leave=False)
-    proxy = _Proxy(F, len(X))
-    try:
-        X1, it, stopped, history = _iterate(en, proxy, X, iters, tol, bar, t_start,
-                                            probe=True)
-        if stopped == "short":
-            # a poor model (slivers): equal areas first, then again
-            from .refine_area import _refine_area_checked
-
-            Xa = _refine_area_checked(check, X, progress=bar is not None).S
-            area_first = True
-            if bar is not None:
-                bar.reset()
-            X1, it, stopped, history = _iterate(en, proxy, Xa, iters, tol, bar,
-                                                t_start)
-    finally:
-        if bar is not None:
-            bar.close()
-    det, _ = _triple(X1, check.F)
-    flips = int(np.count_nonzero(~(check.orientation * det > 0)))
-    if flips:  # pragma: no cover - every accepted state is checked
-        raise errors.MethodError(
-            f"isometric refinement: {flips} faces flipped; please report this mesh")
-    return IsometricResult(
-        S=X1, iterations=int(it), energy_before=float(E0),
-        energy_after=float(history["energy"][-1]), flips=flips,
-        area_first=area_first, seconds=time.perf_counter() - t_start,
-        stopped=stopped, history=history,
-    )
-
-
-def refine_isometric(V, F, S, *, iters=100, tol=1e-3, progress=False):
+def refine_isometric(V, F=None, S=None, *, iters=100, tol=1e-3, progress=False):
     """Move the vertices of a bijective spherical map towards an isometry.
 
     Lowers the symmetric Dirichlet energy (conformal and area distortion
@@ -508,8 +427,10 @@ def refine_isometric(V, F, S, *, iters=100, tol=1e-3, progress=False):
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertices of a closed genus-0 mesh.
+    V : (n, 3) array_like of float, MeshCheck or SphericalMap
+        Vertices of a closed genus-0 mesh; or a validated mesh (then ``F``
+        is None and ``S`` is given); or a map, refined as it is (then ``F``
+        and ``S`` are None).
     F : (m, 3) array_like of int
         Faces (outward or inward wound).
     S : (n, 3) array_like of float
@@ -525,10 +446,11 @@ def refine_isometric(V, F, S, *, iters=100, tol=1e-3, progress=False):
 
     Returns
     -------
-    IsometricResult
-        The refined map (no flipped face by construction and by an
-        independent count, no collapsed face), the energy before and after,
-        the iterations and the history.
+    SphericalMap
+        The refined map (``method == "refine_isometric"``; no flipped face by
+        construction and by an independent count, no collapsed face) and
+        :class:`IsometricDetails`: the energy before and after, the
+        iterations, the history.
 
     Raises
     ------
@@ -548,9 +470,9 @@ def refine_isometric(V, F, S, *, iters=100, tol=1e-3, progress=False):
     is infinite on any flipped face; the steps are proxy Newton steps
     (Rabinovich et al., "Scalable locally injective mappings", 2017) with
     the exact gradient and a flip-safe backtracking line search (see the
-    module docstring).  On the corpus bunny's Tutte map (mean ``|log area
-    ratio|`` 1.74, conformal distortion 1.002) it gives 0.30 and 1.30 in
-    about ten steps.  Compared with :func:`spherical.maps.refine_area.refine_area`
+    module docstring).  On the Tutte map of a scanned animal with long ears
+    (mean ``|log area ratio|`` 1.74, conformal distortion 1.002) it gives
+    0.30 and 1.30 in about ten steps.  Compared with :func:`spherical.maps.refine_area.refine_area`
     it keeps more of the angles and less of the areas.
 
     Examples
@@ -560,10 +482,71 @@ def refine_isometric(V, F, S, *, iters=100, tol=1e-3, progress=False):
     >>> from spherical.maps.refine_isometric import refine_isometric
     >>> V, F = read_mesh(bundled_mesh())
     >>> m = parameterize((V, F), method="tutte")
-    >>> r = refine_isometric(V, F, m.S)
-    >>> r.flips, r.energy_after < r.energy_before
+    >>> r = refine_isometric(m)
+    >>> r.flipped, r.details.energy_after < r.details.energy_before
     (0, True)
     """
-    check = validate_mesh(V, F)
-    return _refine_isometric_checked(check, np.asarray(S, dtype=np.float64),
-                                     iters=iters, tol=tol, progress=progress)
+    t_start = time.perf_counter()
+    check, S = start_map(V, F, S)
+    check_iteration_options(iters, tol)
+    check_start(check, S, "isometric refinement")
+    X = S
+    F = check.F_outward
+    en = _Energy(check.V, F, check.double_areas)
+    E0, det0 = en(X)
+    # check_start rejects flipped faces; faces too small for float64 remain: a
+    # collapsed one (as collapsed_faces counts them) would make every step
+    # unacceptable, and one that rounds to det <= 0 here, or whose area ratio
+    # overflows, gives infinite energy
+    with np.errstate(divide="ignore", over="ignore"):
+        tiny = ~(det0 > 0) | ~np.isfinite((en.A / det0) ** 2)
+    bad = np.flatnonzero(tiny | collapsed_mask(X, F, 1e-12))
+    if len(bad):
+        raise errors.MeshError(
+            f"the starting map has {len(bad)} collapsed faces (too small for "
+            f"float64), first at faces {', '.join(map(str, bad[:5]))}; "
+            "isometric refinement needs a bijective start without them: grow "
+            "them first with refine_area(..., uncollapse=True)", indices=bad[:5])
+    area_first = False
+    bar = None
+    if iters > 0:
+        try:
+            Xm = mobius_normalize(X, F, weights=en.A)
+        except errors.MethodError:
+            Xm = None
+        if Xm is not None:
+            Em, _ = en(Xm)
+            if Em < E0 and _acceptable(en, Xm):
+                X = Xm
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=int(iters), desc="refine isometric", unit="step",
+                       leave=False)
+    proxy = _Proxy(F, len(X))
+    try:
+        X1, it, stopped, history = _iterate(en, proxy, X, iters, tol, bar, t_start,
+                                            probe=True)
+        if stopped == "short":
+            # a poor model (slivers): equal areas first, then again
+            Xa = refine_area(check, S=X, progress=bar is not None).S
+            area_first = True
+            if bar is not None:
+                bar.reset()
+            X1, it, stopped, history = _iterate(en, proxy, Xa, iters, tol, bar,
+                                                t_start)
+    finally:
+        if bar is not None:
+            bar.close()
+    det, _ = triple_products(X1, check.F)
+    flips = int(np.count_nonzero(~(check.orientation * det > 0)))
+    if flips:  # pragma: no cover - every accepted state is checked
+        raise errors.MethodError(
+            f"isometric refinement: {flips} faces flipped; please report this mesh")
+    details = IsometricDetails(
+        iterations=int(it), energy_before=float(E0),
+        energy_after=float(history["energy"][-1]), area_first=area_first,
+        newton_steps=int(sum(history.get("newton", []))), stopped=stopped,
+        seconds=time.perf_counter() - t_start, history=history)
+    return finish(check, X1, method="refine_isometric", details=details,
+                  started=t_start, options=dict(iters=iters, tol=tol))

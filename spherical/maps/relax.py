@@ -31,11 +31,16 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..mesh import errors
-from ..mesh.geometry import cross, norms
-from ..sphere.metrics import _triple
-from ..mesh.validate import validate_mesh
+from ..mesh.geometry import cross, norms, vertex_masses
+from ..mesh.sparse import lu_solver, spd_solver
+from ..mesh.validate import prepare
+from ..mesh.weights import cotangent_weights, mean_value_weights, uniform_weights
+from ..sphere.metrics import triple_products
+from ..sphere.mobius import mobius_center
+from .hierarchy import build_hierarchy
+from .result import Details, finish
 
-__all__ = ["RelaxResult", "relax_map", "WEIGHTS", "SCHEDULES"]
+__all__ = ["RelaxDetails", "relax_map", "WEIGHTS", "SCHEDULES"]
 
 WEIGHTS = ("uniform", "cotangent", "mean_value")
 SCHEDULES = ("jacobi", "implicit", "multires")
@@ -43,25 +48,16 @@ _PATIENCE = 50  # implicit steps without fewer flips before it gives up
 
 
 @dataclass
-class RelaxResult:
-    """Result of :func:`relax_map`.
+class RelaxDetails(Details):
+    """What :func:`relax_map` did (``SphericalMap.details``).
 
     Attributes
     ----------
-    S : (n, 3) numpy float64 array
-        Unit vectors.
     sweeps : int
         Sweeps done.
-    flips : int
-        Flipped faces of the final map (relative to the mesh's winding).
     flips_first : int
-        Flipped faces of the centroid projection, before any sweep.
-    history : dict of str -> list
-        Per checked sweep: ``sweep``, ``flips``, ``change`` (largest move of a
-        vertex in that sweep) and ``center`` (distance of the vertex centre of
-        mass from the origin, before re-centring) and ``area`` (the
-        area-weighted mean ``|log area ratio|`` of
-        :func:`spherical.sphere.metrics.distortion_summary`).
+        Flipped faces of the start map (the centroid projection), before any
+        sweep.
     converged : bool
         True when it stopped with no flipped face and the change below ``tol``.
     first_zero_sweep : int or None
@@ -70,8 +66,6 @@ class RelaxResult:
     first_zero_seconds : float or None
         Seconds from the start (including the centroid projection) to that
         sweep.
-    seconds : float
-        Seconds of the whole run.
     schedule : str
         ``"implicit"``, ``"jacobi"`` or ``"multires"``.
     coarse_sweeps : int
@@ -84,39 +78,26 @@ class RelaxResult:
         step folded it again) or ``"no_progress"`` (50 steps without fewer
         flips than the best so far).
     returned_sweep : int
-        The sweep whose map is ``S``: the last sweep, except for the implicit
-        schedule, which returns the map with the fewest flips (the latest of
-        equals; flips are counted after every implicit step).
+        The sweep whose map is returned: the last sweep, except for the
+        implicit schedule, which returns the map with the fewest flips (the
+        latest of equals; flips are counted after every implicit step).
+    history : dict of str -> list
+        Per checked sweep: ``sweep``, ``flips``, ``change`` (largest move of a
+        vertex in that sweep), ``center`` (distance of the vertex centre of
+        mass from the origin, before re-centring) and ``area`` (the
+        area-weighted mean ``|log area ratio|``); not in the report.
     """
 
-    S: np.ndarray
     sweeps: int
-    flips: int
     flips_first: int
     converged: bool
-    history: dict = field(default_factory=dict)
     first_zero_sweep: int | None = None
     first_zero_seconds: float | None = None
-    seconds: float = 0.0
     schedule: str = "implicit"
     coarse_sweeps: int = 0
     stopped: str = "max_sweeps"
     returned_sweep: int = 0
-
-    def report(self):
-        """JSON-ready entries for a method report."""
-        return {
-            "sweeps": int(self.sweeps),
-            "flips_first": int(self.flips_first),
-            "flips_last": int(self.flips),
-            "converged": bool(self.converged),
-            "first_zero_sweep": self.first_zero_sweep,
-            "first_zero_seconds": self.first_zero_seconds,
-            "schedule": self.schedule,
-            "coarse_sweeps": int(self.coarse_sweeps),
-            "stopped": self.stopped,
-            "returned_sweep": int(self.returned_sweep),
-        }
+    history: dict = field(default_factory=dict, metadata={"report": False})
 
 
 def _weight_matrix(V, F, kind):
@@ -128,8 +109,6 @@ def _weight_matrix(V, F, kind):
 
 def _weight_matrix_raw(V, F, kind):
     """Edge weights ``W`` (sparse, non-negative, no empty row)."""
-    from ..mesh.weights import cotangent_weights, mean_value_weights, uniform_weights
-
     n = len(V)
     if kind == "uniform":
         W = uniform_weights(F, n)
@@ -165,11 +144,8 @@ def _implicit_step(V, F, P, weights, tau, area, *, center):
     (the part of ``S`` that a heat step keeps, and where the map would
     collapse to) is subtracted.
     """
-    from ..mesh.sparse import lu_solver, spd_solver
-    from ..sphere.mobius import _vertex_masses
-
     n = len(V)
-    m = _vertex_masses(F, n, area)
+    m = vertex_masses(F, n, area)
     m = m / m.sum()
     if weights == "mean_value":
         A = sp.identity(n, format="csc") + tau * (sp.identity(n) - P)
@@ -204,7 +180,7 @@ def _flip_count(S, F, orientation):
     """Flipped faces, by the flip test of :func:`spherical.sphere.metrics.flipped_faces`
     (NaN counts as flipped), without re-validating the arrays every sweep."""
     with np.errstate(invalid="ignore"):
-        return int(np.sum(~(orientation * _triple(S, F)[0] > 0)))
+        return int(np.sum(~(orientation * triple_products(S, F)[0] > 0)))
 
 
 def _level_operator(V, F_level, n):
@@ -213,8 +189,6 @@ def _level_operator(V, F_level, n):
     Returns the rows of the row-normalised adjacency for the vertices the
     level uses (``act``) and their normalised area masses.
     """
-    from ..sphere.mobius import _vertex_masses
-
     E = np.concatenate([F_level[:, [0, 1]], F_level[:, [1, 2]], F_level[:, [2, 0]]])
     W = sp.csr_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n))
     W = W + W.T
@@ -224,7 +198,7 @@ def _level_operator(V, F_level, n):
     P = (sp.diags(1.0 / np.where(deg > 0, deg, 1.0)) @ W).tocsr()[act]
     a, b, c = V[F_level[:, 0]], V[F_level[:, 1]], V[F_level[:, 2]]
     ar = 0.5 * norms(cross(b - a, c - a))
-    m = _vertex_masses(F_level, n, ar)[act]
+    m = vertex_masses(F_level, n, ar)[act]
     return P, act, m / m.sum()
 
 
@@ -239,9 +213,6 @@ def _multires_start(check, *, level_sweeps, recenter):
     re-centring).
     Returns the start map of the full mesh and the coarse sweeps done.
     """
-    from .hierarchy import build_hierarchy
-    from ..sphere.mobius import _normalize
-
     V, F = check.V, check.F
     n = len(V)
     H, Fc, alive = build_hierarchy(V, F)
@@ -252,7 +223,7 @@ def _multires_start(check, *, level_sweeps, recenter):
     S[cv] = D / np.linalg.norm(D, axis=1)[:, None]
     # the coarse tetrahedron of original positions may be inside out: its
     # projection is then a mirror image, which every finer level would keep
-    if np.sum(check.orientation * _triple(S, H.F_coarse)[0]) < 0:
+    if np.sum(check.orientation * triple_products(S, H.F_coarse)[0]) < 0:
         S[:, 0] = -S[:, 0]
     done = 0
     for k, lev in enumerate(reversed(H.levels)):
@@ -269,7 +240,7 @@ def _multires_start(check, *, level_sweeps, recenter):
             T = 0.5 * (S[act] + P @ S)
             T /= np.linalg.norm(T, axis=1)[:, None]
             if recenter:
-                T = _normalize(T, m)[0]
+                T = mobius_center(T, m)[0]
             S[act] = T
             done += 1
     # damped sweeps on the coarsest levels can still turn the map inside out
@@ -279,12 +250,97 @@ def _multires_start(check, *, level_sweeps, recenter):
     return S, done
 
 
-def _relax_checked(check, *, weights="uniform", max_sweeps=2000, tol=1e-6,
-                   recenter_every=1, check_every=5, S0=None, progress=False,
-                   schedule="implicit", tau=1000.0, level_sweeps=5):
-    from ..sphere.mobius import _normalize, _vertex_masses
+def relax_map(V, F=None, *, weights="uniform", max_sweeps=2000, tol=1e-6,
+              recenter_every=1, check_every=5, progress=False,
+              schedule="implicit", tau=1000.0, level_sweeps=5, S0=None):
+    """Centroid projection followed by Laplacian relaxation on the sphere.
 
+    Parameters
+    ----------
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertices of a closed genus-0 mesh, or a validated mesh (then ``F`` is
+        None).
+    F : (m, 3) array_like of int
+        Faces.
+    weights : {"uniform", "cotangent", "mean_value"}, default: "uniform"
+        Edge weights of the neighbour mean; cotangent weights are clamped at
+        zero so every step is a convex combination.
+    max_sweeps : int, default: 2000
+        At most this many sweeps.  Each sweep is one sparse matrix product
+        (all vertices move at once) and a projection to the sphere.
+    tol : float, default: 1e-6
+        Stop when no face is flipped and no vertex moved more than ``tol`` in
+        the last sweep.
+    recenter_every : int, default: 1
+        Möbius re-centring every this many sweeps (the area-weighted centre
+        of mass goes to the origin); 0 disables it, and then the map drifts
+        towards a point.
+    check_every : int, default: 5
+        Count flips every this many sweeps.
+    progress : bool, default: False
+        Show a tqdm bar.
+    schedule : {"implicit", "jacobi", "multires"}, default: "implicit"
+        ``"jacobi"``: every sweep moves each vertex to the mean of its
+        neighbours (one sparse product; information travels one ring per
+        sweep).  ``"implicit"``: every sweep is a backward-Euler step of the
+        heat flow, ``(I + tau (I - P)) X = S``, with the matrix factored once
+        (sparse Cholesky for uniform and cotangent weights, LU for mean-value
+        weights) and one solve per step, so each step acts on the whole mesh;
+        the area-weighted mean is removed before the projection and the
+        rotation between steps is undone before measuring the change.  Its
+        fixed points are those of the Jacobi sweeps, and on meshes with long
+        protrusions they are folded (the protrusions are crushed below
+        float64 resolution), so it counts flips every step, stops when the
+        map is stationary, when a flip-free map folds again or after 50
+        steps without fewer flips, and returns the map with the fewest
+        flips.
+        ``"multires"``: instead of the centroid projection, start from a
+        coarse-to-fine relaxation: collapse the mesh to a tetrahedron, project
+        it, and put the vertices back level by level at the normalised mean
+        of their one-ring, with ``level_sweeps`` damped uniform sweeps per
+        level; then Jacobi sweeps on the full mesh.
+    tau : float, default: 1000.0
+        Time step of the implicit schedule (in units of one Jacobi sweep).
+    level_sweeps : int, default: 5
+        Sweeps per coarse level of the multires schedule.
+    S0 : (n, 3) array_like of float, optional
+        Start from this map instead of the centroid projection (not with the
+        multires schedule).
+
+    Returns
+    -------
+    SphericalMap
+        The map, its flip counts and :class:`RelaxDetails` (the sweeps and
+        the history).  The map may have flipped faces: this method
+        guarantees nothing, and says so.
+
+    Notes
+    -----
+    Alexa, "Merging polyhedral shapes with scattered features", 2000;
+    Gotsman, Gu and Sheffer, "Fundamentals of spherical parameterization for
+    3D meshes", SIGGRAPH 2003; Saba, Yavneh, Gotsman and Sheffer, "Practical
+    spherical embedding of manifold triangle meshes", SMI 2005.  The implicit
+    schedule is the backward-Euler step of the heat flow used for mesh
+    fairing (Desbrun, Meyer, Schröder and Barr, "Implicit fairing of
+    irregular meshes using diffusion and curvature flow", SIGGRAPH 1999),
+    followed by projection to the sphere; the multires start follows the
+    coarse-to-fine idea of Praun and Hoppe ("Spherical parametrization and
+    remeshing", SIGGRAPH 2003) without their flip-safe insertion, so it
+    guarantees nothing either.
+
+    Examples
+    --------
+    >>> from spherical import icosphere
+    >>> V, F = icosphere(2)
+    >>> r = relax_map(V * [1.5, 1.0, 0.7], F)
+    >>> r.flipped, r.details.converged
+    (0, True)
+    """
     t_start = time.perf_counter()
+    check = prepare(V, F)
+    options = dict(weights=weights, max_sweeps=max_sweeps, tol=tol,
+                   recenter_every=recenter_every, check_every=check_every,
+                   schedule=schedule, tau=tau, level_sweeps=level_sweeps)
     if weights not in WEIGHTS:
         raise errors.MeshError(
             f"unknown weights {weights!r}; use one of {', '.join(WEIGHTS)}")
@@ -338,7 +394,7 @@ def _relax_checked(check, *, weights="uniform", max_sweeps=2000, tol=1e-6,
     P = _weight_matrix(V, F, weights)
     flips_first = _flip_count(S, F, o)
     w = area / area.sum()
-    masses = _vertex_masses(F, len(V), area)
+    masses = vertex_masses(F, len(V), area)
     masses = masses / masses.sum()
     if schedule == "implicit":
         step = _implicit_step(V, F, P, weights, tau, area,
@@ -380,7 +436,8 @@ def _relax_checked(check, *, weights="uniform", max_sweeps=2000, tol=1e-6,
             T /= tnorm[:, None]
             center = float(np.linalg.norm(T.mean(axis=0)))
             if recenter_every > 0 and sweep % recenter_every == 0:
-                T, _, mu, _ = _normalize(T, masses)
+                T, info = mobius_center(T, masses)
+                mu = info.center_norm
                 if mu > 1e-8:
                     raise errors.MethodError(
                         f"relax: Möbius re-centring at sweep {sweep} left the "
@@ -440,99 +497,12 @@ def _relax_checked(check, *, weights="uniform", max_sweeps=2000, tol=1e-6,
             bar.close()
     if schedule == "implicit" and best_sweep != sweep:
         S = best_S  # the map with the fewest flips (see returned_sweep)
-    flips = _flip_count(S, F, o)
-    return RelaxResult(S=S, sweeps=sweep if max_sweeps else 0, flips=flips,
-                       flips_first=flips_first, converged=converged, history=hist,
-                       first_zero_sweep=first_zero, first_zero_seconds=first_zero_t,
-                       seconds=time.perf_counter() - t_start, schedule=schedule,
-                       coarse_sweeps=coarse_sweeps, stopped=stopped,
-                       returned_sweep=best_sweep if schedule == "implicit"
-                       else (sweep if max_sweeps else 0))
-
-
-def relax_map(V, F, *, weights="uniform", max_sweeps=2000, tol=1e-6,
-              recenter_every=1, check_every=5, progress=False,
-              schedule="implicit", tau=1000.0, level_sweeps=5):
-    """Centroid projection followed by Laplacian relaxation on the sphere.
-
-    Parameters
-    ----------
-    V : (n, 3) array_like of float
-        Vertices of a closed genus-0 mesh.
-    F : (m, 3) array_like of int
-        Faces.
-    weights : {"uniform", "cotangent", "mean_value"}, default: "uniform"
-        Edge weights of the neighbour mean; cotangent weights are clamped at
-        zero so every step is a convex combination.
-    max_sweeps : int, default: 2000
-        At most this many sweeps.  Each sweep is one sparse matrix product
-        (all vertices move at once) and a projection to the sphere.
-    tol : float, default: 1e-6
-        Stop when no face is flipped and no vertex moved more than ``tol`` in
-        the last sweep.
-    recenter_every : int, default: 1
-        Möbius re-centring every this many sweeps (the area-weighted centre
-        of mass goes to the origin); 0 disables it, and then the map drifts
-        towards a point.
-    check_every : int, default: 5
-        Count flips every this many sweeps.
-    progress : bool, default: False
-        Show a tqdm bar.
-    schedule : {"implicit", "jacobi", "multires"}, default: "implicit"
-        ``"jacobi"``: every sweep moves each vertex to the mean of its
-        neighbours (one sparse product; information travels one ring per
-        sweep).  ``"implicit"``: every sweep is a backward-Euler step of the
-        heat flow, ``(I + tau (I - P)) X = S``, with the matrix factored once
-        (sparse Cholesky for uniform and cotangent weights, LU for mean-value
-        weights) and one solve per step, so each step acts on the whole mesh;
-        the area-weighted mean is removed before the projection and the
-        rotation between steps is undone before measuring the change.  Its
-        fixed points are those of the Jacobi sweeps, and on meshes with long
-        protrusions they are folded (the protrusions are crushed below
-        float64 resolution), so it counts flips every step, stops when the
-        map is stationary, when a flip-free map folds again or after 50
-        steps without fewer flips, and returns the map with the fewest
-        flips.
-        ``"multires"``: instead of the centroid projection, start from a
-        coarse-to-fine relaxation: collapse the mesh to a tetrahedron, project
-        it, and put the vertices back level by level at the normalised mean
-        of their one-ring, with ``level_sweeps`` damped uniform sweeps per
-        level; then Jacobi sweeps on the full mesh.
-    tau : float, default: 1000.0
-        Time step of the implicit schedule (in units of one Jacobi sweep).
-    level_sweeps : int, default: 5
-        Sweeps per coarse level of the multires schedule.
-
-    Returns
-    -------
-    RelaxResult
-        The map, the sweeps, the flip counts and the history.  The map may
-        have flipped faces: this method guarantees nothing, and says so.
-
-    Notes
-    -----
-    Alexa, "Merging polyhedral shapes with scattered features", 2000;
-    Gotsman, Gu and Sheffer, "Fundamentals of spherical parameterization for
-    3D meshes", SIGGRAPH 2003; Saba, Yavneh, Gotsman and Sheffer, "Practical
-    spherical embedding of manifold triangle meshes", SMI 2005.  The implicit
-    schedule is the backward-Euler step of the heat flow used for mesh
-    fairing (Desbrun, Meyer, Schröder and Barr, "Implicit fairing of
-    irregular meshes using diffusion and curvature flow", SIGGRAPH 1999),
-    followed by projection to the sphere; the multires start follows the
-    coarse-to-fine idea of Praun and Hoppe ("Spherical parametrization and
-    remeshing", SIGGRAPH 2003) without their flip-safe insertion, so it
-    guarantees nothing either.
-
-    Examples
-    --------
-    >>> from spherical import icosphere
-    >>> V, F = icosphere(2)
-    >>> r = relax_map(V * [1.5, 1.0, 0.7], F)
-    >>> r.flips, r.converged
-    (0, True)
-    """
-    check = validate_mesh(V, F)
-    return _relax_checked(check, weights=weights, max_sweeps=max_sweeps, tol=tol,
-                          recenter_every=recenter_every, check_every=check_every,
-                          progress=progress, schedule=schedule, tau=tau,
-                          level_sweeps=level_sweeps)
+    details = RelaxDetails(
+        sweeps=sweep if max_sweeps else 0, flips_first=flips_first,
+        converged=converged, history=hist, first_zero_sweep=first_zero,
+        first_zero_seconds=first_zero_t, schedule=schedule,
+        coarse_sweeps=coarse_sweeps, stopped=stopped,
+        returned_sweep=best_sweep if schedule == "implicit"
+        else (sweep if max_sweeps else 0))
+    return finish(check, S / np.linalg.norm(S, axis=1)[:, None], method="relax",
+                  details=details, started=t_start, options=options)

@@ -10,6 +10,7 @@ counted and returned, never hidden.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,65 +18,38 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..mesh import errors
-from ..sphere.metrics import _collapsed_mask, _triple, collapsed_faces, flipped_faces
-from ..sphere.mobius import MobiusInfo, _normalize, inverse_stereographic
-from ..mesh.topology import _unique_pairs, unique_edges
-from ..mesh.validate import validate_mesh
-from ..mesh.geometry import double_areas
-from ..mesh.sparse import lu_solver, spd_solver
-from ..mesh.weights import (
-    _clamped_cotangent_halfedges,
-    clamped_cotangent_weights,
-    cotangent_weights,
-    laplacian,
-    mean_value_weights,
-    uniform_weights,
-)
+from ..mesh.disc import solve_disc
+from ..mesh.geometry import double_areas, vertex_areas
+from ..mesh.topology import unique_edges, unique_pairs
+from ..mesh.validate import prepare
+from ..mesh.weights import WEIGHTS, edge_weights
+from ..sphere.metrics import collapsed_faces, collapsed_mask, face_orientation, flipped_faces
+from ..sphere.mobius import MobiusInfo, mobius_center, stereographic_lift
+from .repair import COLLAPSE_TOL, bad_faces, repair_map
+from .result import Details, finish
 
-__all__ = ["tutte_map", "tutte_disc", "TutteResult", "choose_face",
-           "face_orientation", "COLLAPSE_TOL"]
+__all__ = ["tutte_map", "TutteDetails", "choose_face"]
 
-#: Smallest height (twice the area over the longest edge) of a chordal face at
-#: or below which its orientation is at the float64 resolution of unit vectors
-#: (about 100 units in the last place: rounding its vertices, e.g. by a
-#: rotation or a file write, could flip it).  Such faces, and flipped ones, are
-#: what the repair re-solves.  The *reported* collapsed count uses the
-#: toolkit's definition, :func:`spherical.sphere.metrics.collapsed_faces` (chordal
-#: area at most 1e-12 of the mean face area).
-COLLAPSE_TOL = 1e-14
-
-_WEIGHTS = ("mean_value", "uniform", "cotangent", "clamped_cotangent")
 # weights whose interior system is symmetric positive definite (Cholesky)
 _SYMMETRIC = ("uniform", "clamped_cotangent")
 
 
 @dataclass
-class TutteResult:
-    """A spherical map and what its check found.
+class TutteDetails(Details):
+    """What :func:`tutte_map` did (``SphericalMap.details``).
 
     Attributes
     ----------
-    S : (n, 3) numpy float64 array
-        Unit vectors, one per vertex.
     face : int
         Index (into ``F``) of the removed face, whose vertices were the fixed
         triangle; it maps to the cap around the removed pole.
     weights : str
         The edge weights used.
-    flipped : int
-        Faces with ``det[a, b, c] * orientation <= 0`` on the sphere
-        (:func:`spherical.sphere.metrics.flipped_faces`).
-    collapsed : int
-        Faces whose chordal area is at most 1e-12 of the mean face area
-        (:func:`spherical.sphere.metrics.collapsed_faces`).  On shapes with long
-        protrusions (the horse, the scorpion) a convex-combination map packs
-        thousands of faces below that, although every one of them is
-        correctly oriented.
-    flipped_faces, collapsed_faces : numpy int64 arrays
-        Their indices (into ``F``).
     min_height : float
-        Smallest chordal height of a face (see :func:`face_orientation`);
-        above :data:`COLLAPSE_TOL` every orientation is resolved in float64.
+        Smallest chordal height of a face (see
+        :func:`spherical.sphere.metrics.face_orientation`); above
+        :data:`spherical.maps.repair.COLLAPSE_TOL` every orientation is
+        resolved in float64.
     repaired : int
         Faces that were flipped or collapsed after the lift and were
         repaired by a local re-solve (see Notes of :func:`tutte_map`).
@@ -90,91 +64,49 @@ class TutteResult:
     residual : float
         Largest absolute residual of the planar linear system (relative to the
         size of the triangle), after iterative refinement.
-    warnings : list of str
-        Notes for the report (inward winding, flips found).
-    method : str
-        ``"tutte"``, or ``"progressive"`` when no Tutte attempt was bijective
-        in float64 and ``fallback=True`` returned the coarse-to-fine map
-        instead (the other fields then describe the best Tutte attempt).
+    tried : list of str
+        The attempts (removed face, weights) with their counts, when there
+        were several.
+    flipped_faces, collapsed_faces : numpy int64 arrays
+        Indices (into ``F``) of the flipped and collapsed faces (not in the
+        report).
     """
 
-    S: np.ndarray
     face: int
     weights: str
-    flipped: int
-    collapsed: int
-    flipped_faces: np.ndarray
-    collapsed_faces: np.ndarray
     min_height: float
     repaired: int = 0
     polar_angle: float | None = None
     reweighted: int = 0
     mobius: MobiusInfo | None = None
     residual: float = 0.0
-    warnings: list = field(default_factory=list)
-    method: str = "tutte"
+    tried: list = field(default_factory=list)
+    flipped_faces: np.ndarray = field(default=None, metadata={"report": False})
+    collapsed_faces: np.ndarray = field(default=None, metadata={"report": False})
+
+
+@dataclass
+class _Try:
+    """One attempt: a map and its own check (flipped and collapsed faces)."""
+
+    S: np.ndarray
+    details: TutteDetails
+    flipped: int
+    collapsed: int
 
     @property
     def ok(self):
-        """True when no face is flipped or collapsed."""
         return self.flipped == 0 and self.collapsed == 0
-
-
-def face_orientation(S, F):
-    """Orientation determinant and chordal double area of every face of a map.
-
-    Parameters
-    ----------
-    S : (n, 3) numpy float64 array
-        Points on the sphere.
-    F : (m, 3) numpy int array
-        Faces.
-
-    Returns
-    -------
-    det : (m,) numpy float64 array
-        ``det[a, b, c]``, computed as ``a . ((b - a) x (c - a))`` (the same
-        value with less cancellation); positive for a face wound
-        counter-clockwise seen from outside.
-    height : (m,) numpy float64 array
-        Twice the chordal triangle's area divided by its longest edge (its
-        smallest height); 0 when two points coincide.
-
-    Notes
-    -----
-    For points that are close together, ``b - a`` is exact in floating
-    point, so the sign of ``det`` is reliable down to faces a few units in
-    the last place across; the textbook ``a . (b x c)`` loses it below about
-    1e-16 of area.
-    """
-    det, height, _ = _orientation(S, F)
-    return det, height
-
-
-def _orientation(S, F):
-    """``face_orientation`` and twice the chordal area of every face."""
-    det, n, (a, b, c) = _triple(S, F, corners=True)  # one gather of the corners
-    dbl = np.linalg.norm(n, axis=1)
-    ab, ac, cb = b - a, c - a, c - b
-    longest = np.sqrt(np.maximum(np.maximum(
-        np.einsum("ij,ij->i", ab, ab), np.einsum("ij,ij->i", cb, cb)),
-        np.einsum("ij,ij->i", ac, ac)))
-    height = np.divide(dbl, longest, out=np.zeros_like(dbl), where=longest > 0)
-    return det, height, dbl
 
 
 def _map_check(S, F):
     """Flipped and collapsed faces (as :mod:`spherical.sphere.metrics` defines them)
     and the smallest chordal height, from one pass over the faces."""
-    det, hgt, dbl = _orientation(S, F)
+    det, hgt, dbl = face_orientation(S, F)
     with np.errstate(invalid="ignore"):
         flipped = np.flatnonzero(~(det > 0)).astype(np.int64)
-    collapsed = np.flatnonzero(_collapsed_mask(S, F, 1e-12, dbl)).astype(np.int64)
+    collapsed = np.flatnonzero(collapsed_mask(S, F, 1e-12, dbl)).astype(np.int64)
     return flipped, collapsed, float(hgt.min()), det, hgt
-
-
-def _face_areas(V, F):
-    return 0.5 * double_areas(V, F)
 
 
 _COARSE_ABOVE = 2000  # vertices; larger meshes use a clustered graph ...
@@ -192,8 +124,8 @@ def _edge_graph(V, E, lab=None, k=None):
         la, lb = lab[E[:, 0]], lab[E[:, 1]]
         keep = la != lb
         la, lb = la[keep], lb[keep]
-        pairs = _unique_pairs(np.minimum(la, lb), np.maximum(la, lb), k,
-                              inverse=False)[0]
+        pairs = unique_pairs(np.minimum(la, lb), np.maximum(la, lb), k,
+                             inverse=False)[0]
     length = np.linalg.norm(P[pairs[:, 0]] - P[pairs[:, 1]], axis=1)
     G = sp.csr_matrix((length, (pairs[:, 0], pairs[:, 1])), shape=(k, k))
     return G + G.T
@@ -243,13 +175,15 @@ def _eccentricity(V, F, n_tips, area, edges=None):
     return ecc if lab is None else ecc[lab]
 
 
-def choose_face(V, F, *, n_tips=None, k=1, _area=None, _edges=None):
+def choose_face(V, F=None, *, n_tips=None, k=1):
     """Choose the face to remove: a large, regular face in the fattest part.
 
     Parameters
     ----------
-    V : (n, 3) numpy float64 array
-    F : (m, 3) numpy int64 array
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None and its
+        face areas and edges are reused).
+    F : (m, 3) array_like of int
         A closed mesh.
     n_tips : int, optional
         Number of farthest-point samples used as protrusion tips.  Default:
@@ -264,6 +198,11 @@ def choose_face(V, F, *, n_tips=None, k=1, _area=None, _edges=None):
         first, each at least 5% of the bounding-box diagonal from the others
         (fewer if the mesh has no room for them).
 
+    Raises
+    ------
+    MeshError
+        The mesh is not a valid closed genus-0 mesh.
+
     Notes
     -----
     Protrusion tips are found by farthest-point sampling with geodesic (edge
@@ -273,10 +212,14 @@ def choose_face(V, F, *, n_tips=None, k=1, _area=None, _edges=None):
     the faces whose quality (``4 sqrt(3) area / sum of squared edges``, 1 for
     equilateral) and area are in the upper part of the mesh's range.
     """
+    check = prepare(V, F)
+    V, F = check.V, check.F
     if n_tips is None:
         n_tips = 12 if len(V) <= 10000 else 24
-    area = _face_areas(V, F) if _area is None else _area
-    ecc = _eccentricity(V, F, n_tips, area, _edges)
+    area = (0.5 * double_areas(V, F) if check.double_areas is None
+            else 0.5 * check.double_areas)
+    edges = None if check.halfedges is None else check.halfedges.edges()
+    ecc = _eccentricity(V, F, n_tips, area, edges)
     ecc_f = (ecc[F[:, 0]] + ecc[F[:, 1]] + ecc[F[:, 2]]) / 3.0
     P0, P1, P2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
 
@@ -306,20 +249,22 @@ def choose_face(V, F, *, n_tips=None, k=1, _area=None, _edges=None):
     return np.asarray(chosen, dtype=np.int64)
 
 
-def tutte_map(V, F, *, weights="mean_value", face=None, normalize=True,
-              refine=3, repair=True, reweight=8, fallback=True, return_info=False):
+def tutte_map(V, F=None, *, weights="mean_value", face=None, normalize=True,
+              refine=3, repair=True, reweight=8, fallback=True, retry=None,
+              max_attempts=4, lazy_refine=False):
     """Map a closed genus-0 mesh to the unit sphere through one triangle.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions.
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None).
     F : (m, 3) array_like of int
         Faces of a closed, manifold, genus-0 mesh (outward or inward wound).
-    weights : {"mean_value", "uniform", "cotangent"}, default: "mean_value"
-        Edge weights of the planar map: mean-value (Floater 2003) and uniform
-        weights are positive, so the map is an embedding (in exact
-        arithmetic); cotangent weights can be negative and fold the map.
+    weights : {"mean_value", "uniform", "cotangent", "clamped_cotangent"}, default: "mean_value"
+        Edge weights of the planar map: mean-value (Floater 2003), uniform
+        and clamped cotangent weights are positive, so the map is an
+        embedding (in exact arithmetic); cotangent weights can be negative
+        and fold the map.
     face : int, optional
         The face to remove.  Default: :func:`choose_face`.
     normalize : bool, default: True
@@ -335,24 +280,31 @@ def tutte_map(V, F, *, weights="mean_value", face=None, normalize=True,
         When the map has collapsed faces, at most this many rounds of
         area-stretch reweighting (see Notes); 0 disables it.
     fallback : bool, default: True
-        When the map still has bad faces, try again with the other positive
-        weights and then with the next candidate faces of
-        :func:`choose_face` (at most 4 attempts) and keep the first bijective
-        map; if none is bijective in float64, return the coarse-to-fine
+        If no attempt is bijective in float64, return the coarse-to-fine
         progressive map instead (``method == "progressive"`` in the result;
-        bijective by construction).  The result's ``warnings`` list the
-        attempts.  With ``fallback=False`` the one map is returned as it is,
-        bad faces counted.
-    return_info : bool, default: False
-        Return a :class:`TutteResult` (the map and its check) instead of the
-        map alone.
+        bijective by construction), as :data:`spherical.maps.policy.POLICY`
+        says; the result's ``warnings`` and ``attempts`` say so.  With
+        ``fallback=False`` the best Tutte map is returned as it is, bad faces
+        counted.
+    retry : bool, optional
+        When the map has bad faces, try again with the other positive
+        weights and then with the next candidate faces of
+        :func:`choose_face` (at most ``max_attempts`` attempts) and keep the
+        first bijective map.  Default: the value of ``fallback``.
+    max_attempts : int, default: 4
+        At most this many attempts when retrying.
+    lazy_refine : bool, default: False
+        Run the ``refine`` steps only when the map without them has a
+        flipped or collapsed face (they cannot change a bijective map by more
+        than round-off, and each costs a solve).
 
     Returns
     -------
-    S : (n, 3) numpy float64 array
-        Unit vectors, one per vertex, or a :class:`TutteResult` with
-        ``return_info=True``.  The map is oriented like the faces as given:
-        for an inward-wound mesh its faces are wound inward on the sphere too.
+    SphericalMap
+        The map (``.S``, unit vectors, oriented like the faces as given: for
+        an inward-wound mesh its faces are wound inward on the sphere too),
+        its flipped and collapsed faces counted from it, and
+        :class:`TutteDetails`.
 
     Raises
     ------
@@ -395,9 +347,8 @@ def tutte_map(V, F, *, weights="mean_value", face=None, normalize=True,
     cap around the removed face is re-solved in the stereographic chart
     centred on it (compare the south-pole step of FLASH).  Every re-solve is
     kept only if it removes bad faces, so the repair never makes the map
-    worse.  The final map is checked and the counts returned: with
-    ``return_info=False`` a map with flipped or collapsed faces is still
-    returned, so ask for ``return_info=True`` when bijectivity matters.
+    worse.  The final map is checked and the counts returned
+    (``result.flipped``, ``result.collapsed``).
 
     Reweighting: where the map packs a protrusion, each weight ``W[i, j]``
     is divided by ``sqrt(sigma_j)``, ``sigma_j`` the linear compression of
@@ -423,298 +374,97 @@ def tutte_map(V, F, *, weights="mean_value", face=None, normalize=True,
     --------
     >>> import numpy as np, trimesh
     >>> ico = trimesh.creation.icosphere(2)
-    >>> r = tutte_map(ico.vertices, ico.faces, return_info=True)
+    >>> r = tutte_map(ico.vertices, ico.faces)
     >>> r.flipped, r.collapsed, bool(np.allclose(np.linalg.norm(r.S, axis=1), 1))
     (0, 0, True)
     """
-    check = validate_mesh(V, F)
-    res = _tutte_map_checked(check, weights=weights, face=face, normalize=normalize,
-                             refine=refine, repair=repair, reweight=reweight,
-                             fallback=fallback)
-    return res if return_info else res.S
+    t0 = time.perf_counter()
+    check = prepare(V, F)
+    retry = fallback if retry is None else bool(retry)
+    options = dict(weights=weights, face=face, normalize=normalize, refine=refine,
+                   repair=repair, reweight=reweight, retry=retry,
+                   max_attempts=max_attempts, lazy_refine=lazy_refine)
+    if fallback:
+        from .policy import run
+
+        return run("tutte", check, options, started=t0)
+    if weights not in WEIGHTS:
+        raise errors.MeshError(
+            f"unknown weights {weights!r}: choose one of {', '.join(WEIGHTS)}"
+        )
+    V = check.V
+    F = check.F_outward
+    m = len(F)
+    if face is None:
+        faces = choose_face(check, k=max(1, int(max_attempts) // 2) if retry else 1)
+        faces = np.atleast_1d(faces).tolist()
+    else:
+        if isinstance(face, (bool, np.bool_)) or not isinstance(face, (int, np.integer)):
+            raise errors.MeshError(f"face must be an integer face index, found {face!r}")
+        f = int(face)
+        if not 0 <= f < m:
+            raise errors.MeshError(
+                f"face {f} is out of range: the mesh has {m} faces (0..{m - 1})"
+            )
+        faces = [f]
+    # attempts: the asked weights first, then the other positive weights,
+    # then the next candidate faces
+    kinds = [weights]
+    if retry:
+        kinds += [w for w in ("mean_value", "uniform") if w != weights]
+    plan = [(f, w) for f in faces for w in kinds]
+    plan = plan[: max(1, int(max_attempts))] if retry else plan[:1]
+    mass = vertex_areas(V, F, check.double_areas)
+    best = None
+    tried = []
+    for f, w in plan:
+        r = _attempt(V, F, f, w, mass, normalize=normalize, refine=refine,
+                     repair=repair, reweight=reweight,
+                     check=check, lazy_refine=lazy_refine)
+        tried.append(f"face {f}, weights={w!r}: {r.flipped} flipped, "
+                     f"{r.collapsed} collapsed")
+        if best is None or (r.flipped, r.collapsed) < (best.flipped, best.collapsed):
+            best = r
+        if r.ok:
+            break
+    notes = []
+    if len(tried) > 1:
+        best.details.tried = tried
+        notes.append(
+            "tutte map: tried " + "; ".join(tried) + f"; kept face "
+            f"{best.details.face}, weights={best.details.weights!r}")
+    if not best.ok:
+        notes.append(
+            f"tutte map is not bijective in float64: {best.flipped} flipped and "
+            f"{best.collapsed} collapsed faces (area below 1e-12 of the mean; "
+            f"weights={best.details.weights!r}, removed face {best.details.face}); "
+            "a long thin protrusion is packed too densely for a "
+            "convex-combination map")
+    return finish(check, best.S, method="tutte", details=best.details,
+                  warnings=notes, started=t0, options=options)
 
 
 def _weights(V, F, kind, check=None):
-    """Edge weights ``kind``; ``check``, the validation of the mesh (whose
-    ``F`` is this ``F`` or ``F`` reversed: the weights are the same), spares
-    the assembly with the half-edges and areas it measured."""
-    if (kind == "clamped_cotangent" and check is not None
-            and check.halfedges is not None):
-        return _clamped_cotangent_halfedges(V, check.F, check.halfedges,
-                                            double_areas=check.double_areas)
-    if kind == "mean_value":
-        return mean_value_weights(V, F)
-    if kind == "uniform":
-        return uniform_weights(F, len(V))
-    if kind == "cotangent":
-        return cotangent_weights(V, F)
-    if kind == "clamped_cotangent":
-        return clamped_cotangent_weights(V, F)
-    raise errors.MeshError(
-        f"unknown weights {kind!r}: choose one of {', '.join(_WEIGHTS)}"
-    )
+    """Edge weights ``kind`` of ``(V, F)``, or of the validated mesh ``check``
+    (whose ``F`` is this ``F`` or ``F`` reversed: the same weights)."""
+    return edge_weights(V, F, kind=kind) if check is None else edge_weights(
+        check, kind=kind)
 
 
-def _solve_fixed(W, b, bc, mass, *, refine=3, step="tutte_map", active=None,
-                 symmetric=False, more=False):
-    """Solve ``laplacian(W) x = 0`` on the free rows, ``x[b] = bc``.
-
-    One sparse factorisation for both coordinates (Cholesky when
-    ``symmetric``: ``W`` symmetric and positive, so the interior block is
-    symmetric positive definite; LU otherwise), then residual correction in
-    coordinates relative to a local origin (the ``mass``-weighted centre of
-    the free vertices), where densely packed vertices keep their precision.
-    Returns ``(D, origin, residual)`` with ``x = D + origin``; vertices
-    outside ``active`` (default: all) are NaN.  ``more``: also returns
-    ``again(k)``, which continues with ``k`` more refinement steps on the
-    same factorisation and returns a new ``(D, origin, residual)``.
-    """
-    n = W.shape[0]
-    L = laplacian(W)
-    free = np.ones(n, dtype=bool) if active is None else np.array(active, dtype=bool)
-    free[b] = False
-    idx = np.flatnonzero(free)
-    A = sp.csr_matrix(L[idx][:, idx])
-    Wib = -sp.csr_matrix(L[idx][:, b])  # = W[I, B]
-    solve = (spd_solver if symmetric else lu_solver)(A, step=step)
-    x = solve(Wib @ bc)
-    if not np.isfinite(x).all():
-        raise errors.MethodError(
-            f"{step}: the planar solve returned non-finite positions"
-        )
-    mw = mass[idx]
-    org = (mw @ x) / mw.sum() if mw.sum() > 0 else x.mean(axis=0)
-    db = bc - org
-
-    def refined(d, k):
-        for _ in range(max(int(k), 0)):
-            r = Wib @ db - A @ d
-            if not np.any(r):
-                break
-            d = d + solve(r)
-        r = Wib @ db - A @ d
-        res = float(np.abs(r).max()) if len(r) else 0.0
-        D = np.full((n, bc.shape[1]), np.nan)
-        D[idx] = d
-        D[b] = db
-        return D, org, res
-
-    D, org, res = refined(x - org, refine)
-    if not more:
-        return D, org, res
-    return D, org, res, lambda k: refined(D[idx], k)
+def _triangle_corners():
+    """Counter-clockwise corners of the equilateral triangle of circumradius 1."""
+    ang = np.pi / 2 + 2.0 * np.pi * np.arange(3) / 3.0
+    return np.stack([np.cos(ang), np.sin(ang)], axis=1)
 
 
-def _vertex_area(V, F, area=None):
-    area = _face_areas(V, F) if area is None else area
-    mass = np.zeros(len(V))
-    for k in range(3):
-        mass += np.bincount(F[:, k], weights=area / 3.0, minlength=len(V))
-    return mass
-
-
-def tutte_disc(V, F, b, bc, *, weights="mean_value", refine=3):
-    """Convex-combination (Tutte) map of a disc with fixed boundary positions.
-
-    Parameters
-    ----------
-    V : (n, 3) array_like of float
-        Vertex positions.
-    F : (m, 3) array_like of int
-        Faces of a connected mesh (e.g. an open disc).
-    b : (k,) array_like of int
-        Fixed vertices (e.g. :func:`spherical.boundary_loop`).
-    bc : (k, 2) array_like of float
-        Their positions (e.g. :func:`spherical.map_to_circle`).
-    weights : {"mean_value", "uniform", "cotangent"}, default: "mean_value"
-        Edge weights (see :mod:`spherical.mesh.weights`).
-    refine : int, default: 3
-        Steps of iterative refinement of the solve.
-
-    Returns
-    -------
-    UV : (n, 2) numpy float64 array
-        Every free vertex at the weighted mean of its neighbours.  With
-        positive weights and the boundary of a disc on a convex polygon this
-        is an embedding (Tutte 1963, Floater 1997): every face keeps its
-        orientation.  Vertices used by no face of ``F`` (and not in ``b``)
-        are NaN, so ``V`` may be the vertices of a larger mesh.
-
-    Raises
-    ------
-    MeshError
-        Bad arrays or unknown ``weights``.
-    MethodError
-        The factorisation failed (a component with no fixed vertex).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from spherical.mesh.boundary import boundary_loop, map_to_circle
-    >>> V = np.array([[0., 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]])
-    >>> F = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]])
-    >>> loop = boundary_loop(F)
-    >>> UV = tutte_disc(V, F, loop, map_to_circle(V, loop))
-    >>> bool(np.allclose(UV[0], 0.0))  # the centre vertex at the centre
-    True
-    """
-    Va = np.asarray(V)
-    if Va.dtype.kind not in "fiu" or Va.ndim != 2 or Va.shape[1] != 3:
-        raise errors.ArrayShapeError(
-            f"V must be an (n, 3) float array, found shape {Va.shape}"
-        )
-    V = np.asarray(Va, dtype=np.float64)
-    n = len(V)
-    W = _weights(V, F, weights)
-    F = np.asarray(F, dtype=np.int64)
-    b = np.asarray(b)
-    if b.dtype.kind not in "iu" or b.ndim != 1 or len(b) == 0:
-        raise errors.ArrayShapeError(
-            f"b must be a non-empty 1-D integer array, found shape {b.shape}"
-        )
-    b = b.astype(np.int64)
-    if b.min() < 0 or b.max() >= n or len(np.unique(b)) != len(b):
-        raise errors.FaceIndexError(
-            f"b must hold distinct vertex indices in 0..{n - 1}"
-        )
-    bc = np.asarray(bc, dtype=np.float64)
-    if bc.shape != (len(b), 2) or not np.isfinite(bc).all():
-        raise errors.ArrayShapeError(
-            f"bc must be a finite ({len(b)}, 2) array, found shape {bc.shape}"
-        )
-    used = np.zeros(n, dtype=bool)
-    used[F.ravel()] = True
-    D, org, _ = _solve_fixed(W, b, bc, _vertex_area(V, F), refine=refine,
-                             step="tutte_disc", active=used)
-    return D + org
-
-
-def _planar(V, F, f, kind, *, refine=3, mass=None, check=None, more=False):
-    """Planar map of ``F`` minus face ``f`` onto its triangle; (D, origin, res)
-    and, with ``more``, the refiner of :func:`_solve_fixed`."""
+def _planar(V, F, f, kind, *, refine=3, mass, check=None):
+    """Planar map of ``F`` minus face ``f`` onto its triangle (a DiscSolution)."""
     W = _weights(V, F, kind, check)
-    if mass is None:
-        mass = _vertex_area(V, F)
     a, b, c = (int(i) for i in F[f])
     # the open disc's boundary runs a -> c -> b (opposite to the removed face);
     # placing a, c, b counter-clockwise keeps the remaining faces counter-clockwise
-    ang = np.pi / 2 + 2.0 * np.pi * np.arange(3) / 3.0
-    corner = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    return _solve_fixed(W, np.array([a, c, b]), corner, mass,
-                        refine=refine, symmetric=kind in _SYMMETRIC, more=more)
-
-
-def _lift(D, mass):
-    """Scale the plane so half of the mass lies inside the unit circle, lift."""
-    r = np.linalg.norm(D, axis=1)
-    order = np.argsort(r)
-    cm = np.cumsum(mass[order])
-    med = r[order][np.searchsorted(cm, 0.5 * cm[-1])]
-    if not np.isfinite(med) or med <= 0:
-        med = float(r.max()) if r.max() > 0 else 1.0
-    z = D / med
-    z[:, 1] = -z[:, 1]  # the lift from the north pole reverses orientation
-    return inverse_stereographic(z)
-
-
-def _bad_faces(S, F):
-    det, h = face_orientation(S, F)
-    return (det <= 0) | (h <= COLLAPSE_TOL)
-
-
-def _repair(S, F, W, *, max_rings=8, max_rounds=8, max_regions=500):
-    """Re-solve small discs around bad faces in a gnomonic chart.
-
-    Each connected group of flipped or collapsed faces is grown by k rings; the
-    vertices inside (all neighbours in the disc) are re-solved as convex
-    combinations (weights ``W``) of their neighbours in the gnomonic
-    (central) projection onto the tangent plane at the disc's centre, where
-    the orientation of a chordal triangle is exactly the orientation of its
-    image.  A re-solve is kept only if it leaves no bad face in the disc; a
-    disc that fails grows by one ring in the next round.
-
-    Returns the new ``S`` and the number of bad faces repaired.
-    """
-    from scipy.sparse.csgraph import connected_components
-
-    n = len(S)
-    bad = _bad_faces(S, F)
-    n_bad0 = int(bad.sum())
-    if n_bad0 == 0:
-        return S, 0
-    S = S.copy()
-    A = sp.csr_matrix((np.ones(W.nnz), W.indices, W.indptr), shape=W.shape)
-    A = ((A + A.T) > 0).astype(np.float64).tocsr()
-    Wc = sp.csr_matrix(W)
-    m = len(F)
-    VF = sp.csr_matrix(
-        (np.ones(3 * m), (F.ravel(), np.repeat(np.arange(m), 3))), shape=(n, m)
-    )
-    rings = 1
-    for _ in range(max_rounds):
-        if not bad.any():
-            break
-        inreg = np.zeros(n, dtype=bool)
-        inreg[F[bad].ravel()] = True
-        for _ in range(rings):
-            inreg = inreg | (A @ inreg.astype(np.float64) > 0)
-        idx = np.flatnonzero(inreg)
-        k, lab = connected_components(A[idx][:, idx], directed=False)
-        # a vertex is free when all its neighbours are in the region
-        n_out = A @ (~inreg).astype(np.float64)
-        free_all = inreg & (n_out == 0)
-        order = np.argsort(lab, kind="stable")
-        starts = np.searchsorted(lab[order], np.arange(k + 1))
-        for g in range(min(k, max_regions)):
-            C = idx[order[starts[g]:starts[g + 1]]]
-            fr = C[free_all[C]]
-            if len(fr) == 0:
-                continue
-            cen = S[C].mean(axis=0)
-            nc = np.linalg.norm(cen)
-            if nc == 0:
-                continue
-            cen = cen / nc
-            if np.min(S[C] @ cen) <= 0.05:
-                continue  # too large for one chart
-            e1 = np.cross(cen, [1.0, 0.0, 0.0])
-            if np.linalg.norm(e1) < 0.5:
-                e1 = np.cross(cen, [0.0, 1.0, 0.0])
-            e1 /= np.linalg.norm(e1)
-            e2 = np.cross(cen, e1)
-            P = S[C]
-            hgt = P @ cen
-            G = np.stack([P @ e1, P @ e2], axis=1) / hgt[:, None]
-            pos = np.full(n, -1, dtype=np.int64)
-            pos[C] = np.arange(len(C))
-            fixed = C[~free_all[C]]
-            Wff = Wc[fr][:, fr]
-            Wfb = Wc[fr][:, fixed]
-            d = np.asarray(Wc[fr].sum(axis=1)).ravel()
-            Amat = sp.csc_matrix(sp.diags(d) - Wff)
-            try:
-                sol = spla.splu(Amat).solve(Wfb @ G[pos[fixed]])
-            except RuntimeError:
-                continue
-            if not np.isfinite(sol).all():
-                continue
-            new = cen[None, :] + sol[:, :1] * e1[None, :] + sol[:, 1:] * e2[None, :]
-            new /= np.linalg.norm(new, axis=1)[:, None]
-            faces = np.unique(VF[C].indices)
-            old = S[fr].copy()
-            before = int(bad[faces].sum())
-            S[fr] = new
-            after = _bad_faces(S, F[faces])
-            if after.any() and int(after.sum()) >= before:
-                S[fr] = old
-            else:
-                bad[faces] = after
-        rings += 1
-        if rings > max_rings:
-            break
-        bad = _bad_faces(S, F)
-    n_bad = int(_bad_faces(S, F).sum())
-    return S, n_bad0 - n_bad
+    return solve_disc(W, np.array([a, c, b]), _triangle_corners(), mass,
+                      refine=refine, step="tutte_map", symmetric=kind in _SYMMETRIC)
 
 
 def _polar_resolve(S, F, W, f, theta):
@@ -796,11 +546,10 @@ def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True,
     improved on the first map.
     """
     a, b, c = (int(i) for i in F[f])
-    ang = np.pi / 2 + 2.0 * np.pi * np.arange(3) / 3.0
-    corner = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    corner = _triangle_corners()
     bnd = np.array([a, c, b])
     m = mass / mass.sum()
-    a3 = _face_areas(V, F)
+    a3 = 0.5 * double_areas(V, F)
     a3 = a3 / a3.sum()
     n = len(V)
     cnt = np.zeros(n)
@@ -812,18 +561,19 @@ def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True,
     Wk = sp.csr_matrix(W)
     S = None
     for it in range(max_iter + 1):
-        D, _, res = _solve_fixed(Wk, bnd, corner, mass, refine=refine,
-                                 symmetric=symmetric)
+        sol = solve_disc(Wk, bnd, corner, mass, refine=refine, step="tutte_map",
+                         symmetric=symmetric)
+        D, res = sol.D, sol.residual
+        del sol  # frees the factorisation
         if not np.isfinite(D).all():
             break
-        S = _lift(D, mass)
+        S = stereographic_lift(D, mass)
         info = None
         if normalize:
-            S, nit, mu, mu0 = _normalize(S, m)
-            info = MobiusInfo(iterations=nit, center_norm=mu, initial_center_norm=mu0)
+            S, info = mobius_center(S, m)
         n_fl = len(flipped_faces(S, F))
         if 0 < n_fl <= 1000 and repair:
-            S, _ = _repair(S, F, Wk)
+            S, _ = repair_map(S, F, Wk)
             n_fl = len(flipped_faces(S, F))
         # a flip breaks bijectivity, a tiny face does not: flips count first
         score = (n_fl, len(collapsed_faces(S, F)))
@@ -833,7 +583,7 @@ def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True,
             worse += 1
         if score == (0, 0) or worse >= 2:
             break
-        a2 = _face_areas(S, F)
+        a2 = 0.5 * double_areas(S, F)
         a2 = a2 / a2.sum()
         lr = np.log(np.maximum(a2, 1e-300) / a3)
         lv = np.zeros(n)
@@ -853,37 +603,36 @@ def _reweighted(V, F, f, W, mass, *, normalize, refine, max_iter, repair=True,
 
 def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
              check=None, lazy_refine=False):
-    """One removed face and one weighting: the map and its check.
+    """One removed face and one weighting: the map and its own check (a _Try).
 
     ``check``: the mesh's validation, whose half-edges and areas the weights
-    reuse (see :func:`_weights`).  ``lazy_refine``: the ``refine`` steps run
-    only when the map without them has a flipped or collapsed face (they
-    cannot change a map that is already bijective by more than round-off,
-    and cost a solve each).
+    reuse.  ``lazy_refine``: see :func:`tutte_map`.
     """
     m = mass / mass.sum()
 
     def lifted(D):
-        S = _lift(D, mass)
+        S = stereographic_lift(D, mass)
         if not normalize:
             return S, None
-        S, it, mu, mu0 = _normalize(S, m)
-        return S, MobiusInfo(iterations=it, center_norm=mu, initial_center_norm=mu0)
+        return mobius_center(S, m)
 
     chk = None
     if lazy_refine and refine > 0:
-        D, _, res, again = _planar(V, F, f, weights, refine=0, mass=mass,
-                                   check=check, more=True)
-        S, info = lifted(D)
+        sol = _planar(V, F, f, weights, refine=0, mass=mass, check=check)
+        S, info = lifted(sol.D)
+        res = sol.residual
         chk = _map_check(S, F)
         if len(chk[0]) or len(chk[1]):
-            D, _, res = again(refine)
-            S, info = lifted(D)
+            sol = sol.refined(refine)
+            S, info = lifted(sol.D)
+            res = sol.residual
             chk = None
-        del again  # frees the factorisation
+        del sol  # frees the factorisation
     else:
-        D, _, res = _planar(V, F, f, weights, refine=refine, mass=mass, check=check)
-        S, info = lifted(D)
+        sol = _planar(V, F, f, weights, refine=refine, mass=mass, check=check)
+        S, info = lifted(sol.D)
+        res = sol.residual
+        del sol
     n_reweight = 0
     W_used = None
     if reweight and len(collapsed_faces(S, F)):
@@ -903,8 +652,8 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
         if n_bad:
             W = W_used if W_used is not None else _weights(
                 V, F, weights if weights != "cotangent" else "mean_value", check)
-            S, _ = _repair(S, F, W)
-            n_bad = int(_bad_faces(S, F).sum())
+            S, _ = repair_map(S, F, W)
+            n_bad = int(bad_faces(S, F).sum())
         if n_bad:
             # big faces around the removed one: re-solve a cap around it
             for deg in _POLAR_ANGLES:
@@ -912,9 +661,9 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
                 if S2 is None:
                     continue
                 if normalize:
-                    S2, _, _, _ = _normalize(S2, m)
-                S2, _ = _repair(S2, F, W)
-                b2 = int(_bad_faces(S2, F).sum())
+                    S2 = mobius_center(S2, m)[0]
+                S2, _ = repair_map(S2, F, W)
+                b2 = int(bad_faces(S2, F).sum())
                 if b2 < n_bad:
                     S, n_bad, polar = S2, b2, deg
                 if n_bad == 0:
@@ -923,10 +672,11 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
         if repaired and normalize:
             # the repair moved the centre a little: centre again if that keeps
             # the repaired map as good as it is
-            S2, it, mu, _ = _normalize(S, m)
-            if _bad_faces(S2, F).sum() <= n_bad:
+            S2, again = mobius_center(S, m)
+            if bad_faces(S2, F).sum() <= n_bad:
                 S = S2
-                info = MobiusInfo(iterations=info.iterations + it, center_norm=mu,
+                info = MobiusInfo(iterations=info.iterations + again.iterations,
+                                  center_norm=again.center_norm,
                                   initial_center_norm=info.initial_center_norm)
             else:
                 info = MobiusInfo(iterations=info.iterations,
@@ -935,124 +685,9 @@ def _attempt(V, F, f, weights, mass, *, normalize, refine, repair, reweight=8,
     if repair and n_bad0:  # else S is the map checked above
         chk = _map_check(S, F)
     flipped, collapsed, min_height = chk[:3]
-    return TutteResult(
-        S=S,
-        face=int(f),
-        weights=weights,
-        flipped=int(len(flipped)),
-        collapsed=int(len(collapsed)),
-        flipped_faces=flipped,
-        collapsed_faces=collapsed,
-        min_height=min_height,
-        repaired=int(repaired),
-        polar_angle=polar,
-        reweighted=int(n_reweight),
-        mobius=info,
-        residual=res,
-    )
-
-
-def _tutte_map_checked(check, *, weights="mean_value", face=None, normalize=True,
-                       refine=3, repair=True, reweight=8, fallback=True,
-                       max_attempts=4, lazy_refine=False):
-    """:func:`tutte_map` on a validated mesh (a :class:`MeshCheck`);
-    ``lazy_refine``: see :func:`_attempt`."""
-    if weights not in _WEIGHTS:
-        raise errors.MeshError(
-            f"unknown weights {weights!r}: choose one of {', '.join(_WEIGHTS)}"
-        )
-    V = check.V
-    F = check.F_outward
-    m = len(F)
-    # F's faces are check.F's, maybe reversed: the same areas
-    area = (_face_areas(V, F) if check.double_areas is None
-            else 0.5 * check.double_areas)
-    if face is None:
-        edges = None if check.halfedges is None else check.halfedges.edges()
-        faces = choose_face(V, F, k=max(1, int(max_attempts) // 2) if fallback else 1,
-                            _area=area, _edges=edges)
-        faces = np.atleast_1d(faces).tolist()
-    else:
-        if isinstance(face, (bool, np.bool_)) or not isinstance(face, (int, np.integer)):
-            raise errors.MeshError(f"face must be an integer face index, found {face!r}")
-        f = int(face)
-        if not 0 <= f < m:
-            raise errors.MeshError(
-                f"face {f} is out of range: the mesh has {m} faces (0..{m - 1})"
-            )
-        faces = [f]
-    # attempts: the asked weights first, then the other positive weights,
-    # then the next candidate faces
-    kinds = [weights]
-    if fallback:
-        kinds += [w for w in ("mean_value", "uniform") if w != weights]
-    plan = [(f, w) for f in faces for w in kinds]
-    if not fallback:
-        plan = plan[:1]
-    plan = plan[: max(1, int(max_attempts))]
-    mass = _vertex_area(V, F, area)
-    best = None
-    tried = []
-    for f, w in plan:
-        r = _attempt(V, F, f, w, mass, normalize=normalize, refine=refine,
-                     repair=repair, reweight=reweight,
-                     check=check, lazy_refine=lazy_refine)
-        tried.append(f"face {f}, weights={w!r}: {r.flipped} flipped, "
-                     f"{r.collapsed} collapsed")
-        if best is None or (r.flipped, r.collapsed) < (best.flipped, best.collapsed):
-            best = r
-        if r.ok:
-            break
-    best.warnings = list(check.warnings)
-    if len(tried) > 1:
-        best.warnings.append(
-            "tutte map: tried " + "; ".join(tried) + f"; kept face {best.face}, "
-            f"weights={best.weights!r}"
-        )
-    if not best.ok:
-        best.warnings.append(
-            f"tutte map is not bijective in float64: {best.flipped} flipped and "
-            f"{best.collapsed} collapsed faces (area below 1e-12 of the mean; "
-            f"weights={best.weights!r}, removed face {best.face}); long "
-            "protrusions are packed too densely for a convex-combination map"
-        )
-        if fallback:
-            _progressive_instead(check, best)
-    return best
-
-
-def _progressive_instead(check, r):
-    """Put the coarse-to-fine map into result ``r`` (a failed float64 map).
-
-    Convex-combination maps pack long protrusions exponentially densely; when
-    float64 cannot hold that (see the Notes of :func:`tutte_map`), the
-    progressive map (Praun and Hoppe 2003; bijective by construction, see
-    :func:`spherical.progressive_map`) replaces it, ``r.method`` says so and
-    the flip and collapse counts are those of the map returned.
-    """
-    from .progressive import _progressive_map_checked
-
-    F = check.F_outward
-    S = _progressive_map_checked(check)
-    flipped, collapsed = flipped_faces(S, F), collapsed_faces(S, F)
-    r.warnings.append(
-        f"fell back to the coarse-to-fine progressive map: {len(flipped)} flipped "
-        f"and {len(collapsed)} collapsed faces"
-    )
-    _adopt_map(r, S, F, flipped, collapsed)
-    r.method = "progressive"
-    r.mobius = None
-    return r
-
-
-def _adopt_map(r, S, F, flipped, collapsed):
-    """Put the map ``S`` into result ``r`` with its ``flipped`` and
-    ``collapsed`` faces (counted over the outward faces ``F``) and its
-    smallest chordal height."""
-    _, hgt = face_orientation(S, F)
-    r.S = S
-    r.flipped, r.collapsed = int(len(flipped)), int(len(collapsed))
-    r.flipped_faces, r.collapsed_faces = flipped, collapsed
-    r.min_height = float(hgt.min())
-    return r
-
+    details = TutteDetails(
+        face=int(f), weights=weights, min_height=min_height,
+        repaired=int(repaired), polar_angle=polar, reweighted=int(n_reweight),
+        mobius=info, residual=float(res), flipped_faces=flipped,
+        collapsed_faces=collapsed)
+    return _Try(S, details, int(len(flipped)), int(len(collapsed)))

@@ -1,4 +1,4 @@
-"""Row-wise vector kernels for the hot paths.
+"""Row-wise vector kernels for the hot paths, and per-vertex masses.
 
 ``np.cross`` on (m, 3) arrays moves its operands around before multiplying
 and costs about three times the six products written out (88 ms against
@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["cross", "norms", "face_normals", "double_areas"]
+from . import errors
+
+__all__ = ["cross", "norms", "face_normals", "double_areas", "vertex_masses",
+           "vertex_areas"]
 
 
 def cross(u, w):
@@ -38,3 +41,69 @@ def face_normals(V, F):
 def double_areas(V, F):
     """Twice the area of each face."""
     return norms(face_normals(V, F))
+
+
+def vertex_masses(F, n, weights=None):
+    """Per-vertex masses from per-face masses (a third to each corner).
+
+    Parameters
+    ----------
+    F : (m, 3) numpy int64 array
+        Faces, indices below ``n``.
+    n : int
+        Number of vertices.
+    weights : (m,) or (n,) array_like of float, optional
+        Masses per face (shared equally by the three corners) or, when there
+        are ``n != m`` of them, per vertex (returned as they are).  Default:
+        every face has mass 1.
+
+    Returns
+    -------
+    masses : (n,) numpy float64 array
+
+    Raises
+    ------
+    ArrayShapeError
+        ``weights`` has neither ``m`` nor ``n`` entries.
+    MeshError
+        A weight is negative or not finite.
+    """
+    w = (np.ones(len(F)) if weights is None
+         else np.asarray(weights, dtype=np.float64).ravel())
+    if len(w) not in (len(F), n):
+        raise errors.ArrayShapeError(
+            f"weights must have one entry per face ({len(F)}) or per vertex ({n}), "
+            f"found {len(w)}"
+        )
+    if not np.isfinite(w).all() or np.any(w < 0):
+        raise errors.MeshError(
+            "weights must be finite and non-negative: "
+            f"{int(np.sum(~np.isfinite(w) | (w < 0)))} entries are not"
+        )
+    if len(w) == n and len(w) != len(F):
+        return w
+    out = np.zeros(n)
+    for c in range(3):
+        out += np.bincount(F[:, c], weights=w / 3.0, minlength=n)
+    return out
+
+
+def vertex_areas(V, F, double_areas=None):
+    """A third of the area of the faces around each vertex (barycentric cells).
+
+    Parameters
+    ----------
+    V : (n, 3) numpy float64 array
+    F : (m, 3) numpy int64 array
+    double_areas : (m,) numpy float64 array, optional
+        Twice the face areas, when known (e.g.
+        :attr:`spherical.mesh.validate.MeshCheck.double_areas`).
+
+    Returns
+    -------
+    areas : (n,) numpy float64 array
+        They sum to the surface area.
+    """
+    dbl = norms(face_normals(V, F)) if double_areas is None else double_areas
+    return vertex_masses(F, len(V), 0.5 * np.asarray(dbl, dtype=np.float64))
+

@@ -14,6 +14,7 @@ from scipy.sparse.csgraph import connected_components
 __all__ = [
     "directed_edges",
     "unique_edges",
+    "unique_pairs",
     "face_components",
     "vertex_fans",
     "boundary_edges",
@@ -67,12 +68,32 @@ def unique_edges(F, *, n_vertices=None, halfedges=None):
     H = directed_edges(F) if halfedges is None else halfedges
     lo = np.minimum(H[:, 0], H[:, 1])
     hi = np.maximum(H[:, 0], H[:, 1])
-    return _unique_pairs(lo, hi, n)
+    return unique_pairs(lo, hi, n)
 
 
-def _unique_pairs(lo, hi, n, *, inverse=True):
-    """Unique rows of ``(lo, hi)`` (indices below ``n``), sorted, with counts
-    and, if asked, the index of each input pair among them (else None)."""
+def unique_pairs(lo, hi, n, *, inverse=True):
+    """Unique rows of ``(lo, hi)``, sorted, with their counts.
+
+    A building block on checked arrays (no input checks).
+
+    Parameters
+    ----------
+    lo, hi : (k,) numpy int64 arrays
+        The pairs, indices below ``n``.
+    n : int
+    inverse : bool, default: True
+        Whether to compute the index of each input pair among the unique ones.
+
+    Returns
+    -------
+    pairs : (u, 2) numpy int64 array
+        The unique pairs, in row-major order.
+    count : (u,) numpy int64 array
+        How often each occurs.
+    index : (k,) numpy int64 array or None
+        The row of ``pairs`` of each input pair (None when ``inverse`` is
+        False).
+    """
     if len(lo) == 0 or n >= 2**31:
         key = lo * n + hi
         ukey, inv, count = np.unique(key, return_inverse=True, return_counts=True)

@@ -23,8 +23,9 @@ from .topology import (
 )
 from .errors import SHOW, first_indices
 
-__all__ = ["check_arrays", "check_sphere_points", "mesh_info", "validate_mesh",
-           "prepare", "MeshCheck", "HalfEdges"]
+__all__ = ["check_arrays", "check_sphere_points", "check_orientation", "mesh_info",
+           "validate_mesh", "diagnose", "Diagnosis", "prepare", "MeshCheck",
+           "HalfEdges"]
 
 
 
@@ -111,6 +112,21 @@ def check_arrays(V, F):
             indices=badv[:SHOW],
         )
     return Vc, Fc
+
+
+def check_orientation(orientation):
+    """``orientation`` as the int +1 or -1, or a MeshError saying what it must be."""
+    try:
+        ok = not isinstance(orientation, (bool, np.bool_)) and orientation in (1, -1)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise errors.MeshError(
+            f"orientation must be +1 (faces wound outward) or -1 (wound "
+            f"inward), found {orientation!r}; use validate_mesh(V, F)."
+            "orientation"
+        )
+    return int(orientation)
 
 
 def check_sphere_points(S, *, n=None, name="S", tol=1e-6):
@@ -611,6 +627,60 @@ def validate_mesh(V, F):
     """
     V, F = check_arrays(V, F)
     return _check_from(V, F, _analyse(V, F))
+
+
+@dataclass
+class Diagnosis:
+    """Every fact about a mesh and, when it is valid, its :class:`MeshCheck`.
+
+    Attributes
+    ----------
+    info : dict
+        As :func:`mesh_info` returns it (``problems`` lists every problem).
+    check : MeshCheck or None
+        The validated mesh, or None when a problem stops a closed genus-0
+        method.
+    error : MeshError or None
+        The error :func:`validate_mesh` would raise (the first problem).
+    """
+
+    info: dict
+    check: "MeshCheck | None" = None
+    error: "errors.MeshError | None" = None
+
+    @property
+    def valid(self):
+        """True when the mesh is a valid closed genus-0 mesh."""
+        return self.check is not None
+
+
+def diagnose(V, F):
+    """Measure a mesh and validate it in one pass, without raising on its problems.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+    F : (m, 3) array_like of int
+
+    Returns
+    -------
+    Diagnosis
+        The facts of :func:`mesh_info` and, for a valid mesh, the
+        :class:`MeshCheck` of :func:`validate_mesh` (nothing is measured
+        twice).
+
+    Raises
+    ------
+    MeshError
+        Only for problems of the arrays themselves (see :func:`check_arrays`).
+    """
+    V, F = check_arrays(V, F)
+    info = _analyse(V, F)
+    try:
+        check, error = _check_from(V, F, info), None
+    except errors.MeshError as exc:
+        check, error = None, exc
+    return Diagnosis(info=_public_info(info), check=check, error=error)
 
 
 def _check_from(V, F, info):

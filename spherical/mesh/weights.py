@@ -13,8 +13,12 @@ import scipy.sparse as sp
 
 from . import errors
 from .geometry import cross, norms
+from .validate import MeshCheck
 
 __all__ = [
+    "WEIGHTS",
+    "edge_weights",
+    "halfedge_cotangents",
     "uniform_weights",
     "cotangent_weights",
     "clamped_cotangent_weights",
@@ -188,7 +192,7 @@ def cotangent_weights(V, F):
 def _cotangent(V, F, *, keep_zeros=False):
     V = _vertices(V)
     F = _faces(F, len(V))
-    ch, cr = _halfedge_cotangents(V, F)
+    ch, cr = halfedge_cotangents(V, F)
     _require_area(cr)
     # each half-edge's cotangent at (tail, head); assembly sums the two sides
     return _assemble_symmetric(F.ravel(), F[:, [1, 2, 0]].ravel(), ch, len(V),
@@ -215,13 +219,15 @@ def _clamp(W, floor):
     return W
 
 
-def clamped_cotangent_weights(V, F, *, floor=1e-2):
+def clamped_cotangent_weights(V, F=None, *, floor=1e-2):
     """Cotangent weights with the negative and tiny ones raised to a floor.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions.
+    V : (n, 3) array_like of float or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None and the
+        weights are gathered from the half-edges its validation grouped, with
+        no sparse assembly: the same numbers).
     F : (m, 3) array_like of int
         Faces.
     floor : float, default: 1e-2
@@ -257,14 +263,56 @@ def clamped_cotangent_weights(V, F, *, floor=1e-2):
     """
     if not isinstance(floor, (int, float, np.floating)) or not floor > 0:
         raise errors.MeshError(f"floor must be a positive number, found {floor!r}")
+    check = _prepared(V, F)
+    if check is not None:
+        if check.halfedges is not None:
+            # each entry is the sum over the edge's two half-edges, gathered
+            # into the pattern the validation already sorted
+            ch, cr = halfedge_cotangents(check.V, check.F, check.double_areas)
+            _require_area(cr)
+            W = check.halfedges.matrix(ch)
+            W.data += ch[check.halfedges.twin[check.halfedges.slot]]
+            W.has_sorted_indices = True
+            return _clamp(W, floor)
+        V, F = check.V, check.F
     # every edge keeps its entry, even where the cotangents cancel exactly
     return _clamp(_cotangent(V, F, keep_zeros=True), floor)
 
 
-def _halfedge_cotangents(V, F, cr=None):
-    """Half the cotangent of the corner opposite each half-edge ``3 f + c``
-    (from ``F[f, c]`` to ``F[f, (c + 1) % 3]``: the corner ``(c + 2) % 3``),
-    and twice each face's area (``cr`` when the caller has it)."""
+def _prepared(V, F):
+    """The MeshCheck passed as ``V`` (with ``F`` None), else None."""
+    if isinstance(V, MeshCheck):
+        if F is not None:
+            raise errors.ArrayShapeError(
+                "a MeshCheck already holds its faces: pass it alone, without F")
+        return V
+    if F is None:
+        raise errors.ArrayShapeError("F is missing: pass V and F, or a MeshCheck")
+    return None
+
+
+def halfedge_cotangents(V, F, double_areas=None):
+    """Half the cotangent of the corner opposite each half-edge.
+
+    A building block on checked arrays (no input checks): half-edge
+    ``h = 3 f + c`` runs from ``F[f, c]`` to ``F[f, (c + 1) % 3]``, opposite
+    the corner ``(c + 2) % 3``.
+
+    Parameters
+    ----------
+    V : (n, 3) numpy float64 array
+    F : (m, 3) numpy int64 array
+    double_areas : (m,) numpy float64 array, optional
+        Twice each face's area, when known.
+
+    Returns
+    -------
+    half_cot : (3 m,) numpy float64 array
+        ``cot / 2`` per half-edge (NaN on a face of zero area).
+    double_areas : (m,) numpy float64 array
+        Twice each face's area (the argument, or computed).
+    """
+    cr = double_areas
     P0, P1, P2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     u, v, w = P1 - P0, P2 - P1, P0 - P2  # the edges opposite corners 2, 0, 1
     if cr is None:
@@ -275,20 +323,6 @@ def _halfedge_cotangents(V, F, cr=None):
     out[:, 1] = np.einsum("ij,ij->i", w, u) * half  # corner 0, opposite v
     out[:, 2] = np.einsum("ij,ij->i", u, v) * half  # corner 1, opposite w
     return out.ravel(), cr
-
-
-def _clamped_cotangent_halfedges(V, F, halfedges, *, floor=1e-2, double_areas=None):
-    """:func:`clamped_cotangent_weights` of a validated mesh from its
-    :class:`~spherical.mesh.validate.HalfEdges` (grouped from this ``F``): each
-    entry is the sum over the edge's two half-edges, gathered into the
-    pattern the validation already sorted, with no assembly; ``double_areas``
-    as the validation measured them (the same numbers)."""
-    ch, cr = _halfedge_cotangents(V, F, double_areas)
-    _require_area(cr)
-    W = halfedges.matrix(ch)
-    W.data += ch[halfedges.twin[halfedges.slot]]
-    W.has_sorted_indices = True
-    return _clamp(W, floor)
 
 
 def mean_value_weights(V, F):
@@ -395,3 +429,45 @@ def laplacian(W):
         L.setdiag(d)
         return sp.csr_matrix(L)
     return sp.csr_matrix(sp.diags(d) - W)
+
+
+#: The edge weights :func:`edge_weights` knows.
+WEIGHTS = ("mean_value", "uniform", "cotangent", "clamped_cotangent")
+
+
+def edge_weights(V, F=None, *, kind="mean_value"):
+    """The edge weights called ``kind``.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float or MeshCheck
+        Vertex positions, or a validated mesh (with ``F`` None), whose
+        half-edges and areas the clamped cotangent weights reuse.
+    F : (m, 3) array_like of int, optional
+        Faces (the weights are the same for ``F`` and ``F[:, ::-1]``).
+    kind : {"mean_value", "uniform", "cotangent", "clamped_cotangent"}
+        See :func:`mean_value_weights`, :func:`uniform_weights`,
+        :func:`cotangent_weights` and :func:`clamped_cotangent_weights`.
+
+    Returns
+    -------
+    W : (n, n) scipy.sparse.csr_matrix of float64
+
+    Raises
+    ------
+    MeshError
+        Unknown ``kind`` (the message lists the known ones), or bad arrays.
+    """
+    if kind not in WEIGHTS:
+        raise errors.MeshError(
+            f"unknown weights {kind!r}: choose one of {', '.join(WEIGHTS)}")
+    if kind == "clamped_cotangent":
+        return clamped_cotangent_weights(V, F)
+    check = _prepared(V, F)
+    if check is not None:
+        V, F = check.V, check.F
+    if kind == "mean_value":
+        return mean_value_weights(V, F)
+    if kind == "uniform":
+        return uniform_weights(F, len(V))
+    return cotangent_weights(V, F)

@@ -664,9 +664,9 @@ def align_warp(SA, F, SB, la, lb, *, orientation=1, init="auto", sigma=None,
     >>> w.flips, bool(w.residuals.max() < 1e-9)
     (0, True)
     """
-    from ..sphere.metrics import _check_orientation
+    from ..mesh.validate import check_orientation
 
-    orientation = _check_orientation(orientation)
+    orientation = check_orientation(orientation)
     SA, SB, la, lb = _pairs(SA, SB, la, lb, minimum=2, method="warp")
     from ..mesh.validate import check_arrays
 
@@ -840,9 +840,9 @@ def align_maps(SA, F, SB, la=None, lb=None, *, method="rotation", orientation=1,
         Unknown method, landmarks missing for a method that needs them, or
         the errors of the chosen function.
     """
-    from ..sphere.metrics import _check_orientation
+    from ..mesh.validate import check_orientation
 
-    orientation = _check_orientation(orientation)
+    orientation = check_orientation(orientation)
     if method not in ALIGN_METHODS:
         raise errors.MeshError(
             f"unknown alignment {method!r}; choose one of " + ", ".join(ALIGN_METHODS)

@@ -21,14 +21,13 @@ __all__ = ["Correspondence", "correspond", "read_landmarks"]
 
 def _as_map(mesh, name, method="conformal"):
     """A SphericalMap for ``mesh`` (mapped with parameterize if needed)."""
-    from ..maps.parameterize import SphericalMap, parameterize
+    from ..maps.parameterize import parameterize
+    from ..maps.result import SphericalMap, finish
+    from ..mesh.validate import validate_mesh
 
     if isinstance(mesh, SphericalMap):
         return mesh
     if isinstance(mesh, (tuple, list)) and len(mesh) == 3:
-        from ..sphere.metrics import flipped_faces
-        from ..mesh.validate import validate_mesh
-
         check = validate_mesh(mesh[0], mesh[1])
         S = np.asarray(mesh[2], dtype=np.float64)
         if S.shape != check.V.shape:
@@ -41,18 +40,8 @@ def _as_map(mesh, name, method="conformal"):
             raise errors.NonFiniteError(
                 f"mesh {name}: S has non-finite or zero rows; give unit vectors"
             )
-        S = S / r[:, None]
-        flips = len(flipped_faces(S, check.F, orientation=check.orientation))
-        return SphericalMap(
-            V=check.V, F=check.F, S=S, method="given",
-            report={"flips": flips, "collapsed": 0,
-                    "orientation": "outward" if check.orientation > 0 else "inward"},
-        )
+        return finish(check, S / r[:, None], method="given")
     return parameterize(mesh, method=method)
-
-
-def _orientation(smap):
-    return -1 if smap.report.get("orientation") == "inward" else 1
 
 
 @dataclass
@@ -80,8 +69,10 @@ class Correspondence:
     alignment : spherical.pairs.align.Alignment
         The alignment that was used.
     report : dict
-        JSON-serialisable summary: alignment report, flips of both maps,
-        queries that fell outside every face (0 on bijective maps).
+        JSON-serialisable summary: alignment report, flipped faces of both
+        maps, queries that fell outside every face (0 on bijective maps).
+    orientation_a, orientation_b : int
+        The winding of A's and B's faces (+1 outward, -1 inward).
     """
 
     face: np.ndarray
@@ -95,6 +86,8 @@ class Correspondence:
     S_b: np.ndarray
     alignment: object = None
     report: dict = field(default_factory=dict)
+    orientation_a: int = 1
+    orientation_b: int = 1
 
     def save(self, path):
         """Write the arrays to an ``.npz`` file (``face``, ``bary``, ``points``,
@@ -194,7 +187,7 @@ def correspond(A, B, *, landmarks=None, align="rotation", method="conformal",
             )
         la, lb = landmarks
         method = align
-    oa, ob = _orientation(mA), _orientation(mB)
+    oa, ob = mA.orientation, mB.orientation
     al = _align(mA.S, mA.F, mB.S, la, lb, method=method, orientation=oa, **options)
     SA = al.S
     locB = SphereLocator(mB.S, mB.F, orientation=ob)
@@ -205,8 +198,8 @@ def correspond(A, B, *, landmarks=None, align="rotation", method="conformal",
     rpoints = np.einsum("qi,qij->qj", rbary, mA.V[mA.F[rface]])
     report = {
         "alignment": al.report,
-        "flips_a": int(locA.n_flipped),
-        "flips_b": int(locB.n_flipped),
+        "flipped_a": int(locA.n_flipped),
+        "flipped_b": int(locB.n_flipped),
         "outside_a_to_b": int(np.count_nonzero(~inside)),
         "outside_b_to_a": int(np.count_nonzero(~rinside)),
         "vertices_a": int(len(mA.V)),
@@ -220,7 +213,8 @@ def correspond(A, B, *, landmarks=None, align="rotation", method="conformal",
     return Correspondence(face=face, bary=bary, points=points, reverse_face=rface,
                           reverse_bary=rbary, reverse_points=rpoints,
                           residuals=al.residuals, S_a=SA, S_b=mB.S,
-                          alignment=al, report=report)
+                          alignment=al, report=report, orientation_a=int(oa),
+                          orientation_b=int(ob))
 
 
 def read_landmarks(path):
@@ -331,7 +325,7 @@ def _summary(args, corr):
     if len(res):
         text += (f", {len(res)} landmarks, residual max {res.max():.3g} mean "
                  f"{res.mean():.3g} rad")
-    text += f", flipped faces {r['flips_a']} (A aligned) / {r['flips_b']} (B)"
+    text += f", flipped faces {r['flipped_a']} (A aligned) / {r['flipped_b']} (B)"
     return text
 
 

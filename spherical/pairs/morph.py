@@ -24,7 +24,7 @@ CONNECTIVITIES = ("source", "common")
 
 def _vf(mesh, name):
     """(V, F) arrays of a SphericalMap or a (V, F[, S]) sequence."""
-    from ..maps.parameterize import SphericalMap
+    from ..maps.result import SphericalMap
 
     if isinstance(mesh, SphericalMap):
         return mesh.V, mesh.F
@@ -300,10 +300,8 @@ def morph_frames(A, B, corr, n_frames, *, connectivity="source", level=4):
         from ..mesh.icosphere import icosphere
 
         Q, F = icosphere(level)
-        oa = -1 if corr.report.get("orientation_a") == "inward" else 1
-        ob = -1 if corr.report.get("orientation_b") == "inward" else 1
-        P0 = pull_back(VA, FA, corr.S_a, Q, orientation=oa)
-        P1 = pull_back(VB, FB, corr.S_b, Q, orientation=ob)
+        P0 = pull_back(VA, FA, corr.S_a, Q, orientation=corr.orientation_a)
+        P1 = pull_back(VB, FB, corr.S_b, Q, orientation=corr.orientation_b)
         report["level"] = int(level)
     frames = (1.0 - t)[:, None, None] * P0[None] + t[:, None, None] * P1[None]
     report.update(vertices=int(frames.shape[1]), faces=int(len(F)))

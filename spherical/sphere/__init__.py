@@ -8,6 +8,9 @@ _EXPORTS = {
     "SphereLocator": ".locate",
     "locate": ".locate",
     "Distortion": ".metrics",
+    "triple_products": ".metrics",
+    "collapsed_mask": ".metrics",
+    "face_orientation": ".metrics",
     "face_jacobians": ".metrics",
     "singular_values": ".metrics",
     "flipped_faces": ".metrics",
@@ -19,7 +22,10 @@ _EXPORTS = {
     "inverse_stereographic": ".mobius",
     "mobius_transform": ".mobius",
     "mobius_normalize": ".mobius",
+    "mobius_center": ".mobius",
+    "stereographic_lift": ".mobius",
     "MobiusInfo": ".mobius",
+    "tangent_basis": ".tangent",
 }
 
 __all__ = list(_EXPORTS)

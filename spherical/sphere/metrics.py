@@ -66,11 +66,14 @@ import numpy as np
 
 from ..mesh import errors
 from ..mesh.geometry import cross, norms
-from ..mesh.validate import check_arrays
+from ..mesh.validate import MeshCheck, check_arrays, check_orientation
 from ..mesh.errors import SHOW, first_indices
 
 __all__ = [
     "Distortion",
+    "triple_products",
+    "collapsed_mask",
+    "face_orientation",
     "face_jacobians",
     "singular_values",
     "flipped_faces",
@@ -88,20 +91,6 @@ _FOUR_PI = 4.0 * np.pi
 # --------------------------------------------------------------------------
 
 
-
-
-def _check_orientation(orientation):
-    try:
-        ok = not isinstance(orientation, (bool, np.bool_)) and orientation in (1, -1)
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
-        raise errors.MeshError(
-            f"orientation must be +1 (faces wound outward) or -1 (wound "
-            f"inward), found {orientation!r}; use validate_mesh(V, F)."
-            "orientation"
-        )
-    return int(orientation)
 
 
 def _check_tol(tol):
@@ -160,6 +149,30 @@ def _check_VFS(V, F, S):
     return V, F, S
 
 
+def _inputs(V, F, S, orientation):
+    """Checked ``(V, F, S, orientation, double_areas)`` from arrays or a
+    MeshCheck (whose arrays are checked already)."""
+    if isinstance(V, MeshCheck):
+        if F is not None:
+            raise errors.ArrayShapeError(
+                "a MeshCheck already holds its faces: pass it alone, without F")
+        if S is None:
+            raise errors.ArrayShapeError("S is missing: pass the spherical map S=")
+        if orientation is not None and check_orientation(orientation) != V.orientation:
+            raise errors.MeshError(
+                f"orientation={orientation} contradicts the mesh's winding "
+                f"({V.orientation}); leave it out")
+        S = _check_S_form(S, len(V.V))
+        _check_S_finite(S)
+        return V.V, V.F, S, V.orientation, V.double_areas
+    if F is None or S is None:
+        raise errors.ArrayShapeError(
+            "pass V, F and S (or a MeshCheck and S=)")
+    orientation = 1 if orientation is None else check_orientation(orientation)
+    V, F, S = _check_VFS(V, F, S)
+    return V, F, S, orientation, None
+
+
 def _check_SF(S, F, *, finite=True):
     S = _check_S_form(S)
     if finite:
@@ -177,13 +190,34 @@ def _check_SF(S, F, *, finite=True):
 # --------------------------------------------------------------------------
 
 
-def _triple(S, F, *, corners=False):
-    """``det[a, b, c]`` per face, as ``a . ((b - a) x (c - a))``, and the
-    cross; with ``corners``, also ``(a, b, c)``."""
-    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
+def triple_products(S, F, corners=None):
+    """``det[a, b, c]`` and ``(b - a) x (c - a)`` of every face.
+
+    A building block on checked arrays (no input checks).
+
+    Parameters
+    ----------
+    S : (n, 3) numpy float64 array
+        Points (a spherical map).
+    F : (m, 3) numpy int64 array
+        Faces.
+    corners : tuple of three (m, 3) arrays, optional
+        ``(S[F[:, 0]], S[F[:, 1]], S[F[:, 2]])`` when the caller has gathered
+        them already.
+
+    Returns
+    -------
+    det : (m,) numpy float64 array
+        ``a . ((b - a) x (c - a))``: the value of ``det[a, b, c]`` with less
+        cancellation, so its sign is reliable down to faces a few units in
+        the last place across.  This is the determinant every flip count of
+        the toolkit uses.
+    normals : (m, 3) numpy float64 array
+        ``(b - a) x (c - a)``: twice the chordal area long.
+    """
+    a, b, c = (S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]) if corners is None else corners
     cr = cross(b - a, c - a)
-    det = np.einsum("ij,ij->i", a, cr)
-    return (det, cr, (a, b, c)) if corners else (det, cr)
+    return np.einsum("ij,ij->i", a, cr), cr
 
 
 def _upper_jacobians(V, F, S, orientation, c3=None):
@@ -277,7 +311,7 @@ def face_jacobians(V, F, S, *, orientation=1):
     array([[3. , 0. ],
            [0. , 0.5]])
     """
-    orientation = _check_orientation(orientation)
+    orientation = check_orientation(orientation)
     V, F, S = _check_VFS(V, F, S)
     j11, j12, j22, *_ = _upper_jacobians(V, F, S, orientation)
     J = np.zeros((len(F), 2, 2))
@@ -313,7 +347,7 @@ def singular_values(V, F, S, *, orientation=1):
     For ``J = [[a, b], [0, d]]``: ``s1 = hypot((a+d)/2, b/2) +
     hypot((a-d)/2, b/2)`` and ``s2 = |a d| / s1``, no iterative SVD.
     """
-    orientation = _check_orientation(orientation)
+    orientation = check_orientation(orientation)
     V, F, S = _check_VFS(V, F, S)
     j11, j12, j22, *_ = _upper_jacobians(V, F, S, orientation)
     s1, s2, _ = _svd_upper(j11, j12, j22)
@@ -351,10 +385,10 @@ def flipped_faces(S, F, *, orientation=1):
     >>> flipped_faces(S, [[0, 1, 2]]), flipped_faces(S, [[0, 2, 1]])
     (array([], dtype=int64), array([0]))
     """
-    orientation = _check_orientation(orientation)
+    orientation = check_orientation(orientation)
     S, F = _check_SF(S, F, finite=False)
     with np.errstate(invalid="ignore"):
-        t = orientation * _triple(S, F)[0]
+        t = orientation * triple_products(S, F)[0]
         return np.flatnonzero(~(t > 0)).astype(np.int64)
 
 
@@ -385,15 +419,74 @@ def collapsed_faces(S, F, *, tol=1e-12):
     """
     tol = _check_tol(tol)
     S, F = _check_SF(S, F, finite=False)
-    return np.flatnonzero(_collapsed_mask(S, F, tol)).astype(np.int64)
+    return np.flatnonzero(collapsed_mask(S, F, tol)).astype(np.int64)
 
 
-def _collapsed_mask(S, F, tol, cs=None):
+def collapsed_mask(S, F, tol=1e-12, double_areas=None):
+    """True for each face whose chordal area is at most ``tol * 4 pi / m``.
+
+    The building block of :func:`collapsed_faces`, on checked arrays (no
+    input checks); NaN coordinates collapse their faces.
+
+    Parameters
+    ----------
+    S : (n, 3) numpy float64 array
+    F : (m, 3) numpy int64 array
+    tol : float, default: 1e-12
+    double_areas : (m,) numpy float64 array, optional
+        ``|(b - a) x (c - a)|`` per face, when the caller has it.
+
+    Returns
+    -------
+    mask : (m,) numpy bool array
+    """
+    cs = double_areas
     if cs is None:
-        _, cr = _triple(S, F)
+        _, cr = triple_products(S, F)
         cs = np.linalg.norm(cr, axis=1)
     with np.errstate(invalid="ignore"):
         return ~(0.5 * cs > tol * _FOUR_PI / len(F))
+
+
+def face_orientation(S, F):
+    """Orientation determinant and smallest chordal height of every face.
+
+    A building block on checked arrays (no input checks).
+
+    Parameters
+    ----------
+    S : (n, 3) numpy float64 array
+        Points on the sphere.
+    F : (m, 3) numpy int64 array
+        Faces.
+
+    Returns
+    -------
+    det : (m,) numpy float64 array
+        ``det[a, b, c]`` as :func:`triple_products` computes it; positive for
+        a face wound counter-clockwise seen from outside.
+    height : (m,) numpy float64 array
+        Twice the chordal triangle's area divided by its longest edge (its
+        smallest height); 0 when two points coincide.
+    double_area : (m,) numpy float64 array
+        Twice the chordal triangle's area.
+
+    Notes
+    -----
+    For points that are close together, ``b - a`` is exact in floating
+    point, so the sign of ``det`` is reliable down to faces a few units in
+    the last place across; the textbook ``a . (b x c)`` loses it below about
+    1e-16 of area.
+    """
+    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]  # one gather of the corners
+    det, n = triple_products(S, F, corners=(a, b, c))
+    dbl = np.linalg.norm(n, axis=1)
+    ab, ac, cb = b - a, c - a, c - b
+    longest = np.sqrt(np.maximum(np.maximum(
+        np.einsum("ij,ij->i", ab, ab), np.einsum("ij,ij->i", cb, cb)),
+        np.einsum("ij,ij->i", ac, ac)))
+    height = np.divide(dbl, longest, out=np.zeros_like(dbl), where=longest > 0)
+    return det, height, dbl
 
 
 def solid_angles(S, F):
@@ -441,7 +534,7 @@ def _solid_angles(S, F, num=None):
     length = np.linalg.norm(S, axis=1)
     la, lb, lc = length[F[:, 0]], length[F[:, 1]], length[F[:, 2]]
     if num is None:
-        num = _triple(S, F)[0]
+        num = triple_products(S, F)[0]
     den = (
         la * lb * lc
         + np.einsum("ij,ij->i", a, b) * lc
@@ -515,19 +608,20 @@ class Distortion:
         return ~(self.collapsed | self.degenerate)
 
 
-def distortion(V, F, S, *, orientation=1, tol=1e-12):
+def distortion(V, F=None, S=None, *, orientation=None, tol=1e-12):
     """Per-face distortion measures of a spherical map.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions.
+    V : (n, 3) array_like of float or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None, the
+        orientation is the mesh's and its face areas are reused).
     F : (m, 3) array_like of int
         Triangles.
     S : (n, 3) array_like of float
         The spherical map (unit vectors, finite).
-    orientation : {1, -1}, default: 1
-        Winding of ``F``: +1 outward, -1 inward.
+    orientation : {1, -1}, optional
+        Winding of ``F``: +1 outward (the default for arrays), -1 inward.
     tol : float, default: 1e-12
         Relative area below which a face counts as collapsed (chordal area
         ``<= tol * 4 pi / m``) or degenerate (3D area ``<= tol * mean 3D
@@ -564,10 +658,8 @@ def distortion(V, F, S, *, orientation=1, tol=1e-12):
     >>> bool(np.allclose(d.conformal, 1) and np.allclose(d.isometric, 1))
     True
     """
-    orientation = _check_orientation(orientation)
-    tol = _check_tol(tol)
-    V, F, S = _check_VFS(V, F, S)
-    return _distortion(V, F, S, orientation, tol)[0]
+    V, F, S, orientation, dbl = _inputs(V, F, S, orientation)
+    return _distortion(V, F, S, orientation, _check_tol(tol), dbl)[0]
 
 
 def _distortion(V, F, S, orientation, tol, double_areas=None):
@@ -577,7 +669,7 @@ def _distortion(V, F, S, orientation, tol, double_areas=None):
     j11, j12, j22, A3, As, t = _upper_jacobians(V, F, S, orientation, double_areas)
     s1, s2, det = _svd_upper(j11, j12, j22)
     sum3, sums = float(A3.sum()), float(As.sum())
-    collapsed = _collapsed_mask(S, F, tol, cs=2.0 * As)
+    collapsed = collapsed_mask(S, F, tol, 2.0 * As)
     degenerate = ~(A3 > tol * sum3 / m)
     bad = collapsed | degenerate
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -626,15 +718,17 @@ def _stats(x, w):
     }
 
 
-def distortion_summary(V, F, S, *, orientation=1, tol=1e-12):
+def distortion_summary(V, F=None, S=None, *, orientation=None, tol=1e-12):
     """Mesh-level distortion numbers of a spherical map, ready for JSON.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
+    V : (n, 3) array_like of float or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None).
     F : (m, 3) array_like of int
     S : (n, 3) array_like of float
-    orientation : {1, -1}, default: 1
+    orientation : {1, -1}, optional
+        As in :func:`distortion`.
     tol : float, default: 1e-12
         As in :func:`distortion`.
 
@@ -677,10 +771,8 @@ def distortion_summary(V, F, S, *, orientation=1, tol=1e-12):
     >>> s["flipped"], s["degree"], s["conformal"]["max"]
     (0, 1.0, 1.0)
     """
-    orientation = _check_orientation(orientation)
-    tol = _check_tol(tol)
-    V, F, S = _check_VFS(V, F, S)
-    return _distortion_summary(V, F, S, orientation, tol)
+    V, F, S, orientation, dbl = _inputs(V, F, S, orientation)
+    return _distortion_summary(V, F, S, orientation, _check_tol(tol), dbl)
 
 
 def _distortion_summary(V, F, S, orientation, tol=1e-12, double_areas=None):

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh import errors
+from ..mesh.geometry import vertex_masses
 from ..mesh.validate import check_sphere_points
 
 __all__ = [
@@ -22,6 +23,8 @@ __all__ = [
     "inverse_stereographic",
     "mobius_transform",
     "mobius_normalize",
+    "mobius_center",
+    "stereographic_lift",
     "MobiusInfo",
 ]
 
@@ -195,29 +198,7 @@ class MobiusInfo:
     initial_center_norm: float
 
 
-def _vertex_masses(F, n, weights):
-    """Vertex masses from face masses (shared by thirds) or vertex masses."""
-    w = np.ones(len(F)) if weights is None else np.asarray(weights, dtype=np.float64).ravel()
-    if len(w) not in (len(F), n):
-        raise errors.ArrayShapeError(
-            f"weights must have one entry per face ({len(F)}) or per vertex ({n}), "
-            f"found {len(w)}"
-        )
-    if not np.isfinite(w).all() or np.any(w < 0):
-        raise errors.MeshError(
-            "weights must be finite and non-negative: "
-            f"{int(np.sum(~np.isfinite(w) | (w < 0)))} entries are not"
-        )
-    if len(w) == n and len(w) != len(F):
-        return w
-    m = np.zeros(n)
-    for c in range(3):
-        m += np.bincount(F[:, c], weights=w / 3.0, minlength=n)
-    return m
-
-
-def mobius_normalize(S, F, *, weights=None, tol=1e-12, max_iter=100,
-                     return_info=False):
+def mobius_normalize(S, F, *, weights=None, tol=1e-12, max_iter=100):
     """Möbius-centre a spherical map: the centre of mass goes to the origin.
 
     Parameters
@@ -235,8 +216,6 @@ def mobius_normalize(S, F, *, weights=None, tol=1e-12, max_iter=100,
         Stop when ``|centre of mass| <= tol``.
     max_iter : int, default: 100
         At most this many hyperbolic translations.
-    return_info : bool, default: False
-        Also return a :class:`MobiusInfo`.
 
     Returns
     -------
@@ -244,8 +223,6 @@ def mobius_normalize(S, F, *, weights=None, tol=1e-12, max_iter=100,
         Unit vectors ``T(S)`` with ``sum_i m_i T(S_i) / sum_i m_i`` at the
         origin (to ``tol``), where ``T`` is a Möbius transformation of the
         sphere (a composition of :func:`mobius_transform` steps).
-    info : MobiusInfo
-        Only with ``return_info=True``.
 
     Raises
     ------
@@ -286,25 +263,42 @@ def mobius_normalize(S, F, *, weights=None, tol=1e-12, max_iter=100,
         raise errors.FaceIndexError(
             f"F must index the {len(S)} points of S (0..{len(S) - 1})"
         )
-    m = _vertex_masses(F, len(S), weights)
+    m = vertex_masses(F, len(S), weights)
     total = float(m.sum())
     if total <= 0:
         raise errors.MeshError("weights sum to zero: give positive masses")
     m = m / total
-    T, it, mu_norm, mu0 = _normalize(S, m, tol=tol, max_iter=max_iter)
-    if mu_norm > max(tol, 1e-8):
+    T, info = mobius_center(S, m, tol=tol, max_iter=max_iter)
+    if info.center_norm > max(tol, 1e-8):
         raise errors.MethodError(
-            f"mobius_normalize: centre of mass still at distance {mu_norm:.3g} from "
-            f"the origin after {it} steps (a single point may carry half the mass)"
+            f"mobius_normalize: centre of mass still at distance "
+            f"{info.center_norm:.3g} from the origin after {info.iterations} steps "
+            "(a single point may carry half the mass)"
         )
-    if return_info:
-        return T, MobiusInfo(iterations=it, center_norm=mu_norm,
-                             initial_center_norm=mu0)
     return T
 
 
-def _normalize(S, m, *, tol=1e-12, max_iter=100):
-    """Newton iteration of :func:`mobius_normalize` on normalised masses ``m``."""
+def mobius_center(S, m, *, tol=1e-12, max_iter=100):
+    """The Newton iteration of :func:`mobius_normalize`, on checked arrays.
+
+    A building block (no input checks, no error when it stops short).
+
+    Parameters
+    ----------
+    S : (n, 3) numpy float64 array
+        Unit vectors.
+    m : (n,) numpy float64 array
+        Vertex masses summing to 1.
+    tol : float, default: 1e-12
+    max_iter : int, default: 100
+
+    Returns
+    -------
+    T : (n, 3) numpy float64 array
+        The centred points.
+    info : MobiusInfo
+        Iterations and the centre's distance from the origin before and after.
+    """
     T = S
     mu = m @ T
     mu_norm = float(np.linalg.norm(mu))
@@ -332,4 +326,36 @@ def _normalize(S, m, *, tol=1e-12, max_iter=100):
         if not improved:
             break
         T, mu, mu_norm = Tn, mun, nn
-    return T, it, mu_norm, mu0
+    return T, MobiusInfo(iterations=it, center_norm=mu_norm, initial_center_norm=mu0)
+
+
+def stereographic_lift(D, masses):
+    """Lift a planar disc map onto the sphere, half of its mass on each side.
+
+    The plane is scaled so that half of ``masses`` lies inside the unit
+    circle (the two poles balanced, as Choi, Lam and Lui's FLASH rescales its
+    big triangle), mirrored (the lift from the north pole reverses
+    orientation) and lifted by :func:`inverse_stereographic`.
+
+    Parameters
+    ----------
+    D : (n, 2) numpy float64 array
+        Planar positions (finite).
+    masses : (n,) numpy float64 array
+        Vertex masses.
+
+    Returns
+    -------
+    S : (n, 3) numpy float64 array
+        Unit vectors; a counter-clockwise planar face is counter-clockwise
+        seen from outside.
+    """
+    r = np.linalg.norm(D, axis=1)
+    order = np.argsort(r)
+    cm = np.cumsum(masses[order])
+    med = r[order][np.searchsorted(cm, 0.5 * cm[-1])]
+    if not np.isfinite(med) or med <= 0:
+        med = float(r.max()) if r.max() > 0 else 1.0
+    z = D / med
+    z[:, 1] = -z[:, 1]  # the lift from the north pole reverses orientation
+    return inverse_stereographic(z)
