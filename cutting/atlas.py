@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Atlas", "uv_signed_area", "uv_distortion", "boundary_crossings"]
+__all__ = ["Atlas", "uv_signed_area", "uv_distortion", "boundary_crossings",
+           "orient2d", "crossing_pairs"]
 
 
 @dataclass
@@ -68,10 +69,33 @@ def uv_signed_area(uv, F=None):
     uv = np.asarray(uv, dtype=np.float64)
     if F is not None:
         uv = uv[np.asarray(F, dtype=np.int64)]
-    p, q, r = uv[:, 0], uv[:, 1], uv[:, 2]
-    return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (r[:, 0] - p[:, 0]) * (
-        q[:, 1] - p[:, 1]
-    )
+    return orient2d(uv[:, 0], uv[:, 1], uv[:, 2])
+
+
+def orient2d(p, q, r):
+    """Twice the signed area of the planar triangles ``p, q, r``.
+
+    Parameters
+    ----------
+    p, q, r : (..., 2) array_like of float
+        Corners; the leading shapes broadcast (one point against many).
+
+    Returns
+    -------
+    a : (...) numpy float64 array
+        ``> 0`` where ``p, q, r`` turn counter-clockwise, ``< 0`` clockwise,
+        ``0`` when they are collinear (the orientation predicate, evaluated in
+        floating point).
+
+    Examples
+    --------
+    >>> float(orient2d([0.0, 0.0], [1.0, 0.0], [0.0, 1.0]))
+    1.0
+    """
+    p, q, r = (np.asarray(x, dtype=np.float64) for x in (p, q, r))
+    return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (
+        q[..., 1] - p[..., 1]
+    ) * (r[..., 0] - p[..., 0])
 
 
 def uv_distortion(V, F, uv):
@@ -154,22 +178,41 @@ def boundary_crossings(UV, F):
 
     UV = np.asarray(UV, dtype=np.float64)
     B = boundary_edges(np.asarray(F, dtype=np.int64), n_vertices=len(UV))
-    return len(_crossing_pairs(UV[B[:, 0]], UV[B[:, 1]], B))
+    return len(crossing_pairs(UV[B[:, 0]], UV[B[:, 1]], B))
 
 
-def _orient(p, q, r):
-    """Twice the signed area of the triangles ``p, q, r`` (arrays (..., 2))."""
-    return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (
-        q[..., 1] - p[..., 1]
-    ) * (r[..., 0] - p[..., 0])
+def crossing_pairs(P, Q, E):
+    """The pairs of planar segments that cross each other.
 
+    Parameters
+    ----------
+    P, Q : (k, 2) numpy float64 array
+        The two ends of each segment ``P[i] Q[i]``; a segment with a
+        non-finite end crosses nothing.
+    E : (k, 2) numpy int array
+        The segments' end vertex ids: segments sharing an end are adjacent
+        and never counted.
 
-def _crossing_pairs(P, Q, E):
-    """Index pairs ``(i, j)``, ``i < j``, of segments ``P[i] Q[i]`` that cross.
+    Returns
+    -------
+    pairs : (c, 2) numpy int64 array
+        Index pairs ``(i, j)``, ``i < j``, of segments that properly cross
+        (strict orientation tests on both segments: touching or collinear
+        segments do not count).
 
-    ``E`` (k, 2) holds the segments' end vertex ids: segments sharing an end
-    are adjacent and never counted; a crossing is proper (strict orientation
-    tests on both segments).  Returns a (c, 2) int64 array.
+    Notes
+    -----
+    Candidate pairs come from a uniform grid of cells about one typical
+    segment long, so the cost is about linear in ``k`` (see
+    :func:`boundary_crossings`, which applies this to a chart's boundary).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> P = np.array([[0.0, 0.0], [0.0, 1.0], [5.0, 5.0]])
+    >>> Q = np.array([[1.0, 1.0], [1.0, 0.0], [6.0, 5.0]])
+    >>> crossing_pairs(P, Q, np.array([[0, 1], [2, 3], [4, 5]])).tolist()
+    [[0, 1]]
     """
     none = np.zeros((0, 2), dtype=np.int64)
     ok = np.isfinite(P).all(axis=1) & np.isfinite(Q).all(axis=1)
@@ -226,7 +269,7 @@ def _crossing_pairs(P, Q, E):
              | (Ea[:, 1] == Eb[:, 0]) | (Ea[:, 1] == Eb[:, 1]))
     a, b = a[~share], b[~share]
     pa, qa, pb, qb = P[a], Q[a], P[b], Q[b]
-    hit = (_orient(pa, qa, pb) * _orient(pa, qa, qb) < 0) & (
-        _orient(pb, qb, pa) * _orient(pb, qb, qa) < 0
+    hit = (orient2d(pa, qa, pb) * orient2d(pa, qa, qb) < 0) & (
+        orient2d(pb, qb, pa) * orient2d(pb, qb, qa) < 0
     )
     return np.stack([a[hit], b[hit]], axis=1).astype(np.int64)

@@ -12,10 +12,10 @@ from spherical.mesh.sparse import spd_solver
 from spherical.mesh.topology import boundary_edges
 from spherical.mesh.validate import validate_mesh
 
-from ._untangle import untangle
-from .atlas import (Atlas, _crossing_pairs, boundary_crossings, uv_distortion,
+from .atlas import (Atlas, boundary_crossings, crossing_pairs, uv_distortion,
                     uv_signed_area)
 from .cut_to_disk import _cut_checked
+from .untangle import untangle
 
 __all__ = ["disk_atlas"]
 
@@ -204,7 +204,7 @@ def _lscm(V, chart, bnd):
     return np.stack([x[:n], x[n:]], axis=1)
 
 
-def _orient(U, F):
+def _counter_clockwise(U, F):
     """Mirror a consistently wound chart that came out clockwise."""
     if uv_signed_area(U, F).sum() < 0:
         U = U.copy()
@@ -276,7 +276,7 @@ class _Boundary:
 
     def crossings(self, U):
         B = self.B
-        return _crossing_pairs(U[B[:, 0]], U[B[:, 1]], B)
+        return crossing_pairs(U[B[:, 0]], U[B[:, 1]], B)
 
     def around(self, pairs, n):
         """Vertices within ``rings`` edges of the crossing boundary edges."""
@@ -379,15 +379,19 @@ def _start(V, F, chart, bnd, order):
     lscm_flips, untangled = None, 0
     for kind in order:
         if kind == "tutte":
-            U, init = _orient(_tutte(V, F, bnd), F), "tutte"
+            U, init = _counter_clockwise(_tutte(V, F, bnd), F), "tutte"
         else:
-            U, init = _orient(_lscm(V, chart, bnd), F), "lscm"
+            U, init = _counter_clockwise(_lscm(V, chart, bnd), F), "lscm"
             lscm_flips = int((uv_signed_area(U, F) <= 0).sum())
             if lscm_flips:
                 # a few flipped faces (often at a seam tip): re-solve their
-                # neighbourhoods
-                Uu, moved = untangle(U, F, np.zeros(len(V), dtype=bool))
-                if _good(Uu, F, 0):
+                # neighbourhoods (not possible where LSCM collapsed a face to
+                # a point or a segment: its mean-value weights are undefined)
+                try:
+                    Uu, moved = untangle(U, F, np.zeros(len(V), dtype=bool))
+                except errors.DegenerateFaceError:
+                    Uu = None
+                if Uu is not None and _good(Uu, F, 0):
                     U, init, untangled = Uu, "lscm+untangle", int(moved.sum())
         if _good(U, F, 0):
             break
@@ -513,9 +517,9 @@ def disk_atlas(V, F, *, through=None, method="slim", iterations=60, n_points=6,
     lscm_flips, untangled = None, 0
     done, stop, energy = 0, None, None
     if method == "tutte":
-        U, init = _orient(_tutte(Vc, Fc, bnd), Fc), "tutte"
+        U, init = _counter_clockwise(_tutte(Vc, Fc, bnd), Fc), "tutte"
     elif method == "lscm":
-        U, init = _orient(_lscm(Vc, chart, bnd), Fc), "lscm"
+        U, init = _counter_clockwise(_lscm(Vc, chart, bnd), Fc), "lscm"
         lscm_flips = int((uv_signed_area(U, Fc) <= 0).sum())
     else:
         order = ("lscm", "tutte") if allow_overlap else ("tutte", "lscm")

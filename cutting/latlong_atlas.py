@@ -12,8 +12,8 @@ from scipy.sparse.linalg import splu, spsolve, spsolve_triangular
 from spherical import errors
 from spherical.mesh.topology import unique_edges
 from spherical.mesh.validate import validate_mesh
+from spherical.mesh.weights import mean_value_weights
 
-from ._untangle import mean_value_weights as _mean_value_weights
 from .atlas import Atlas, uv_distortion, uv_signed_area
 from .cut import cut
 
@@ -358,7 +358,7 @@ def _seam_gauge(X, F, inner, lon_inner, poles):
     keep = np.ones(n)
     keep[list(poles)] = 0.0
     K = sp.diags(keep)
-    W = (K @ _mean_value_weights(X, F, n) @ K).tocsr()
+    W = (K @ mean_value_weights(X, F) @ K).tocsr()
     Lap = (sp.diags(np.asarray(W.sum(axis=1)).ravel()) - W).tocsr()
     is_d = np.zeros(n, dtype=bool)
     is_d[inner] = True

@@ -18,7 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
-from cutting.atlas import _orient
+from cutting.atlas import orient2d as _orient
 from spherical.mesh.errors import ArrayShapeError, MeshError, MethodError
 from spherical.mesh.topology import directed_edges, face_components, unique_edges
 from spherical.mesh.validate import check_arrays

@@ -182,7 +182,7 @@ def test_disk_atlas_falls_back_to_lscm_when_tutte_flips(monkeypatch):
 
     mod = sys.modules["cutting.disk_atlas"]
     real = mod._tutte
-    # _orient mirrors a chart that is wound the wrong way as a whole: undo
+    # _counter_clockwise mirrors a chart wound the wrong way as a whole: undo
     # that so the start stays flipped face by face (swap two interior rows)
     def scrambled(V, F, bnd):
         X = real(V, F, bnd).copy()
@@ -206,6 +206,35 @@ def test_disk_atlas_falls_back_to_lscm_when_tutte_flips(monkeypatch):
     assert "no flip-free start, SLIM skipped" in at.report["fallback"]
     assert at.report["flipped"] == (_area2(at.uv) <= 0).sum() > 0
     assert at.report["slim_iterations"] == 0 and at.report["slim_stop"] is None
+
+
+def test_disk_atlas_starts_from_tutte_when_lscm_collapses_a_face(monkeypatch):
+    import sys
+
+    mod = sys.modules["cutting.disk_atlas"]
+    real = mod._lscm
+
+    def collapsed(V, chart, bnd):
+        X = real(V, chart, bnd).copy()
+        f = chart.F[0]
+        X[f[1]] = X[f[2]] = X[f[0]]  # face 0 shrunk to a point: flipped
+        return X
+
+    monkeypatch.setattr(mod, "_lscm", collapsed)
+    V, F = _ico(2)
+    at = disk_atlas(V, F, allow_overlap=True)  # LSCM first, then Tutte
+    assert at.report["lscm_flipped"] > 0 and at.report["init"] == "tutte"
+    assert "the lscm start flipped" in at.report["fallback"]
+    _check_atlas(V, F, at, "disk")
+
+
+def test_untangle_refuses_a_layout_with_a_collapsed_face():
+    from cutting.untangle import untangle
+
+    UV = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1], [1, 0]])  # 4 on top of 1
+    F = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
+    with pytest.raises(errors.DegenerateFaceError, match="first at face 0"):
+        untangle(UV, F, np.arange(5) < 4)
 
 
 def test_disk_atlas_slim_never_lets_the_boundary_cross(corpus):
@@ -390,7 +419,7 @@ def test_boundary_crossings_matches_all_pairs():
 
 
 def test_untangle_repairs_a_folded_vertex():
-    from cutting._untangle import untangle
+    from cutting.untangle import untangle
 
     k = 6
     x, y = np.meshgrid(np.arange(k + 1.0), np.arange(k + 1.0), indexing="xy")
