@@ -15,7 +15,7 @@ from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
 
 from spherical import errors
 from spherical.mesh.topology import boundary_edges, edge_loops, unique_edges
-from spherical.mesh.validate import validate_mesh
+from spherical.mesh.validate import prepare
 
 from .cut import cut
 
@@ -73,15 +73,18 @@ def _pick_extremes(K_region, D_from, k, min_dist):
     return chosen
 
 
-def cut_to_disk(V, F, *, through=None, n_points=6, spread=0.15):
+def cut_to_disk(V, F=None, *, through=None, n_points=6, spread=0.15):
     """Cut a closed genus-0 mesh along a tree of edges into a topological disc.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions of a closed, manifold, connected genus-0 mesh.
-    F : (m, 3) array_like of int
-        Triangles.
+    V : (n, 3) array_like of float, or spherical.MeshCheck
+        Vertex positions of a closed, manifold, connected genus-0 mesh; or
+        the mesh already validated (:func:`spherical.mesh.validate.prepare`),
+        which is not checked again.
+    F : (m, 3) array_like of int, optional
+        Triangles; None when ``V`` is a ``MeshCheck`` (or any mesh form
+        :func:`spherical.mesh.validate.prepare` reads).
     through : array_like of int, optional
         Vertices the seam must visit (e.g. landmarks, or places where a seam is
         acceptable).  Added to the curvature points.
@@ -104,8 +107,8 @@ def cut_to_disk(V, F, *, through=None, n_points=6, spread=0.15):
     ------
     MeshError
         The mesh is not a closed genus-0 manifold (see
-        :func:`spherical.mesh.validate.validate_mesh`), or ``through`` holds indices
-        outside ``0 .. n-1``.
+        :func:`spherical.mesh.validate.validate_mesh`), ``F`` is given with a
+        ``MeshCheck``, or ``through`` holds indices outside ``0 .. n-1``.
     MethodError
         The result is not a disc (a bug: reported, never returned).
 
@@ -136,12 +139,7 @@ def cut_to_disk(V, F, *, through=None, n_points=6, spread=0.15):
     >>> len(c.V) - len(unique_edges(c.F)[0]) + len(c.F)  # Euler characteristic
     1
     """
-    return _cut_checked(validate_mesh(V, F), through=through, n_points=n_points,
-                        spread=spread)
-
-
-def _cut_checked(check, *, through=None, n_points=6, spread=0.15):
-    """:func:`cut_to_disk` of a mesh that :func:`validate_mesh` accepted."""
+    check = prepare(V, F)
     V, F = check.V, check.F
     n = len(V)
     E, _, _ = unique_edges(F, n_vertices=n)

@@ -10,11 +10,11 @@ import scipy.sparse as sp
 from spherical import errors
 from spherical.mesh.sparse import spd_solver
 from spherical.mesh.topology import boundary_edges
-from spherical.mesh.validate import validate_mesh
+from spherical.mesh.validate import prepare
 
 from .atlas import (Atlas, boundary_crossings, crossing_pairs, uv_distortion,
                     uv_signed_area)
-from .cut_to_disk import _cut_checked
+from .cut_to_disk import cut_to_disk
 from .untangle import untangle
 
 __all__ = ["disk_atlas"]
@@ -402,16 +402,17 @@ def _start(V, F, chart, bnd, order):
     return U, init, lscm_flips, untangled, note
 
 
-def disk_atlas(V, F, *, through=None, method="slim", iterations=60, n_points=6,
+def disk_atlas(V, F=None, *, through=None, method="slim", iterations=60, n_points=6,
                allow_overlap=False):
     """(u, v) atlas of a closed genus-0 mesh as one disc-shaped chart.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions of a closed, manifold, genus-0 mesh.
-    F : (m, 3) array_like of int
-        Triangles.
+    V : (n, 3) array_like of float, or spherical.MeshCheck
+        Vertex positions of a closed, manifold, genus-0 mesh, or the mesh
+        already validated (:func:`spherical.mesh.validate.prepare`).
+    F : (m, 3) array_like of int, optional
+        Triangles; None when ``V`` is a ``MeshCheck``.
     through : array_like of int, optional
         Vertices the seam must visit (see :func:`cutting.cut_to_disk`).
     method : {"slim", "lscm", "tutte"}, default: "slim"
@@ -506,8 +507,8 @@ def disk_atlas(V, F, *, through=None, method="slim", iterations=60, n_points=6,
             f"unknown disk_atlas method {method!r}; use one of {', '.join(_METHODS)}"
         )
     t0 = time.perf_counter()
-    check = validate_mesh(V, F)
-    c = _cut_checked(check, through=through, n_points=n_points)
+    check = prepare(V, F)
+    c = cut_to_disk(check, through=through, n_points=n_points)
     Vc, Fc = c.V, c.F
     bnd = np.asarray(igl.boundary_loop(Fc), dtype=np.int64)
     chart = _Chart(Vc, Fc)

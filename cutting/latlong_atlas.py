@@ -11,7 +11,7 @@ from scipy.sparse.linalg import splu, spsolve, spsolve_triangular
 
 from spherical import errors
 from spherical.mesh.topology import unique_edges
-from spherical.mesh.validate import validate_mesh
+from spherical.mesh.validate import prepare
 from spherical.mesh.weights import mean_value_weights
 
 from .atlas import Atlas, uv_distortion, uv_signed_area
@@ -376,10 +376,11 @@ def latlong_atlas(V, F, S, *, rotate=False, seam_weight=10.0):
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions of a closed genus-0 mesh.
-    F : (m, 3) array_like of int
-        Triangles.
+    V : (n, 3) array_like of float, or spherical.MeshCheck
+        Vertex positions of a closed genus-0 mesh, or the mesh already
+        validated (:func:`spherical.mesh.validate.prepare`).
+    F : (m, 3) array_like of int, or None
+        Triangles; None when ``V`` is a ``MeshCheck``.
     S : (n, 3) array_like of float
         A bijective spherical map of ``(V, F)``: one unit vector per vertex, no
         flipped face (rows are renormalised).
@@ -486,7 +487,7 @@ def latlong_atlas(V, F, S, *, rotate=False, seam_weight=10.0):
     (0, True)
     """
     t0 = time.perf_counter()
-    check = validate_mesh(V, F)
+    check = prepare(V, F)
     V, F = check.V, check.F
     n = len(V)
     S = np.asarray(S, dtype=np.float64)

@@ -112,3 +112,26 @@ def test_disk_atlas_cuts_along_the_same_seam(corpus):
     assert np.array_equal(at.seam, c.edges)
     assert np.array_equal(at.F_cut, c.F) and np.array_equal(at.parent, c.parent)
     assert at.report["seam_length"] == c.info["seam_length"]
+
+
+def test_a_prepared_mesh_is_not_validated_again(monkeypatch):
+    import spherical.mesh.validate as validate
+    from cutting import disk_atlas, latlong_atlas
+
+    V, F = _ico(2)
+    check = validate.prepare(V, F)
+    calls = []
+    real = validate.validate_mesh
+    monkeypatch.setattr(validate, "validate_mesh",
+                        lambda *a: calls.append(1) or real(*a))
+    c = cut_to_disk(check)
+    assert calls == []
+    assert np.array_equal(c.edges, cut_to_disk(V, F).edges) and calls == [1]
+    _assert_disc(V, F, c)
+    at = disk_atlas(V, F, method="tutte")  # validated once, cut without a check
+    assert calls == [1, 1]
+    assert np.array_equal(disk_atlas(check, method="tutte").UV_cut, at.UV_cut)
+    ll = latlong_atlas(check, None, V)
+    assert calls == [1, 1] and ll.report["flipped"] == 0
+    with pytest.raises(errors.ArrayShapeError, match="MeshCheck already holds"):
+        cut_to_disk(check, F)
