@@ -8,7 +8,7 @@ disc chart (from :mod:`cutting`) can be triangulated the same way, with its
 seam welded so the result closes up again.
 """
 
-from ._common import Remesh
+from .result import Remesh
 from .chart_remesh import CHART_SAMPLINGS, ChartRemesh, chart_remesh
 from .delaunay_remesh import delaunay_remesh
 from .grid_remesh import grid_remesh, normal_flips, sphere_triangulation_remesh

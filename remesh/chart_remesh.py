@@ -23,7 +23,7 @@ from spherical.mesh.errors import ArrayShapeError, MeshError, MethodError
 from spherical.mesh.topology import directed_edges, face_components, unique_edges
 from spherical.mesh.validate import check_arrays
 
-from ._common import Remesh
+from .result import Remesh
 from .pull_back import _check_attributes, interpolate
 from .quality import remesh_quality
 from .sample_sphere import sample_faces

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import check_map
+from .result import check_map
 from .grid_remesh import sphere_triangulation_remesh
 from .sample_sphere import SAMPLINGS, area_samples, fibonacci_sphere, random_sphere
 from .spherical_delaunay import spherical_delaunay
@@ -29,9 +29,10 @@ def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-    F : (m, 3) array_like of int
-        A closed genus-0 mesh.
+    V : (n, 3) array_like of float, or spherical.MeshCheck
+    F : (m, 3) array_like of int, or None
+        A closed genus-0 mesh, or ``V`` the mesh already validated
+        (:func:`spherical.mesh.validate.prepare`) and ``F`` None.
     S : (n, 3) array_like of float
         A bijective spherical map of it.
     n : int, default: 10000
@@ -96,7 +97,7 @@ def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
     _, keep = np.unique(np.round(P, 12), axis=0, return_index=True)
     P = P[np.sort(keep)]
     G = spherical_delaunay(P)
-    return sphere_triangulation_remesh(check.V, check.F, S, P, G,
+    return sphere_triangulation_remesh(check, None, S, P, G,
                                        fix_normals=fix_normals,
                                        max_rounds=max_rounds, quality=quality,
-                                       samples=samples, _check=(check, S))
+                                       samples=samples)

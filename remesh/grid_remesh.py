@@ -7,9 +7,10 @@ import numpy as np
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.uv_sphere import uv_sphere
 
-from ._common import Remesh, check_map
+from .fix_normals import fix_normals as repair_normals
 from .pull_back import pull_back
 from .quality import remesh_quality
+from .result import Remesh, check_map
 
 __all__ = ["grid_remesh", "sphere_triangulation_remesh", "normal_flips"]
 
@@ -38,14 +39,16 @@ def normal_flips(V, F, S, Vn, Fn, Sn, *, orientation=1, locator=None,
 
 
 def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True,
-                                samples=20000, max_rounds=30, _check=None):
+                                samples=20000, max_rounds=30):
     """Pull a triangulation ``(P, G)`` of the unit sphere back to the surface.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-    F : (m, 3) array_like of int
-        A closed genus-0 mesh.
+    V : (n, 3) array_like of float, or spherical.MeshCheck
+    F : (m, 3) array_like of int, or None
+        A closed genus-0 mesh, or ``V`` the mesh already validated
+        (:func:`spherical.mesh.validate.prepare`, not checked again) and
+        ``F`` None.
     S : (n, 3) array_like of float
         A bijective spherical map of it.
     P : (k, 3) array_like of float
@@ -55,9 +58,10 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
     fix_normals : bool, default: True
         Repair new faces that face backwards (normal opposing the original
         surface where they lie, see :func:`normal_flips`) by edge flips and
-        local refinement on the sphere (:mod:`remesh._fix_normals`); the
-        result then has more vertices than ``P`` (appended at the end) and
-        faces other than ``G`` near the repaired places.  ``False`` keeps
+        local refinement on the sphere
+        (:func:`remesh.fix_normals.fix_normals`); the result then has more
+        vertices than ``P`` (appended at the end) and faces other than ``G``
+        near the repaired places.  ``False`` keeps
         ``(P, G)`` as given and reports the backward faces as they are.
     quality : bool, default: True
         Compute the quality report (distances need a few hundred ms).
@@ -74,7 +78,7 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
         is wound inward).  With ``fix_normals`` the report has
         ``normal_fix``, the repair's own report (``initial`` backward faces,
         ``remaining`` ones, ``inserted`` vertices, ... see
-        :func:`remesh._fix_normals.fix_normals`); ``normal_flips`` counts the
+        :func:`remesh.fix_normals.fix_normals`); ``normal_flips`` counts the
         remaining ones again, independently, on the final mesh, and
         ``backward_faces`` lists them (indices into the new ``F``), so that
         they can be inspected or drawn (``spherical remesh --picture`` draws
@@ -82,9 +86,7 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
     """
     from spherical.sphere.locate import SphereLocator
 
-    from ._fix_normals import fix_normals as _fix
-
-    check, S = (_check if _check is not None else check_map(V, F, S))
+    check, S = check_map(V, F, S)
     V0, F0 = check.V, check.F
     P = np.asarray(P, dtype=np.float64)
     G = np.asarray(G, dtype=np.int64)
@@ -93,10 +95,9 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
     X, face, bary = pb.points, pb.face, pb.bary
     fix = None
     if fix_normals:
-        P, G, X, face, bary, fix = _fix(V0, F0, P, G, X, face, bary,
-                                        locator=loc,
-                                        orientation=check.orientation,
-                                        max_rounds=max_rounds)
+        P, G, X, face, bary, fix = repair_normals(
+            V0, F0, P, G, X, face, bary, locator=loc,
+            orientation=check.orientation, max_rounds=max_rounds)
     Gn = G if check.orientation > 0 else G[:, ::-1].copy()
     report = {}
     if quality:
@@ -121,9 +122,10 @@ def grid_remesh(V, F, S, *, grid="icosphere", level=5, rows=32, cols=64,
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-    F : (m, 3) array_like of int
-        A closed genus-0 mesh.
+    V : (n, 3) array_like of float, or spherical.MeshCheck
+    F : (m, 3) array_like of int, or None
+        A closed genus-0 mesh, or ``V`` the mesh already validated
+        (:func:`spherical.mesh.validate.prepare`) and ``F`` None.
     S : (n, 3) array_like of float
         A bijective spherical map of it.
     grid : {"icosphere", "uv"}, default: "icosphere"

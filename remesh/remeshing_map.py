@@ -11,7 +11,7 @@ def remeshing_map(mesh, *, method="auto", refine=None, progress=False):
     Pull-back remeshing wants a map that is close to conformal: a sphere
     triangle pulled back through a nearly conformal map is a well-shaped
     surface triangle, and the backward-face repair
-    (:mod:`remesh._fix_normals`) then has little to do, while the slivers of
+    (:mod:`remesh.fix_normals`) then has little to do, while the slivers of
     a strongly anisotropic map turn into triangles that fold over the
     surface.  This is :func:`spherical.parameterize` with ``method``, except
     that when ``auto`` ends with the coarse-to-fine progressive map (meshes

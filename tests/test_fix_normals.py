@@ -1,4 +1,4 @@
-"""Repair of backward faces after pull-back (remesh._fix_normals): on a
+"""Repair of backward faces after pull-back (remesh.fix_normals): on a
 decimated knight, coarse icosphere and Delaunay remeshes have faces whose
 normals oppose the surface; the repair removes them and keeps the result a
 closed genus-0 mesh pulled back exactly through the map."""
@@ -18,7 +18,7 @@ from spherical.mesh.io import read_mesh
 from spherical.sphere.locate import SphereLocator
 from spherical.mesh.validate import validate_mesh
 
-fix_module = importlib.import_module("remesh._fix_normals")
+fix_module = importlib.import_module("remesh.fix_normals")
 
 
 @pytest.fixture(scope="module")

@@ -126,6 +126,29 @@ def test_map_errors(blob):
         delaunay_remesh(V, F, S, 100, sampling="poisson")
 
 
+def test_a_prepared_mesh_is_validated_once(blob, monkeypatch):
+    import spherical.mesh.validate as validate
+    from remesh import sphere_triangulation_remesh
+
+    V, F, S = blob
+    calls = []
+    real = validate.validate_mesh
+    monkeypatch.setattr(validate, "validate_mesh",
+                        lambda *a: calls.append(1) or real(*a))
+    r = delaunay_remesh(V, F, S, 500, quality=False)
+    assert calls == [1]  # and not again by sphere_triangulation_remesh
+    check = validate.prepare(V, F)
+    assert calls == [1, 1]
+    again = delaunay_remesh(check, None, S, 500, quality=False)
+    P, G = icosphere(2)
+    grid = sphere_triangulation_remesh(check, None, S, P, G, quality=False)
+    assert calls == [1, 1]
+    assert np.array_equal(again.V, r.V) and np.array_equal(again.F, r.F)
+    assert np.array_equal(grid.V, grid_remesh(V, F, S, level=2, quality=False).V)
+    with pytest.raises(errors.ArrayShapeError, match="MeshCheck already holds"):
+        grid_remesh(check, F, S)
+
+
 def test_quality_of_identical_meshes_is_zero_distance():
     V, F = icosphere(2)
     q = remesh_quality(V, F, V, F, samples=1000)
