@@ -8,13 +8,14 @@ disc chart (from :mod:`cutting`) can be triangulated the same way, with its
 seam welded so the result closes up again.
 """
 
-from .result import Remesh
+from spherical.sphere.pull_back import PullBack, interpolate, pull_back
+
 from .chart_remesh import CHART_SAMPLINGS, ChartRemesh, chart_remesh
 from .delaunay_remesh import delaunay_remesh
 from .grid_remesh import grid_remesh, normal_flips, sphere_triangulation_remesh
-from .pull_back import PullBack, interpolate, pull_back
 from .quality import remesh_quality, surface_distances, triangle_angles
 from .remeshing_map import remeshing_map
+from .result import Remesh
 from .sample_sphere import SAMPLINGS, area_samples, fibonacci_sphere, random_sphere
 from .spherical_delaunay import spherical_delaunay
 

@@ -19,15 +19,15 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from cutting.atlas import orient2d as _orient
-from spherical.mesh.errors import ArrayShapeError, MeshError, MethodError
+from spherical.mesh.errors import (SHOW, ArrayShapeError, MeshError, MethodError,
+                                   first_indices)
 from spherical.mesh.topology import directed_edges, face_components, unique_edges
 from spherical.mesh.validate import check_arrays
+from spherical.sphere.pull_back import check_attributes, interpolate
 
-from .result import Remesh
-from .pull_back import _check_attributes, interpolate
 from .quality import remesh_quality
+from .result import Remesh
 from .sample_sphere import sample_faces
-from spherical.mesh.errors import SHOW, first_indices
 
 __all__ = ["ChartRemesh", "chart_remesh", "CHART_SAMPLINGS"]
 
@@ -714,7 +714,7 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
         tips and branch points always stay.
     attributes : dict of str -> (n, ...) array_like, optional
         Per-vertex attributes of ``(V, F)`` to interpolate at the new
-        vertices, like :func:`remesh.pull_back` does.
+        vertices, like :func:`spherical.sphere.pull_back.pull_back` does.
     seed : int, default: 0
         Seed of the ``"area"`` sampling.
     quality : bool, default: True
@@ -795,7 +795,7 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
         raise MeshError(
             f"unknown sampling {sampling!r}; use one of {', '.join(CHART_SAMPLINGS)}"
         )
-    attributes = _check_attributes(attributes, len(V))
+    attributes = check_attributes(attributes, len(V))
     Vc, Fc, UV, parent = _check_atlas(V, F, atlas)
     from cutting import boundary_crossings
 

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .pull_back import interpolate
+from spherical.sphere.pull_back import interpolate
 
 __all__ = ["fix_normals"]
 

@@ -6,9 +6,9 @@ import numpy as np
 
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.uv_sphere import uv_sphere
+from spherical.sphere.pull_back import pull_back
 
 from .fix_normals import fix_normals as repair_normals
-from .pull_back import pull_back
 from .quality import remesh_quality
 from .result import Remesh, check_map
 

@@ -13,7 +13,8 @@ from spherical.pairs.correspond import correspond, read_landmarks, register_corr
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import read_mesh, write_mesh
 from spherical.sphere.metrics import flipped_faces
-from spherical.pairs.morph import pull_back, register_morph
+from spherical.pairs.morph import register_morph
+from spherical.sphere.pull_back import pull_back
 from spherical.maps.parameterize import SphericalMap, parameterize
 
 
@@ -87,7 +88,7 @@ def test_retriangulated_surface(bumpy, method):
     V, F = bumpy
     mA = parameterize((V, F))
     Q, G = icosphere(5)
-    VB = pull_back(V, F, mA.S, Q)
+    VB = pull_back(V, F, mA.S, Q).points
     la = _extremes(V)
     lb = cKDTree(VB).query(V[la])[1]
     assert len(la) == 6
@@ -102,7 +103,7 @@ def test_mobius_three_pairs_residual(bumpy):
     V, F = bumpy
     mA = parameterize((V, F))
     Q, G = icosphere(4)
-    VB = pull_back(V, F, mA.S, Q)
+    VB = pull_back(V, F, mA.S, Q).points
     la = _extremes(V)[:3]
     lb = cKDTree(VB).query(V[la])[1]
     c = correspond(mA, (VB, G), landmarks=(la, lb), align="mobius")

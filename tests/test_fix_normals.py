@@ -11,8 +11,7 @@ import numpy as np
 import pytest
 
 import spherical
-from remesh import delaunay_remesh, grid_remesh, normal_flips
-from remesh.pull_back import interpolate, pull_back
+from remesh import delaunay_remesh, grid_remesh, interpolate, normal_flips, pull_back
 from spherical import icosphere
 from spherical.mesh.io import read_mesh
 from spherical.sphere.locate import SphereLocator

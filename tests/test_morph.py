@@ -9,7 +9,8 @@ from spherical import errors
 from spherical.pairs.correspond import correspond
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import read_mesh, write_mesh
-from spherical.pairs.morph import morph_frames, pull_back
+from spherical.pairs.morph import morph_frames
+from spherical.sphere.pull_back import pull_back
 
 
 @pytest.fixture(scope="module")
@@ -46,18 +47,12 @@ def test_common_connectivity_ends_on_both_surfaces(corpus):
     m = morph_frames(A, B, c, 4, connectivity="common", level=3)
     Q, G = icosphere(3)
     assert m.connectivity == "common" and np.array_equal(m.F, G)
-    assert np.allclose(m.frames[0], pull_back(A.V, A.F, c.S_a, Q))
-    assert np.allclose(m.frames[-1], pull_back(B[0], B[1], V, Q))
+    assert np.allclose(m.frames[0], pull_back(A.V, A.F, c.S_a, Q).points)
+    assert np.allclose(m.frames[-1], pull_back(B[0], B[1], V, Q).points)
     # the last frame lies on B's surface: the ellipsoid's equation, up to chords
     X = m.frames[-1] / np.array([1.5, 1.0, 1.0])
     r = np.linalg.norm(X, axis=1)
     assert r.max() <= 1.0 + 1e-9 and r.min() > 0.95
-
-
-def test_pull_back_identity():
-    S, F = icosphere(2)
-    V = S * 2.0 + 1.0
-    assert np.allclose(pull_back(V, F, S, S), V)
 
 
 def test_save_ply_and_gif(pair, tmp_path):

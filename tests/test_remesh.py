@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from remesh import (delaunay_remesh, fibonacci_sphere, grid_remesh, pull_back,
-                    remesh_quality, spherical_delaunay)
+from remesh import (delaunay_remesh, fibonacci_sphere, grid_remesh, remesh_quality,
+                    spherical_delaunay)
 from spherical import errors, icosphere
 from spherical.mesh.io import read_mesh
 from spherical.mesh.io import bundled_mesh
@@ -24,36 +24,6 @@ def blob():
 
 def diag(V):
     return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
-
-
-def test_pull_back_of_the_vertices_reproduces_them(blob):
-    V, F, S = blob
-    pb = pull_back(V, F, S, S)
-    assert np.abs(pb.points - V).max() < 1e-9 * diag(V)
-    assert (pb.bary >= 0).all() and np.allclose(pb.bary.sum(axis=1), 1.0)
-
-
-def test_linear_attribute_is_reproduced_exactly(blob):
-    V, F, S = blob
-    A = np.array([[1.0, -2.0, 0.5], [0.3, 0.0, 4.0]])
-    f = V @ A.T + np.array([7.0, -1.0])
-    P = fibonacci_sphere(3000)
-    pb = pull_back(V, F, S, P, attributes={"f": f, "x": V[:, 0]})
-    assert np.allclose(pb.attributes["f"], pb.points @ A.T + [7.0, -1.0],
-                       rtol=0, atol=1e-12)
-    assert np.allclose(pb.attributes["x"], pb.points[:, 0], atol=1e-13)
-    # every pulled-back point lies on its face's 3D triangle
-    assert np.allclose(np.einsum("qc,qcj->qj", pb.bary, V[F[pb.face]]), pb.points)
-
-
-def test_pull_back_does_not_modify_inputs(blob):
-    V, F, S = blob
-    copies = [x.copy() for x in (V, F, S)]
-    P = fibonacci_sphere(100)
-    Pc = P.copy()
-    pull_back(V, F, S, P)
-    for a, b in zip((V, F, S, P), copies + [Pc]):
-        assert np.array_equal(a, b)
 
 
 @pytest.mark.parametrize("grid, kw", [("icosphere", {"level": 3}),

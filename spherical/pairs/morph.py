@@ -16,8 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from ..mesh import errors
+from ..sphere.pull_back import pull_back
 
-__all__ = ["Morph", "morph_frames", "pull_back"]
+__all__ = ["Morph", "morph_frames"]
 
 CONNECTIVITIES = ("source", "common")
 
@@ -36,58 +37,6 @@ def _vf(mesh, name):
         f"mesh {name} must be a SphericalMap or a (V, F) pair, found "
         f"{type(mesh).__name__}"
     )
-
-
-def pull_back(V, F, S, Q, *, orientation=1):
-    """Points of a surface at given sphere directions, through its map.
-
-    Parameters
-    ----------
-    V : (n, 3) array_like of float
-        Mesh vertices.
-    F : (m, 3) array_like of int
-        Faces.
-    S : (n, 3) array_like of float
-        Bijective spherical map of ``(V, F)``.
-    Q : (q, 3) array_like of float
-        Sphere directions.
-    orientation : {1, -1}, default: 1
-        Winding of ``F``.
-
-    Returns
-    -------
-    P : (q, 3) numpy float64 array
-        ``sum_j b_j V[F[f, j]]`` where ``f, b`` is the face of ``(S, F)``
-        containing ``Q`` and its barycentric coordinates.
-
-    Raises
-    ------
-    MeshError
-        Bad arrays (see :class:`spherical.sphere.locate.SphereLocator`).
-
-    Notes
-    -----
-    The barycentric pull-back of Praun and Hoppe, "Spherical parametrization
-    and remeshing", SIGGRAPH 2003, kept here (and not taken from ``remesh``)
-    because ``spherical`` never imports the packages built on it.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from spherical.mesh.icosphere import icosphere
-    >>> S, F = icosphere(2)
-    >>> Q, _ = icosphere(3)
-    >>> P = pull_back(3 * S, F, S, Q)
-    >>> bool(np.allclose(P[: len(S)], 3 * S))
-    True
-    """
-    from ..sphere.locate import SphereLocator
-
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
-    loc = SphereLocator(S, F, orientation=orientation)
-    face, bary = loc.locate(Q)
-    return np.einsum("qi,qij->qj", bary, V[F[face]])
 
 
 @dataclass
@@ -302,8 +251,8 @@ def morph_frames(A, B, corr, n_frames, *, connectivity="source", level=4):
         Q, F = icosphere(level)
         oa = -1 if corr.report.get("orientation_a") == "inward" else 1
         ob = -1 if corr.report.get("orientation_b") == "inward" else 1
-        P0 = pull_back(VA, FA, corr.S_a, Q, orientation=oa)
-        P1 = pull_back(VB, FB, corr.S_b, Q, orientation=ob)
+        P0 = pull_back(VA, FA, corr.S_a, Q, orientation=oa).points
+        P1 = pull_back(VB, FB, corr.S_b, Q, orientation=ob).points
         report["level"] = int(level)
     frames = (1.0 - t)[:, None, None] * P0[None] + t[:, None, None] * P1[None]
     report.update(vertices=int(frames.shape[1]), faces=int(len(F)))
