@@ -15,16 +15,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 
-from cutting.atlas import orient2d as _orient
+from cutting.atlas import orient2d
 from spherical.mesh.errors import (SHOW, ArrayShapeError, MeshError, MethodError,
                                    first_indices)
 from spherical.mesh.topology import directed_edges, face_components, unique_edges
 from spherical.mesh.validate import check_arrays
 from spherical.sphere.pull_back import check_attributes, interpolate
 
+from .constrained_delaunay import along_polygon, constrained_delaunay
 from .quality import remesh_quality
 from .result import Remesh
 from .sample_sphere import sample_faces
@@ -128,7 +127,7 @@ def _check_atlas(V, F, atlas):
             "pass the mesh the atlas was made from",
             indices=wrong[:SHOW],
         )
-    area = _orient(UV[Fc[:, 0]], UV[Fc[:, 1]], UV[Fc[:, 2]])
+    area = orient2d(UV[Fc[:, 0]], UV[Fc[:, 1]], UV[Fc[:, 2]])
     flipped = np.flatnonzero(area <= 0)
     if len(flipped):
         raise MeshError(
@@ -281,11 +280,11 @@ def _coarsen_boundary(PB, wid, L, n, short, *, rounds=4):
         other = (pts != occ[who]) & (pts != prv[occ[who]]) & (pts != nxt[occ[who]])
         who, pts = who[other], pts[other]
         tri = np.stack([a[who], P[occ[who]], c[who]], axis=1)
-        s = np.sign(_orient(tri[:, 0], tri[:, 1], tri[:, 2]))[:, None]
+        s = np.sign(orient2d(tri[:, 0], tri[:, 1], tri[:, 2]))[:, None]
         q = P[pts]
-        inside = ((s * np.stack([_orient(tri[:, 0], tri[:, 1], q),
-                                 _orient(tri[:, 1], tri[:, 2], q),
-                                 _orient(tri[:, 2], tri[:, 0], q)], axis=1))
+        inside = ((s * np.stack([orient2d(tri[:, 0], tri[:, 1], q),
+                                 orient2d(tri[:, 1], tri[:, 2], q),
+                                 orient2d(tri[:, 2], tri[:, 0], q)], axis=1))
                   >= 0).all(axis=1)
         blocked = np.zeros(len(occ), dtype=bool)
         blocked[who[inside]] = True
@@ -310,162 +309,8 @@ def _coarsen_boundary(PB, wid, L, n, short, *, rounds=4):
 
 
 # ---------------------------------------------------------------------------
-# constrained Delaunay triangulation
+# the welding
 # ---------------------------------------------------------------------------
-
-
-def _fill(P, a, b, chain):
-    """Triangulate the polygon ``a, chain..., b`` (counter-clockwise) whose
-    chain is seen from the edge ``a b``: the constrained Delaunay choice of
-    apex (the chain vertex seeing ``a b`` under the largest angle), then the
-    same on both sides."""
-    out = []
-    stack = [(a, b, list(chain))]
-    while stack:  # one entry per new triangle
-        a, b, ch = stack.pop()
-        if not ch:
-            continue
-        Q = P[ch]
-        u, w = P[a] - Q, P[b] - Q
-        cosang = np.einsum("ij,ij->i", u, w) / (
-            np.linalg.norm(u, axis=1) * np.linalg.norm(w, axis=1))
-        i = int(np.argmin(cosang))
-        c = ch[i]
-        out.append((a, c, b))
-        stack.append((a, c, ch[:i]))
-        stack.append((c, b, ch[i + 1:]))
-    return out
-
-
-def _insert_segment(P, T, X, alive, p, q):
-    """Force the edge ``p q`` into the triangulation (cavity re-triangulation).
-
-    The triangles the open segment crosses are removed and the two polygons
-    on either side are triangulated again (Anglada 1997).  ``T``/``X`` grow,
-    ``alive`` marks the triangles in use.
-    """
-    a, b = P[p], P[q]
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    cand = np.flatnonzero(alive & (X.max(axis=1) >= lo).all(axis=1)
-                          & (X.min(axis=1) <= hi).all(axis=1))
-    Tc, Xc = T[cand], X[cand]
-    if ((Tc == p).any(axis=1) & (Tc == q).any(axis=1)).any():
-        return T, X, alive  # already an edge
-    s = np.stack([_orient(a, b, Xc[:, k]) for k in range(3)], axis=1)
-    s[(Tc == p) | (Tc == q)] = 0.0
-    d = b - a
-    t = np.einsum("tkj,j->tk", Xc - a, d) / float(d @ d)
-    on = (s == 0.0) & (Tc != p) & (Tc != q) & (t > 0.0) & (t < 1.0)
-    if on.any():
-        raise MethodError(
-            f"chart_remesh: constrained triangulation: point {int(Tc[on][0])} "
-            f"lies on the boundary segment {p}-{q}"
-        )
-    crossed = np.zeros(len(cand), dtype=bool)
-    for i, j in ((0, 1), (1, 2), (2, 0)):
-        x, y = Xc[:, i], Xc[:, j]
-        crossed |= (s[:, i] * s[:, j] < 0) & (
-            _orient(x, y, a) * _orient(x, y, b) < 0)
-    dead = cand[crossed]
-    H = directed_edges(T[dead])
-    n = len(P)
-    k = H[:, 0] * n + H[:, 1]
-    rim = H[~np.isin(k, H[:, 1] * n + H[:, 0])]
-    nxt = dict(zip(rim[:, 0].tolist(), rim[:, 1].tolist()))
-    chains = []
-    for u, v in ((p, q), (q, p)):
-        ch, cur = [], nxt.get(u)
-        while cur is not None and cur != v and len(ch) <= len(rim):
-            ch.append(cur)
-            cur = nxt.get(cur)
-        if cur != v:
-            raise MethodError(
-                f"chart_remesh: constrained triangulation: the triangles "
-                f"crossed by boundary segment {p}-{q} do not form a strip"
-            )
-        chains.append((u, v, ch))
-    new = np.array([t for u, v, ch in chains for t in _fill(P, u, v, ch)],
-                   dtype=np.int64).reshape(-1, 3)
-    alive[dead] = False
-    return (np.vstack([T, new]), np.concatenate([X, P[new]]),
-            np.concatenate([alive, np.ones(len(new), dtype=bool)]))
-
-
-def _on_boundary(u, v, nb):
-    """Whether the half-edges ``u -> v`` run along the boundary polygon
-    (points ``0 .. nb - 1`` in order, the chart on the left) forwards or
-    backwards."""
-    fwd = (u < nb) & (v == np.where(u + 1 == nb, 0, u + 1))
-    rev = (v < nb) & (u == np.where(v + 1 == nb, 0, v + 1))
-    return fwd, rev
-
-
-def _cdt(P, nb):
-    """Constrained Delaunay triangulation of the points ``P`` (n, 2) whose
-    first ``nb`` rows are a closed polygon, kept as segments; triangles
-    counter-clockwise.  Returns the triangles and how many segments had to
-    be forced in."""
-    from scipy.spatial import Delaunay, QhullError
-
-    try:
-        tri = Delaunay(P)
-    except QhullError as exc:
-        raise MethodError(f"chart_remesh: Delaunay triangulation failed ({exc})") \
-            from exc
-    if len(tri.coplanar):
-        raise MethodError(
-            f"chart_remesh: Delaunay triangulation left out "
-            f"{len(tri.coplanar)} coincident chart points, first "
-            f"{first_indices(tri.coplanar[:, 0])}"
-        )
-    T = tri.simplices.astype(np.int64)
-    X = P[T]
-    neg = _orient(X[:, 0], X[:, 1], X[:, 2]) < 0
-    T[neg] = T[neg][:, ::-1]
-    X[neg] = X[neg][:, ::-1]
-    H = directed_edges(T)
-    fwd, rev = _on_boundary(H[:, 0], H[:, 1], nb)
-    present = np.zeros(nb, dtype=bool)
-    present[H[fwd, 0]] = True
-    present[H[rev, 1]] = True
-    missing = np.flatnonzero(~present)
-    alive = np.ones(len(T), dtype=bool)
-    for p in missing.tolist():  # the few boundary segments Delaunay missed
-        T, X, alive = _insert_segment(P, T, X, alive, p, (p + 1) % nb)
-    return T[alive], len(missing)
-
-
-def _inside(T, nb):
-    """Triangles inside the boundary polygon (points ``0 .. nb - 1``, the
-    chart on its left): those reached from the left of a boundary segment
-    without crossing one."""
-    m = len(T)
-    H = directed_edges(T)
-    tri = np.tile(np.arange(m), 3)
-    fwd, rev = _on_boundary(H[:, 0], H[:, 1], nb)
-    if fwd.sum() != nb:
-        raise MethodError(
-            f"chart_remesh: constrained triangulation: {nb - int(fwd.sum())}"
-            " boundary segments are missing from it"
-        )
-    n = int(T.max()) + 1
-    ukey = np.minimum(H[:, 0], H[:, 1]) * n + np.maximum(H[:, 0], H[:, 1])
-    order = np.argsort(ukey)
-    ks = ukey[order]
-    pair = np.flatnonzero(ks[1:] == ks[:-1])
-    i, j = order[pair], order[pair + 1]
-    keep = ~(fwd[i] | rev[i])  # boundary segments separate inside and out
-    A = sp.coo_matrix((np.ones(int(keep.sum())), (tri[i[keep]], tri[j[keep]])),
-                      shape=(m, m))
-    _, lab = connected_components(A, directed=False)
-    ins = np.zeros(int(lab.max()) + 1, dtype=bool)
-    ins[lab[tri[fwd]]] = True
-    if ins[lab[tri[rev]]].any():
-        raise MethodError(
-            "chart_remesh: constrained triangulation: the chart boundary does "
-            "not separate inside from outside (it crosses itself?)"
-        )
-    return ins[lab]
 
 
 def _split(T, P, nb, wid):
@@ -487,7 +332,7 @@ def _split(T, P, nb, wid):
         W = wnum[T]
         E, cnt, he = unique_edges(W, n_vertices=int(wnum.max()) + 1)
         H = directed_edges(T)
-        fwd, rev = _on_boundary(H[:, 0], H[:, 1], nb)
+        fwd, rev = along_polygon(H[:, 0], H[:, 1], nb)
         bad = ((cnt[he] > 2) | (E[he, 0] == E[he, 1])) & ~(fwd | rev)
         if len(allb) == 0 and not bad.any():
             return T, P, added
@@ -565,7 +410,7 @@ def _flip_3d(T, P, X, W, nb, *, rounds=50):
         key = H[:, 0] * n + H[:, 1]
         order = np.argsort(key)
         ks = key[order]
-        fwd, rev = _on_boundary(H[:, 0], H[:, 1], nb)
+        fwd, rev = along_polygon(H[:, 0], H[:, 1], nb)
         e = np.flatnonzero((H[:, 0] < H[:, 1]) & ~(fwd | rev))
         rk = H[e, 1] * n + H[e, 0]
         pos = np.minimum(np.searchsorted(ks, rk), len(ks) - 1)
@@ -578,10 +423,10 @@ def _flip_3d(T, P, X, W, nb, *, rounds=50):
         ok = pr > np.pi + 1e-9
         e, twin, i, j, k, l, pr = (x[ok] for x in (e, twin, i, j, k, l, pr))
         after = _corner_angles(X, k, l, i) + _corner_angles(X, k, l, j)
-        scale = np.abs(_orient(P[i], P[j], P[k]))
+        scale = np.abs(orient2d(P[i], P[j], P[k]))
         ok = (pr > after + 1e-9) & (W[k] != W[l]) & (
-            _orient(P[i], P[l], P[k]) > 1e-9 * scale) & (
-            _orient(P[l], P[j], P[k]) > 1e-9 * scale)
+            orient2d(P[i], P[l], P[k]) > 1e-9 * scale) & (
+            orient2d(P[l], P[j], P[k]) > 1e-9 * scale)
         e, twin, i, j, k, l, pr = (x[ok] for x in (e, twin, i, j, k, l, pr))
         if len(e) == 0:
             break
@@ -752,13 +597,11 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
 
     Notes
     -----
-    The triangulation is the Delaunay triangulation of the samples (Qhull)
-    with the few boundary pieces it misses forced in by re-triangulating the
-    triangles they cross, each side by the constrained-Delaunay choice of
-    apex (Anglada, "An improved incremental algorithm for constructing
-    restricted Delaunay triangulations", Computers & Graphics 1997); the
-    triangles inside the boundary are kept (found by crossing no boundary
-    piece from its inner side).  Interior samples closer than half a spacing
+    The triangulation is the constrained Delaunay triangulation of the
+    samples inside the boundary polygon
+    (:func:`remesh.constrained_delaunay.constrained_delaunay`: Qhull's
+    Delaunay triangulation with the few boundary pieces it misses forced in,
+    after Anglada 1997).  Interior samples closer than half a spacing
     to the boundary are dropped so the band along it is not crowded.
     Welding the seam identifies chart points; two kinds of chart triangles
     could then collapse or pile up: a triangle with all three corners on the
@@ -809,7 +652,7 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
         )
     h = 1.0 / float(resolution)
     UV3 = np.column_stack([UV, np.zeros(len(UV))])
-    area_uv = 0.5 * _orient(UV[Fc[:, 0]], UV[Fc[:, 1]], UV[Fc[:, 2]]).sum()
+    area_uv = 0.5 * orient2d(UV[Fc[:, 0]], UV[Fc[:, 1]], UV[Fc[:, 2]]).sum()
     n_lattice = area_uv / (0.5 * np.sqrt(3.0) * h * h)
     rng = np.random.default_rng(seed)
 
@@ -869,17 +712,11 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
     Q, qf, qb = Q[keep], qf[keep], qb[keep]
     nq = len(Q)
 
-    # a frame far outside, so that no chart point is on the convex hull
-    mid = 0.5 * (UV.min(axis=0) + UV.max(axis=0))
-    ang = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
-    radius = 2.0 * max(float(np.linalg.norm(UV.max(axis=0) - UV.min(axis=0))), h)
-    frame = mid + radius * np.column_stack([np.cos(ang), np.sin(ang)])
-    P = np.vstack([PB, Q, frame])
-    T, recovered = _cdt(P, nb)
-    T = T[_inside(T, nb)]
+    P = np.vstack([PB, Q])
+    T, recovered = constrained_delaunay(P, nb)
     T, P, steiner = _split(T, P, nb, wid)
     # the points added by the splits, located in the chart
-    sf, sb, _ = _locate(P[nb + nq + len(frame):], UV3, Fc)
+    sf, sb, _ = _locate(P[nb + nq:], UV3, Fc)
 
     # new vertex numbering: welded boundary ids first, then the other points
     uw, first, winv = np.unique(wid, return_index=True, return_inverse=True)
@@ -887,7 +724,7 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
     newid = np.full(len(P), -1, dtype=np.int64)
     newid[:nb] = winv.ravel()
     newid[nb:nb + nq] = nbw + np.arange(nq)
-    newid[nb + nq + len(frame):] = nbw + nq + np.arange(steiner)
+    newid[nb + nq:] = nbw + nq + np.arange(steiner)
     face = np.concatenate([fb[first], qf, sf])
     bary = np.vstack([bb[first], qb, sb])
     Vn = interpolate(V, F, face, bary)
@@ -953,7 +790,7 @@ def _locate(Q, UV3, Fc):
         np.column_stack([Q, np.zeros(len(Q))]), UV3, Fc)
     f = np.asarray(f, dtype=np.int64)
     A, B, Cc = (UV3[Fc[f, k], :2] for k in range(3))
-    den = _orient(A, B, Cc)
-    w = np.stack([_orient(Q, B, Cc), _orient(A, Q, Cc), _orient(A, B, Q)], axis=1)
+    den = orient2d(A, B, Cc)
+    w = np.stack([orient2d(Q, B, Cc), orient2d(A, Q, Cc), orient2d(A, B, Q)], axis=1)
     w = np.maximum(w / den[:, None], 0.0)
     return f, w / w.sum(axis=1)[:, None], np.asarray(d2)
