@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["Atlas", "uv_signed_area", "uv_distortion", "boundary_crossings",
-           "orient2d", "crossing_pairs"]
+           "orient2d", "crossing_pairs", "flat_triangles"]
 
 
 @dataclass
@@ -116,21 +116,9 @@ def uv_distortion(V, F, uv):
         ``max_conformal``.  Means are weighted by 3D area; flipped or collapsed
         faces are left out (count them with :func:`uv_signed_area`).
     """
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
     uv = np.asarray(uv, dtype=np.float64)
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    e1, e2 = b - a, c - a
-    l1 = np.linalg.norm(e1, axis=1)
-    x = e1 / l1[:, None]
-    nrm = np.cross(e1, e2)
-    A3 = 0.5 * np.linalg.norm(nrm, axis=1)
-    y = np.cross(nrm / (2 * A3)[:, None], x)
-    # 3D triangle in its own frame: (0,0), (l1,0), (e2.x, e2.y)
-    P = np.zeros((len(F), 2, 2))
-    P[:, 0, 0] = l1
-    P[:, 0, 1] = np.einsum("ij,ij->i", e2, x)
-    P[:, 1, 1] = np.einsum("ij,ij->i", e2, y)
+    P, dbl = flat_triangles(V, F)
+    A3 = 0.5 * dbl
     Q = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], axis=2)  # (m,2,2)
     A2 = 0.5 * uv_signed_area(uv)
     ok = (A2 > 0) & (A3 > 0)
@@ -146,6 +134,54 @@ def uv_distortion(V, F, uv):
         "area": float((w * 0.5 * (det + 1.0 / det)).sum()),
         "max_conformal": float(conf.max()) if len(conf) else float("nan"),
     }
+
+
+def flat_triangles(V, F):
+    """Each 3D triangle laid flat in its own orthonormal frame.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+    F : (m, 3) array_like of int
+
+    Returns
+    -------
+    P : (m, 2, 2) numpy float64 array
+        The edges ``b - a`` and ``c - a`` of face ``(a, b, c)`` as the columns
+        of ``P[f] = [[l1, p12], [0, p22]]``, in the frame whose x axis runs
+        along ``b - a`` and whose y axis is the face normal crossed with it
+        (``p22 > 0``: the flat triangle is counter-clockwise).  The Jacobian
+        of a chart of the face is ``[uv_b - uv_a, uv_c - uv_a] @ inv(P[f])``.
+    double_area : (m,) numpy float64 array
+        Twice each face's area, ``|(b - a) x (c - a)|`` (``= l1 * p22``).
+
+    Notes
+    -----
+    A face with a zero-length first edge or zero area has no frame: its row
+    of ``P`` is not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> V = np.array([[0.0, 0, 0], [0, 2, 0], [0, 0, 1]])
+    >>> P, dbl = flat_triangles(V, [[0, 1, 2]])
+    >>> P[0].round(12).tolist(), dbl.tolist()
+    ([[2.0, 0.0], [0.0, 1.0]], [2.0])
+    """
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    e1, e2 = b - a, c - a
+    l1 = np.linalg.norm(e1, axis=1)
+    x = e1 / l1[:, None]
+    nrm = np.cross(e1, e2)
+    dbl = np.linalg.norm(nrm, axis=1)
+    y = np.cross(nrm / dbl[:, None], x)
+    P = np.zeros((len(F), 2, 2))
+    P[:, 0, 0] = l1
+    P[:, 0, 1] = np.einsum("ij,ij->i", e2, x)
+    P[:, 1, 1] = np.einsum("ij,ij->i", e2, y)
+    return P, dbl
 
 
 def boundary_crossings(UV, F):

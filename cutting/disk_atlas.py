@@ -11,11 +11,12 @@ from spherical import errors
 from spherical.mesh.sparse import spd_solver
 from spherical.mesh.topology import boundary_edges
 from spherical.mesh.validate import prepare
+from spherical.mesh.weights import laplacian, uniform_weights
 
-from .atlas import (Atlas, boundary_crossings, crossing_pairs, uv_distortion,
-                    uv_signed_area)
+from .atlas import (Atlas, boundary_crossings, crossing_pairs, flat_triangles,
+                    uv_distortion, uv_signed_area)
 from .cut_to_disk import cut_to_disk
-from .untangle import untangle
+from .untangle import untangle, within_rings
 
 __all__ = ["disk_atlas"]
 
@@ -34,15 +35,8 @@ class _Chart:
 
     def __init__(self, V, F):
         n, m = len(V), len(F)
-        a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-        e1, e2 = b - a, c - a
-        l1 = np.linalg.norm(e1, axis=1)
-        x = e1 / l1[:, None]
-        nrm = np.cross(e1, e2)
-        dbl = np.linalg.norm(nrm, axis=1)
-        y = np.cross(nrm / dbl[:, None], x)
-        p12 = np.einsum("ij,ij->i", e2, x)
-        p22 = np.einsum("ij,ij->i", e2, y)  # > 0: the frame is counter-clockwise
+        P, dbl = flat_triangles(V, F)
+        l1, p12, p22 = P[:, 0, 0], P[:, 0, 1], P[:, 1, 1]  # p22 > 0
         # J = [u1 - u0, u2 - u0] P^-1 with P = [[l1, p12], [0, p22]]
         dx = np.stack([-1.0 / l1, 1.0 / l1, np.zeros(m)], axis=1)
         dy = np.stack([(p12 - l1) / (l1 * p22), -p12 / (l1 * p22), 1.0 / p22], axis=1)
@@ -163,10 +157,7 @@ def _tutte(V, F, bnd):
     bc = np.asarray(
         igl.map_vertices_to_circle(np.asfortranarray(V), bnd.astype(np.int32))
     )
-    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    W = sp.coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n)).tocsr()
-    W = ((W + W.T) > 0).astype(np.float64)
-    Lap = (sp.diags(np.asarray(W.sum(axis=1)).ravel()) - W).tocsr()
+    Lap = laplacian(uniform_weights(F, n))
     is_b = np.zeros(n, dtype=bool)
     is_b[bnd] = True
     free = np.flatnonzero(~is_b)
@@ -269,22 +260,16 @@ class _Boundary:
 
     def __init__(self, F, n, rings=2):
         self.B = boundary_edges(F, n_vertices=n)
-        E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-        Adj = sp.coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n))
-        self.adj = ((Adj + Adj.T) > 0).astype(np.float64).tocsr()
+        self.adj = uniform_weights(F, n)
         self.rings = rings
 
     def crossings(self, U):
         B = self.B
         return crossing_pairs(U[B[:, 0]], U[B[:, 1]], B)
 
-    def around(self, pairs, n):
+    def around(self, pairs):
         """Vertices within ``rings`` edges of the crossing boundary edges."""
-        x = np.zeros(n)
-        x[self.B[pairs.ravel()].ravel()] = 1.0
-        for _ in range(self.rings):  # a couple of sparse products
-            x = x + self.adj @ x
-        return x > 0
+        return within_rings(self.adj, self.B[pairs.ravel()], self.rings)
 
 
 def _line_search(chart, U, E, g, d, Jx, Jy, boundary, freeze, max_halvings=40):
@@ -295,7 +280,6 @@ def _line_search(chart, U, E, g, d, Jx, Jy, boundary, freeze, max_halvings=40):
     edges then keep their place (``freeze``) or the whole step is halved.
     Returns ``(U, E, Jx, Jy)`` of the step taken, or None.
     """
-    n = chart.n
     Kx, Ky = chart.jacobians(d)
     gd = _dot(g, d)
     t = min(1.0, 0.8 * _max_step(Jx, Jy, Kx, Ky))
@@ -310,7 +294,7 @@ def _line_search(chart, U, E, g, d, Jx, Jy, boundary, freeze, max_halvings=40):
             if not len(pairs):
                 return Ut, Et, Tx, Ty
             if freeze:
-                d = np.where(boundary.around(pairs, n)[:, None], 0.0, d)
+                d = np.where(boundary.around(pairs)[:, None], 0.0, d)
                 Kx, Ky = chart.jacobians(d)
                 gd = _dot(g, d)
                 t = min(t, 0.8 * _max_step(Jx, Jy, Kx, Ky))

@@ -12,10 +12,11 @@ from scipy.sparse.linalg import splu, spsolve, spsolve_triangular
 from spherical import errors
 from spherical.mesh.topology import unique_edges
 from spherical.mesh.validate import prepare
-from spherical.mesh.weights import mean_value_weights
+from spherical.mesh.weights import laplacian, mean_value_weights, uniform_weights
 
 from .atlas import Atlas, uv_distortion, uv_signed_area
 from .cut import cut
+from .untangle import within_rings
 
 __all__ = ["latlong_atlas"]
 
@@ -297,9 +298,7 @@ def _untangle(UV, F, fixed, W, boundary, *, radii=None):
     """
     radii = _RADII if radii is None else radii
     n = len(UV)
-    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    A = sp.coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n)).tocsr()
-    A = ((A + A.T) > 0).astype(np.float64).tocsr()
+    A = uniform_weights(F, n)
     VF = sp.coo_matrix(
         (np.ones(F.size), (F.ravel(), np.repeat(np.arange(len(F)), 3))), shape=(n, len(F))
     ).tocsr()
@@ -314,10 +313,7 @@ def _untangle(UV, F, fixed, W, boundary, *, radii=None):
             if not bad.any():
                 break
             rounds += 1
-            near = np.zeros(n, dtype=bool)
-            near[F[bad].ravel()] = True
-            for _ in range(r):
-                near |= (A @ near.astype(np.float64)) > 0
+            near = within_rings(A, F[bad], r)
             free = np.flatnonzero(near & ~fixed)
             if not len(free):
                 break
@@ -359,7 +355,7 @@ def _seam_gauge(X, F, inner, lon_inner, poles):
     keep[list(poles)] = 0.0
     K = sp.diags(keep)
     W = (K @ mean_value_weights(X, F) @ K).tocsr()
-    Lap = (sp.diags(np.asarray(W.sum(axis=1)).ravel()) - W).tocsr()
+    Lap = laplacian(W)
     is_d = np.zeros(n, dtype=bool)
     is_d[inner] = True
     is_d[list(poles)] = True

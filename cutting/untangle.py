@@ -9,7 +9,7 @@ from spherical.mesh.weights import laplacian, mean_value_weights, uniform_weight
 
 from .atlas import uv_signed_area
 
-__all__ = ["untangle"]
+__all__ = ["untangle", "within_rings"]
 
 
 def untangle(UV, F, fixed, X=None, *, rounds=6):
@@ -77,10 +77,7 @@ def untangle(UV, F, fixed, X=None, *, rounds=6):
         bad = uv_signed_area(UV, F) <= 0
         if not bad.any():
             break
-        mask = np.zeros(n, dtype=bool)
-        mask[F[bad].ravel()] = True
-        for _ in range(r):
-            mask |= (A @ mask.astype(np.float64)) > 0
+        mask = within_rings(A, F[bad], r)
         free = np.flatnonzero(mask & ~fixed)
         if not len(free):
             break
@@ -92,3 +89,36 @@ def untangle(UV, F, fixed, X=None, *, rounds=6):
             UV = trial
             moved[free] = True
     return UV, moved
+
+
+def within_rings(A, seeds, rings):
+    """The vertices at most ``rings`` edges away from some seed vertices.
+
+    Parameters
+    ----------
+    A : (n, n) scipy.sparse matrix
+        Non-negative, positive exactly on the mesh edges (e.g.
+        :func:`spherical.mesh.weights.uniform_weights`).
+    seeds : array_like of int
+        Seed vertex indices, any shape (e.g. the corners ``F[faces]`` of some
+        faces).
+    rings : int
+        How many rings of neighbours to add (0: the seeds themselves).
+
+    Returns
+    -------
+    mask : (n,) numpy bool array
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spherical.mesh.weights import uniform_weights
+    >>> path = np.array([[0, 1, 2], [1, 3, 2], [2, 3, 4], [3, 5, 4]])
+    >>> within_rings(uniform_weights(path, 6), [0], 1).tolist()
+    [True, True, True, False, False, False]
+    """
+    mask = np.zeros(A.shape[0], dtype=bool)
+    mask[np.asarray(seeds, dtype=np.int64).ravel()] = True
+    for _ in range(int(rings)):  # one sparse product per ring
+        mask |= (A @ mask.astype(np.float64)) > 0
+    return mask

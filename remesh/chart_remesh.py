@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cutting.atlas import orient2d
+from cutting.atlas import boundary_crossings, orient2d, uv_signed_area
 from spherical.mesh.errors import (SHOW, ArrayShapeError, MeshError, MethodError,
                                    first_indices)
 from spherical.mesh.topology import directed_edges, face_components, unique_edges
@@ -127,7 +127,7 @@ def _check_atlas(V, F, atlas):
             "pass the mesh the atlas was made from",
             indices=wrong[:SHOW],
         )
-    area = orient2d(UV[Fc[:, 0]], UV[Fc[:, 1]], UV[Fc[:, 2]])
+    area = uv_signed_area(UV, Fc)
     flipped = np.flatnonzero(area <= 0)
     if len(flipped):
         raise MeshError(
@@ -640,7 +640,6 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
         )
     attributes = check_attributes(attributes, len(V))
     Vc, Fc, UV, parent = _check_atlas(V, F, atlas)
-    from cutting import boundary_crossings
 
     start, end, bface, c0, c1 = _boundary(Fc, len(Vc))
     crossings = boundary_crossings(UV, Fc)
@@ -652,7 +651,7 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
         )
     h = 1.0 / float(resolution)
     UV3 = np.column_stack([UV, np.zeros(len(UV))])
-    area_uv = 0.5 * orient2d(UV[Fc[:, 0]], UV[Fc[:, 1]], UV[Fc[:, 2]]).sum()
+    area_uv = 0.5 * uv_signed_area(UV, Fc).sum()
     n_lattice = area_uv / (0.5 * np.sqrt(3.0) * h * h)
     rng = np.random.default_rng(seed)
 

@@ -5,29 +5,19 @@ every error path; remesh and morphing use this one core."""
 import numpy as np
 import pytest
 
+from remesh import fibonacci_sphere
 from spherical import errors, icosphere
-from spherical.mesh.io import bundled_mesh, read_mesh
 from spherical.sphere.locate import SphereLocator
 from spherical.sphere.pull_back import (PullBack, check_attributes, interpolate,
                                         pull_back)
 
 
-def fibonacci_sphere(n):
-    i = np.arange(n) + 0.5
-    z = 1.0 - 2.0 * i / n
-    r = np.sqrt(1.0 - z * z)
-    t = np.pi * (1.0 + 5**0.5) * i
-    return np.stack([r * np.cos(t), r * np.sin(t), z], axis=1)
-
-
 @pytest.fixture(scope="module")
 def blob():
-    # the bundled blob is star-shaped about the origin (every face plane is
-    # at least 0.6 from it), so the radial map from the origin is bijective
-    V, F = read_mesh(bundled_mesh())
-    S = V / np.linalg.norm(V, axis=1)[:, None]
-    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
-    assert (np.einsum("ij,ij->i", a, np.cross(b, c)) > 0).all()
+    # a bumpy sphere, star-shaped about the origin: the icosphere it was
+    # made from is a bijective spherical map of it
+    S, F = icosphere(3)
+    V = S * (1.0 + 0.3 * np.sin(3 * S[:, :1]) * np.cos(2 * S[:, 1:2]))
     return V, F, S
 
 
