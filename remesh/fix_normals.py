@@ -24,8 +24,8 @@ and the pulled-back mesh stays closed, manifold and genus 0:
    moves again.
 
 This is a heuristic: it stops after ``max_rounds`` refinements and reports
-the backward faces left (on maps with long thin slivers, such as the
-progressive map of the scorpion, some remain).
+the backward faces left (some remain on maps made of long thin slivers, such
+as the progressive map of a body with long thin legs).
 
 All steps are vectorised over the backward faces and repeated a bounded
 number of rounds.  The faces are held wound outward *on the sphere*; the
@@ -371,7 +371,8 @@ def _split_round(ctx, G, good):
         return G, good, 0, np.empty(0, dtype=np.int64)
     _, _, twin = _half_edges(G, n)
     # only the backward faces: splitting the long faces around them too
-    # (tried) spreads new long faces and stalls the repair on the scorpion
+    # (tried) spreads new long faces along a map's thin slivers and stalls
+    # the repair there
     T = G[bad]
     ln = np.stack([np.linalg.norm(X[T[:, (k + 1) % 3]] - X[T[:, k]], axis=1)
                    for k in range(3)], axis=1)

@@ -20,13 +20,14 @@ def remeshing_map(mesh, *, method="auto", refine=None, progress=False):
     flip-safe area refinement (``hemispheres`` with ``resolve=True``) is
     computed too and used when it is bijective and more conformal.
 
-    On the corpus scorpion that map has area-weighted conformal distortion
-    4.95 where the progressive map has 60, and remeshing through it leaves no
-    backward face where the progressive map left 5 (icosphere:5), 8
-    (Delaunay of 10,000 Fibonacci points) and 111 (10,000 area samples).
-    Its area distortion is larger (mean |log area ratio| 6.2 against 1.6),
-    so grid and Fibonacci remeshes undersample the legs: sample by area
-    (``delaunay_remesh(..., sampling="area")``) on such meshes.
+    On a body with several long thin legs, measured, that map has
+    area-weighted conformal distortion 4.95 where the progressive map has
+    60, and remeshing through it leaves no backward face where the
+    progressive map left 5 (icosphere:5), 8 (Delaunay of 10,000 Fibonacci
+    points) and 111 (10,000 area samples).  Its area distortion is larger
+    (mean |log area ratio| 6.2 against 1.6): the thin parts get little of
+    the sphere, so grid and Fibonacci remeshes undersample them; sample by
+    area (``delaunay_remesh(..., sampling="area")``) on such meshes.
 
     Parameters
     ----------
@@ -38,10 +39,10 @@ def remeshing_map(mesh, *, method="auto", refine=None, progress=False):
         Refine the map (:func:`spherical.parameterize`'s ``refine``); the
         refined map of ``method`` is then used as it is, never replaced.
         ``"isometric"`` bounds the area distortion as well as the angles: on
-        the scorpion (whose ``auto`` map is the progressive one) it brings the
-        Hausdorff distance of an icosphere:5 grid from about 26% to about 2%
-        of the diagonal, at the cost of a backward face that the repair does
-        not remove (the report lists it) and about 100 s.
+        the same long-legged body (whose ``auto`` map is the progressive one)
+        it brings the Hausdorff distance of an icosphere:5 grid from about
+        26% to about 2% of the diagonal, at the cost of a backward face that
+        the repair does not remove (the report lists it) and about 100 s.
     progress : bool, default: False
 
     Returns
