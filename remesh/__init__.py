@@ -11,11 +11,13 @@ seam welded so the result closes up again.
 from spherical.sphere.pull_back import PullBack, interpolate, pull_back
 
 from .chart_remesh import CHART_SAMPLINGS, ChartRemesh, chart_remesh
+from .constrained_delaunay import along_polygon, constrained_delaunay
 from .delaunay_remesh import delaunay_remesh
+from .fix_normals import fix_normals
 from .grid_remesh import grid_remesh, normal_flips, sphere_triangulation_remesh
 from .quality import remesh_quality, surface_distances, triangle_angles
 from .remeshing_map import remeshing_map
-from .result import Remesh
+from .result import Remesh, check_map
 from .sample_sphere import SAMPLINGS, area_samples, fibonacci_sphere, random_sphere
 from .spherical_delaunay import spherical_delaunay
 
@@ -40,4 +42,8 @@ __all__ = [
     "random_sphere",
     "area_samples",
     "SAMPLINGS",
+    "check_map",
+    "constrained_delaunay",
+    "along_polygon",
+    "fix_normals",
 ]
