@@ -10,12 +10,13 @@ import scipy.sparse as sp
 from spherical import errors
 from spherical.mesh.sparse import spd_solver
 from spherical.mesh.topology import boundary_edges
-from spherical.mesh.validate import validate_mesh
+from spherical.mesh.validate import prepare
+from spherical.mesh.weights import laplacian, uniform_weights
 
-from ._untangle import untangle
-from .atlas import (Atlas, _crossing_pairs, boundary_crossings, uv_distortion,
-                    uv_signed_area)
-from .cut_to_disk import _cut_checked
+from .atlas import (Atlas, boundary_crossings, crossing_pairs, flat_triangles,
+                    uv_distortion, uv_signed_area)
+from .cut_to_disk import cut_to_disk
+from .untangle import untangle, within_rings
 
 __all__ = ["disk_atlas"]
 
@@ -34,15 +35,8 @@ class _Chart:
 
     def __init__(self, V, F):
         n, m = len(V), len(F)
-        a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-        e1, e2 = b - a, c - a
-        l1 = np.linalg.norm(e1, axis=1)
-        x = e1 / l1[:, None]
-        nrm = np.cross(e1, e2)
-        dbl = np.linalg.norm(nrm, axis=1)
-        y = np.cross(nrm / dbl[:, None], x)
-        p12 = np.einsum("ij,ij->i", e2, x)
-        p22 = np.einsum("ij,ij->i", e2, y)  # > 0: the frame is counter-clockwise
+        P, dbl = flat_triangles(V, F)
+        l1, p12, p22 = P[:, 0, 0], P[:, 0, 1], P[:, 1, 1]  # p22 > 0
         # J = [u1 - u0, u2 - u0] P^-1 with P = [[l1, p12], [0, p22]]
         dx = np.stack([-1.0 / l1, 1.0 / l1, np.zeros(m)], axis=1)
         dy = np.stack([(p12 - l1) / (l1 * p22), -p12 / (l1 * p22), 1.0 / p22], axis=1)
@@ -163,10 +157,7 @@ def _tutte(V, F, bnd):
     bc = np.asarray(
         igl.map_vertices_to_circle(np.asfortranarray(V), bnd.astype(np.int32))
     )
-    E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-    W = sp.coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n)).tocsr()
-    W = ((W + W.T) > 0).astype(np.float64)
-    Lap = (sp.diags(np.asarray(W.sum(axis=1)).ravel()) - W).tocsr()
+    Lap = laplacian(uniform_weights(F, n))
     is_b = np.zeros(n, dtype=bool)
     is_b[bnd] = True
     free = np.flatnonzero(~is_b)
@@ -204,7 +195,7 @@ def _lscm(V, chart, bnd):
     return np.stack([x[:n], x[n:]], axis=1)
 
 
-def _orient(U, F):
+def _counter_clockwise(U, F):
     """Mirror a consistently wound chart that came out clockwise."""
     if uv_signed_area(U, F).sum() < 0:
         U = U.copy()
@@ -269,22 +260,16 @@ class _Boundary:
 
     def __init__(self, F, n, rings=2):
         self.B = boundary_edges(F, n_vertices=n)
-        E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
-        Adj = sp.coo_matrix((np.ones(len(E)), (E[:, 0], E[:, 1])), shape=(n, n))
-        self.adj = ((Adj + Adj.T) > 0).astype(np.float64).tocsr()
+        self.adj = uniform_weights(F, n)
         self.rings = rings
 
     def crossings(self, U):
         B = self.B
-        return _crossing_pairs(U[B[:, 0]], U[B[:, 1]], B)
+        return crossing_pairs(U[B[:, 0]], U[B[:, 1]], B)
 
-    def around(self, pairs, n):
+    def around(self, pairs):
         """Vertices within ``rings`` edges of the crossing boundary edges."""
-        x = np.zeros(n)
-        x[self.B[pairs.ravel()].ravel()] = 1.0
-        for _ in range(self.rings):  # a couple of sparse products
-            x = x + self.adj @ x
-        return x > 0
+        return within_rings(self.adj, self.B[pairs.ravel()], self.rings)
 
 
 def _line_search(chart, U, E, g, d, Jx, Jy, boundary, freeze, max_halvings=40):
@@ -295,7 +280,6 @@ def _line_search(chart, U, E, g, d, Jx, Jy, boundary, freeze, max_halvings=40):
     edges then keep their place (``freeze``) or the whole step is halved.
     Returns ``(U, E, Jx, Jy)`` of the step taken, or None.
     """
-    n = chart.n
     Kx, Ky = chart.jacobians(d)
     gd = _dot(g, d)
     t = min(1.0, 0.8 * _max_step(Jx, Jy, Kx, Ky))
@@ -310,7 +294,7 @@ def _line_search(chart, U, E, g, d, Jx, Jy, boundary, freeze, max_halvings=40):
             if not len(pairs):
                 return Ut, Et, Tx, Ty
             if freeze:
-                d = np.where(boundary.around(pairs, n)[:, None], 0.0, d)
+                d = np.where(boundary.around(pairs)[:, None], 0.0, d)
                 Kx, Ky = chart.jacobians(d)
                 gd = _dot(g, d)
                 t = min(t, 0.8 * _max_step(Jx, Jy, Kx, Ky))
@@ -379,15 +363,19 @@ def _start(V, F, chart, bnd, order):
     lscm_flips, untangled = None, 0
     for kind in order:
         if kind == "tutte":
-            U, init = _orient(_tutte(V, F, bnd), F), "tutte"
+            U, init = _counter_clockwise(_tutte(V, F, bnd), F), "tutte"
         else:
-            U, init = _orient(_lscm(V, chart, bnd), F), "lscm"
+            U, init = _counter_clockwise(_lscm(V, chart, bnd), F), "lscm"
             lscm_flips = int((uv_signed_area(U, F) <= 0).sum())
             if lscm_flips:
                 # a few flipped faces (often at a seam tip): re-solve their
-                # neighbourhoods
-                Uu, moved = untangle(U, F, np.zeros(len(V), dtype=bool))
-                if _good(Uu, F, 0):
+                # neighbourhoods (not possible where LSCM collapsed a face to
+                # a point or a segment: its mean-value weights are undefined)
+                try:
+                    Uu, moved = untangle(U, F, np.zeros(len(V), dtype=bool))
+                except errors.DegenerateFaceError:
+                    Uu = None
+                if Uu is not None and _good(Uu, F, 0):
                     U, init, untangled = Uu, "lscm+untangle", int(moved.sum())
         if _good(U, F, 0):
             break
@@ -398,16 +386,17 @@ def _start(V, F, chart, bnd, order):
     return U, init, lscm_flips, untangled, note
 
 
-def disk_atlas(V, F, *, through=None, method="slim", iterations=60, n_points=6,
+def disk_atlas(V, F=None, *, through=None, method="slim", iterations=60, n_points=6,
                allow_overlap=False):
     """(u, v) atlas of a closed genus-0 mesh as one disc-shaped chart.
 
     Parameters
     ----------
-    V : (n, 3) array_like of float
-        Vertex positions of a closed, manifold, genus-0 mesh.
-    F : (m, 3) array_like of int
-        Triangles.
+    V : (n, 3) array_like of float, or spherical.MeshCheck
+        Vertex positions of a closed, manifold, genus-0 mesh, or the mesh
+        already validated (:func:`spherical.mesh.validate.prepare`).
+    F : (m, 3) array_like of int, optional
+        Triangles; None when ``V`` is a ``MeshCheck``.
     through : array_like of int, optional
         Vertices the seam must visit (see :func:`cutting.cut_to_disk`).
     method : {"slim", "lscm", "tutte"}, default: "slim"
@@ -502,8 +491,8 @@ def disk_atlas(V, F, *, through=None, method="slim", iterations=60, n_points=6,
             f"unknown disk_atlas method {method!r}; use one of {', '.join(_METHODS)}"
         )
     t0 = time.perf_counter()
-    check = validate_mesh(V, F)
-    c = _cut_checked(check, through=through, n_points=n_points)
+    check = prepare(V, F)
+    c = cut_to_disk(check, through=through, n_points=n_points)
     Vc, Fc = c.V, c.F
     bnd = np.asarray(igl.boundary_loop(Fc), dtype=np.int64)
     chart = _Chart(Vc, Fc)
@@ -513,9 +502,9 @@ def disk_atlas(V, F, *, through=None, method="slim", iterations=60, n_points=6,
     lscm_flips, untangled = None, 0
     done, stop, energy = 0, None, None
     if method == "tutte":
-        U, init = _orient(_tutte(Vc, Fc, bnd), Fc), "tutte"
+        U, init = _counter_clockwise(_tutte(Vc, Fc, bnd), Fc), "tutte"
     elif method == "lscm":
-        U, init = _orient(_lscm(Vc, chart, bnd), Fc), "lscm"
+        U, init = _counter_clockwise(_lscm(Vc, chart, bnd), Fc), "lscm"
         lscm_flips = int((uv_signed_area(U, Fc) <= 0).sum())
     else:
         order = ("lscm", "tutte") if allow_overlap else ("tutte", "lscm")

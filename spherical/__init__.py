@@ -59,6 +59,9 @@ _EXPORTS = {
     "solid_angles": "spherical.sphere.metrics",
     "SphereLocator": "spherical.sphere.locate",
     "locate": "spherical.sphere.locate",
+    "PullBack": "spherical.sphere.pull_back",
+    "pull_back": "spherical.sphere.pull_back",
+    "interpolate": "spherical.sphere.pull_back",
     # maps
     "SphericalMap": "spherical.maps.result",
     "available_methods": "spherical.maps.registry",

@@ -1,4 +1,4 @@
-"""Repair of backward faces after pull-back (remesh._fix_normals): on a
+"""Repair of backward faces after pull-back (remesh.fix_normals): on a
 decimated knight, coarse icosphere and Delaunay remeshes have faces whose
 normals oppose the surface; the repair removes them and keeps the result a
 closed genus-0 mesh pulled back exactly through the map."""
@@ -11,14 +11,13 @@ import numpy as np
 import pytest
 
 import spherical
-from remesh import delaunay_remesh, grid_remesh, normal_flips
-from remesh.pull_back import interpolate, pull_back
+from remesh import delaunay_remesh, grid_remesh, interpolate, normal_flips, pull_back
 from spherical import icosphere
 from spherical.mesh.io import read_mesh
 from spherical.sphere.locate import SphereLocator
 from spherical.mesh.validate import validate_mesh
 
-fix_module = importlib.import_module("remesh._fix_normals")
+fix_module = importlib.import_module("remesh.fix_normals")
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +26,7 @@ def knight(request):
 
     V, F = read_mesh(corpus_path("good/decimated-knight.off"))
     m = spherical.parameterize((V, F))
-    assert m.report["flips"] == 0
+    assert m.flipped == 0
     return m.V, m.F, m.S
 
 

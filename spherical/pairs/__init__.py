@@ -17,7 +17,6 @@ _EXPORTS = {
     "read_landmarks": ".correspond",
     "Morph": ".morph",
     "morph_frames": ".morph",
-    "pull_back": ".morph",
 }
 
 __all__ = list(_EXPORTS)

@@ -26,7 +26,11 @@ _EXPORTS = {
     "stereographic_lift": ".mobius",
     "MobiusInfo": ".mobius",
     "tangent_basis": ".tangent",
+    "PullBack": ".pull_back",
+    "pull_back": ".pull_back",
+    "interpolate": ".pull_back",
 }
 
 __all__ = list(_EXPORTS)
 __getattr__, __dir__ = _exports(__name__, _EXPORTS)
+
