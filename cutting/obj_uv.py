@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from spherical import errors
+from spherical.mesh.io import atomic_output
 from spherical.mesh.validate import check_arrays
 
 __all__ = ["write_obj_with_uv", "read_obj_with_uv"]
@@ -81,13 +82,11 @@ def write_obj_with_uv(path, V, F, uv_corners, *, overwrite=True):
     idx = np.empty((len(F), 6), dtype=np.int64)
     idx[:, 0::2] = F + 1
     idx[:, 1::2] = vt_index + 1
-    tmp = path.with_name(path.name + ".part")
-    with open(tmp, "w") as fh:
+    with atomic_output(path) as tmp, open(tmp, "w") as fh:
         fh.write("# written by the spherical toolkit (cutting.write_obj_with_uv)\n")
         np.savetxt(fh, V, fmt="v %.17g %.17g %.17g")
         np.savetxt(fh, VT, fmt="vt %.17g %.17g")
         np.savetxt(fh, idx, fmt="f %d/%d %d/%d %d/%d")
-    os.replace(tmp, path)
 
 
 def read_obj_with_uv(path):

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from spherical import errors
+from spherical.mesh.io import atomic_output
 
 from .atlas import Atlas
 
@@ -160,6 +161,5 @@ def write_glb(path, atlas, image, *, overwrite=True):
     mesh = trimesh.Trimesh(
         atlas.V_cut, atlas.F_cut, visual=visual, process=False, validate=False
     )
-    tmp = path.with_name(path.name + ".part")
-    mesh.export(tmp, file_type="glb")
-    os.replace(tmp, path)
+    with atomic_output(path) as tmp:
+        mesh.export(tmp, file_type="glb")

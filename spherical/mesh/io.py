@@ -9,6 +9,7 @@ turned into a :class:`~spherical.mesh.errors.MeshReadError` naming the file.
 from __future__ import annotations
 
 import os
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -16,9 +17,68 @@ import numpy as np
 from .errors import MeshReadError
 
 __all__ = ["read_mesh", "write_mesh", "read_map", "bundled_mesh", "jsonable",
-           "MESH_SUFFIXES"]
+           "atomic_output", "MESH_SUFFIXES", "WRITE_SUFFIXES"]
 
 MESH_SUFFIXES = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
+
+#: The suffixes :func:`write_mesh` writes.
+WRITE_SUFFIXES = (".ply", ".obj", ".npz")
+
+
+@contextmanager
+def atomic_output(path):
+    """Write a file under a temporary name and give it its name when complete.
+
+    The context yields ``path`` with ``.part`` appended, in the same folder
+    (so the final rename stays on one file system).  When the block ends
+    normally the temporary file is renamed onto ``path`` (:func:`os.replace`,
+    atomic on POSIX and Windows), so ``path`` is never seen half written and
+    an older file of that name stays whole until the new one is complete.
+    When the block raises (any exception, ``KeyboardInterrupt`` included)
+    the temporary file is removed and the exception propagates; an
+    ``OSError`` is raised again naming ``path`` rather than the temporary
+    file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+
+    Yields
+    ------
+    tmp : pathlib.Path
+        Where to write: ``path`` with ``.part`` appended.  Writers that pick
+        the format from the suffix must be told the format.
+
+    Raises
+    ------
+    OSError
+        The file could not be written or renamed (the message names ``path``).
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "notes.txt"
+    >>> with atomic_output(out) as tmp:
+    ...     _ = tmp.write_text("complete")
+    >>> out.read_text(), tmp.exists()
+    ('complete', False)
+    """
+    path = Path(os.fspath(path))
+    tmp = path.with_name(path.name + ".part")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException as exc:
+        try:
+            os.remove(tmp)
+        except OSError:  # never created, or already gone
+            pass
+        if isinstance(exc, OSError) and exc.filename != os.fspath(path):
+            if exc.errno is None:
+                raise type(exc)(f"cannot write {path}: {exc}") from exc
+            raise type(exc)(exc.errno, exc.strerror, os.fspath(path)) from exc
+        raise
 
 
 def _load_obj_positions(path):
@@ -215,27 +275,26 @@ def write_mesh(path, V, F, S=None, *, overwrite=True):
     """
     path = Path(os.fspath(path))
     suffix = path.suffix.lower()
-    if suffix not in (".ply", ".obj", ".npz"):
+    if suffix not in WRITE_SUFFIXES:
         raise ValueError(
             f"cannot write {path}: unknown output format {suffix!r}; "
-            "use .ply, .obj or .npz"
+            "use " + ", ".join(WRITE_SUFFIXES[:-1]) + " or " + WRITE_SUFFIXES[-1]
         )
     if not overwrite and path.exists():
         raise ValueError(f"will not overwrite {path}: the file exists")
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
-    tmp = path.with_name(path.name + ".part")
-    if suffix == ".ply":
-        _write_ply(tmp, V, F)
-    elif suffix == ".obj":
-        _write_obj(tmp, V, F)
-    else:
-        arrays = {"V": V, "F": F}
-        if S is not None:
-            arrays["S"] = np.asarray(S, dtype=np.float64)
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
-    os.replace(tmp, path)
+    with atomic_output(path) as tmp:
+        if suffix == ".ply":
+            _write_ply(tmp, V, F)
+        elif suffix == ".obj":
+            _write_obj(tmp, V, F)
+        else:
+            arrays = {"V": V, "F": F}
+            if S is not None:
+                arrays["S"] = np.asarray(S, dtype=np.float64)
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **arrays)
 
 
 def read_map(path):

@@ -99,17 +99,15 @@ class Correspondence:
     def save(self, path):
         """Write the arrays to an ``.npz`` file (``face``, ``bary``, ``points``,
         ``reverse_*``, ``residuals``, ``S_a``, ``S_b``)."""
-        import os
+        from ..mesh.io import atomic_output
 
         path = Path(path)
-        tmp = path.with_name(path.name + ".part")
-        with open(tmp, "wb") as fh:
+        with atomic_output(path) as tmp, open(tmp, "wb") as fh:
             np.savez(fh, face=self.face, bary=self.bary, points=self.points,
                      reverse_face=self.reverse_face,
                      reverse_bary=self.reverse_bary,
                      reverse_points=self.reverse_points,
                      residuals=self.residuals, S_a=self.S_a, S_b=self.S_b)
-        os.replace(tmp, path)
         return path
 
 

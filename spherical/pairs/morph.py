@@ -169,6 +169,7 @@ class Morph:
         from PIL import Image
 
         from ..maps.picture import _polydata
+        from ..mesh.io import atomic_output
 
         path = Path(path)
         if path.suffix.lower() != ".gif":
@@ -213,12 +214,10 @@ class Morph:
             plotter.close()
         if loop and len(images) > 2:
             images = images + images[-2:0:-1]
-        tmp = path.with_name(path.name + ".part")
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=int(round(1000 * duration)), loop=0)
-        import os
-
-        os.replace(tmp, path)
+        with atomic_output(path) as tmp:
+            images[0].save(tmp, format="GIF", save_all=True,
+                           append_images=images[1:],
+                           duration=int(round(1000 * duration)), loop=0)
         return path
 
 
