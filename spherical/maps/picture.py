@@ -4,15 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..mesh.convert import to_polydata
+
 __all__ = ["render_map"]
 
-
-def _polydata(V, F):
-    import pyvista as pv
-
-    F = np.asarray(F, dtype=np.int64)
-    cells = np.hstack([np.full((len(F), 1), 3, dtype=np.int64), F]).ravel()
-    return pv.PolyData(np.asarray(V, dtype=np.float64), cells)
+# examples/05 and 06 still import the old private name
+_polydata = to_polydata
 
 
 def render_map(V, F, S, path, *, scalars=None, orientation=1, title=None,
@@ -67,7 +64,7 @@ def render_map(V, F, S, path, *, scalars=None, orientation=1, title=None,
     plotter.set_background("white")
     for col, pts in enumerate((V, S)):
         plotter.subplot(0, col)
-        mesh = _polydata(pts, F)
+        mesh = to_polydata(pts, F)
         mesh.cell_data[label] = scalars
         plotter.add_mesh(mesh, scalars=label, cmap="viridis", clim=clim,
                          show_edges=len(F) < 20000, edge_color="#444444",
@@ -75,7 +72,7 @@ def render_map(V, F, S, path, *, scalars=None, orientation=1, title=None,
                          scalar_bar_args={"title": label, "color": "black"},
                          show_scalar_bar=(col == 1))
         if flipped is not None and flipped.any():
-            bad = _polydata(pts, np.asarray(F)[flipped])
+            bad = to_polydata(pts, np.asarray(F)[flipped])
             plotter.add_mesh(bad, color="magenta")
         plotter.add_text(("mesh" if col == 0 else "sphere")
                          + (f"  ({title})" if title and col == 0 else ""),

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import errors
 
-__all__ = ["mesh_arrays"]
+__all__ = ["mesh_arrays", "to_polydata"]
 
 
 def mesh_arrays(mesh):
@@ -52,3 +52,35 @@ def mesh_arrays(mesh):
         "mesh must be a file path, a trimesh.Trimesh or a (V, F) pair, "
         f"found {type(mesh).__name__}"
     )
+
+
+def to_polydata(V, F):
+    """A ``pyvista.PolyData`` of a triangle mesh, for pictures.
+
+    pyvista is imported here, on first use, never when this module is.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+        Vertex positions (copied as float64; the caller's array is not kept).
+    F : (m, 3) array_like of int
+        Triangles.
+
+    Returns
+    -------
+    pyvista.PolyData
+        ``n`` points and ``m`` triangle cells.
+
+    Examples
+    --------
+    >>> from spherical.mesh.icosphere import icosphere
+    >>> V, F = icosphere(1)
+    >>> mesh = to_polydata(V, F)
+    >>> mesh.n_points, mesh.n_cells
+    (42, 80)
+    """
+    import pyvista as pv
+
+    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
+    cells = np.hstack([np.full((len(F), 1), 3, dtype=np.int64), F]).ravel()
+    return pv.PolyData(np.array(V, dtype=np.float64), cells)

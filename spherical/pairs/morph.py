@@ -168,7 +168,7 @@ class Morph:
         import pyvista as pv
         from PIL import Image
 
-        from ..maps.picture import _polydata
+        from ..mesh.convert import to_polydata
         from ..mesh.io import atomic_output
 
         path = Path(path)
@@ -176,7 +176,7 @@ class Morph:
             raise errors.MeshError(f"GIF output {path} must end in .gif")
         lo = self.frames.reshape(-1, 3).min(axis=0)
         hi = self.frames.reshape(-1, 3).max(axis=0)
-        mesh = _polydata(self.frames[0], self.F)
+        mesh = to_polydata(self.frames[0], self.F)
         kw = {}
         if scalars is not None:
             sc = np.asarray(scalars, dtype=np.float64)
