@@ -7,9 +7,9 @@ import re
 import sys
 from pathlib import Path
 
-import numpy as np
+from spherical.cli.common import CommandError
 
-__all__ = ["register"]
+__all__ = ["register", "run"]
 
 
 def _parse_grid(text):
@@ -19,8 +19,6 @@ def _parse_grid(text):
     m = re.fullmatch(r"uv:(\d+)x(\d+)", text)
     if m:
         return {"grid": "uv", "rows": int(m.group(1)), "cols": int(m.group(2))}
-    from spherical.cli import CommandError
-
     raise CommandError(
         f"--grid {text!r} is not icosphere:K or uv:ROWSxCOLS (e.g. icosphere:5, "
         "uv:32x64)"
@@ -32,22 +30,21 @@ def _parse_chart(text):
     if m:
         return m.group(1), {"resolution": int(m.group(2)),
                             "sampling": m.group(3) or "grid"}
-    from spherical.cli import CommandError
-
     raise CommandError(
         f"--chart {text!r} is not disk:N, latlong:N, disk:N:area or "
         "latlong:N:area (N = chart resolution, e.g. disk:128)"
     )
 
 
-def _run(args):
-    from spherical.cli import CommandError, _check_output, _write_json
-    from spherical.mesh.io import write_mesh
+def run(args):
+    """Run ``spherical remesh`` on parsed arguments; returns 0, or raises
+    :class:`spherical.cli.common.CommandError` for bad options or a map that
+    is not bijective."""
+    from spherical.cli.common import EXIT_OK, check_output, write_json
+    from spherical.mesh.io import WRITE_SUFFIXES, write_mesh
 
     mesh = Path(args.mesh)
-    out = _check_output(args.output, [mesh])
-    if out.suffix.lower() not in (".ply", ".obj", ".npz"):
-        raise CommandError(f"output {out} must end in .ply, .obj or .npz")
+    out = check_output(args.output, [mesh], suffixes=WRITE_SUFFIXES)
     schemes = [x for x in (args.grid, args.delaunay, args.chart) if x is not None]
     if len(schemes) != 1:
         raise CommandError("give exactly one of --grid, --delaunay and --chart")
@@ -68,7 +65,7 @@ def _run(args):
         _picture(V0, F0, r, args.picture)
         report["picture"] = str(args.picture)
     if args.report is not None:
-        _write_json(args.report, report)
+        write_json(args.report, report)
     if not args.quiet:
         print(
             f"{mesh.name} -> {out}: {r.report['vertices']} vertices, "
@@ -79,12 +76,11 @@ def _run(args):
             + (f", {r.report['normal_flips']} faces facing backwards"
                if "normal_flips" in r.report else "")
         )
-    return 0
+    return EXIT_OK
 
 
 def _run_sphere(args, mesh, grid, chart):
     """Map to the sphere, then a sphere grid, Delaunay, or a latlong chart."""
-    from spherical.cli import CommandError
     from spherical.maps.parameterize import parameterize
 
     from .delaunay_remesh import delaunay_remesh
@@ -112,11 +108,12 @@ def _run_sphere(args, mesh, grid, chart):
                         fix_normals=not args.no_repair)
     elif chart is not None:
         from cutting import latlong_atlas
+        from spherical.mesh.io import jsonable
 
         from .chart_remesh import chart_remesh
 
         atlas = latlong_atlas(result.V, result.F, result.S)
-        info["atlas"] = _jsonable(atlas.report)
+        info["atlas"] = jsonable(atlas.report)
         r = chart_remesh(result.V, result.F, atlas, **chart[1])
     else:
         r = delaunay_remesh(result.V, result.F, result.S, args.delaunay,
@@ -128,35 +125,21 @@ def _run_sphere(args, mesh, grid, chart):
 def _run_disk_chart(mesh, options):
     """Cut to a disc, flatten (no spherical map needed), remesh the chart."""
     from cutting import disk_atlas
-    from spherical.mesh.io import read_mesh
+    from spherical.mesh.io import jsonable, read_mesh
 
     from .chart_remesh import chart_remesh
 
     V, F = read_mesh(mesh)
     atlas = disk_atlas(V, F)
     r = chart_remesh(V, F, atlas, **options)
-    return V, F, r, {"atlas": _jsonable(atlas.report)}
-
-
-def _jsonable(x):
-    """An atlas report with numpy values as plain JSON values."""
-    import numpy as np
-
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
+    return V, F, r, {"atlas": jsonable(atlas.report)}
 
 
 def _picture(V0, F0, r, path):
+    import numpy as np
     import pyvista as pv
 
-    from spherical.maps.picture import _polydata
+    from spherical.mesh.convert import to_polydata
 
     p = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1200, 600))
     p.set_background("white")
@@ -164,12 +147,12 @@ def _picture(V0, F0, r, path):
     for col, (V, F, label) in enumerate(((V0, F0, "original"),
                                          (r.V, r.F, "remeshed"))):
         p.subplot(0, col)
-        p.add_mesh(_polydata(V, F), color="#d9c7a0", show_edges=True,
+        p.add_mesh(to_polydata(V, F), color="#d9c7a0", show_edges=True,
                    edge_color="#333333", line_width=0.5)
         text = f"{label}: {len(V)} vertices"
         if col == 1 and len(back):
             # the faces that face backwards, drawn over the mesh in red
-            p.add_mesh(_polydata(V, F[back]), color="#d62728", show_edges=True,
+            p.add_mesh(to_polydata(V, F[back]), color="#d62728", show_edges=True,
                        edge_color="#333333", line_width=0.5)
             text += f", {len(back)} facing backwards (red)"
         p.add_text(text, font_size=10, color="black")
@@ -181,10 +164,12 @@ def _picture(V0, F0, r, path):
 
 
 def register(sub):
-    """Add the ``remesh`` sub-parser to the ``spherical`` command."""
-    from spherical.maps.parameterize import available_methods
+    """Add the ``remesh`` sub-parser to ``sub`` (the sub-parsers of
+    :func:`spherical.cli.build_parser`) and return it."""
+    from spherical.cli.map import REFINEMENTS
+    from spherical.maps.registry import method_names
 
-    from .sample_sphere import SAMPLINGS
+    from .sample_sphere import SAMPLINGS  # numpy only
 
     p = sub.add_parser(
         "remesh", help="remesh a surface by pull-back from its spherical map",
@@ -209,11 +194,11 @@ def register(sub):
     p.add_argument("--no-repair", action="store_true",
                    help="keep the sphere triangulation as it is: do not repair "
                    "faces whose normal opposes the surface (--grid, --delaunay)")
-    p.add_argument("--method", default="auto", choices=list(available_methods()),
+    p.add_argument("--method", default="auto", choices=method_names(),
                    help="spherical map method (default: auto, where a progressive "
                    "map gives way to a more conformal one for --grid and "
                    "--delaunay: remesh.remeshing_map)")
-    p.add_argument("--refine", choices=("none", "area", "isometric"), default="none",
+    p.add_argument("--refine", choices=REFINEMENTS, default="none",
                    help="refine the map before remeshing (spherical.parameterize's "
                    "refine): 'isometric' bounds the area distortion, so grids and "
                    "Fibonacci points sample thin parts better (default: none)")
@@ -221,7 +206,7 @@ def register(sub):
     p.add_argument("--report", default=None, help="write the quality report as JSON")
     p.add_argument("--picture", default=None, help="write a PNG, with wireframes")
     p.add_argument("-q", "--quiet", action="store_true")
-    p.set_defaults(func=_run)
+    p.set_defaults(func=run)
     return p
 
 

@@ -9,11 +9,13 @@ from scipy.spatial.transform import Rotation
 
 from spherical import errors
 from spherical.cli import build_parser, main
-from spherical.pairs.correspond import correspond, read_landmarks, register_correspond
+from spherical.cli.correspond import register as register_correspond
+from spherical.cli.morph import register as register_morph
+from spherical.pairs.correspond import correspond, read_landmarks
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import read_mesh, write_mesh
 from spherical.sphere.metrics import flipped_faces
-from spherical.pairs.morph import pull_back, register_morph
+from spherical.pairs.morph import pull_back
 from spherical.maps.parameterize import SphericalMap, parameterize
 
 

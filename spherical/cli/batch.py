@@ -55,39 +55,42 @@ import argparse
 import csv
 import glob
 import hashlib
+import importlib
 import io
 import json
-import multiprocessing
 import os
 import signal
 import sys
 import time
 import warnings
 from collections import deque
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import NamedTuple
 
+from ..maps.registry import method_names
 from ..mesh import errors
-from ..mesh.io import MESH_SUFFIXES
+from ..mesh.io import MESH_SUFFIXES, WRITE_SUFFIXES, atomic_output
+from .common import (
+    EXIT_INPUT,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_SOME_FAILED,
+    check_folder,
+    write_json,
+)
 
 __all__ = [
     "batch",
     "find_meshes",
     "output_names",
     "default_workers",
-    "register_batch",
+    "register",
+    "run",
     "main",
     "NoInputMatched",
     "ClusterUnavailable",
     "SUMMARY_FIELDS",
 ]
-
-EXIT_OK = 0
-EXIT_INPUT = 2
-EXIT_SOME_FAILED = 4
-EXIT_INTERRUPTED = 130
 
 #: Memory rule of the default worker count: a worker is estimated to need
 #: ``WORKER_BASE_BYTES + WORKER_BYTES_PER_FILE_BYTE * size`` for the largest
@@ -114,8 +117,6 @@ SUMMARY_FIELDS = [
     "mesh", "name", "status", "error", "message", "method", "requested_method",
     "vertices", "faces", "seconds", "flips", "collapsed",
 ] + _DISTORTION_FIELDS + ["attempts", "map", "report"]
-
-_MAP_FORMATS = (".ply", ".obj", ".npz")
 
 
 class NoInputMatched(errors.MeshError):
@@ -397,12 +398,10 @@ def _failed_row(task, error, message, attempts):
     return row
 
 
-def _write_atomic(path, text):
-    path = Path(path)
-    tmp = path.with_name(path.name + ".part")
-    with open(tmp, "w", newline="") as fh:
+def _write_text(path, text):
+    """Write ``text`` atomically, line ends as given (the CSV's ``\\n``)."""
+    with atomic_output(path) as tmp, open(tmp, "w", newline="") as fh:
         fh.write(text)
-    os.replace(tmp, path)
 
 
 def _counts(rows):
@@ -419,11 +418,11 @@ def _write_summary(outdir, rows, meta):
     for r in rows:
         writer.writerow({k: ("" if r.get(k) is None else r.get(k))
                          for k in SUMMARY_FIELDS})
-    _write_atomic(outdir / f"{SUMMARY_NAME}.csv", buf.getvalue())
+    _write_text(outdir / f"{SUMMARY_NAME}.csv", buf.getvalue())
     data = dict(meta)
     data["counts"] = _counts(rows)
     data["rows"] = rows
-    _write_atomic(outdir / f"{SUMMARY_NAME}.json", json.dumps(data, indent=1) + "\n")
+    write_json(outdir / f"{SUMMARY_NAME}.json", data, indent=1)
 
 
 def _complete(task):
@@ -455,8 +454,6 @@ def _init_worker():
     """Pool initializer: leave Ctrl-C to the parent, import the methods once."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # the imports are the point: every mesh of this worker reuses them
-    import importlib
-
     for name in ("trimesh", "spherical.mesh.io", "spherical.maps.kernel",
                  "spherical.sphere.metrics", "spherical.maps.parameterize"):
         importlib.import_module(name)
@@ -493,7 +490,7 @@ def _run_task(task):
         report = dict(result.report)
         report.update(input=task.mesh, name=task.name, map=task.map,
                       status="ok")
-        _write_atomic(task.report, json.dumps(report, indent=1) + "\n")
+        write_json(task.report, report, indent=1)
     except (errors.MeshError, errors.MethodError, MemoryError, OSError) as exc:
         _remove(task.report)
         return _failed_row(task, type(exc).__name__, str(exc), task.attempt + 1)
@@ -520,6 +517,9 @@ def _new_pool(workers):
     slow each other down.  The variables must be in the environment before a
     worker imports numpy, so they are set around the pool's creation.
     """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
     ctx = multiprocessing.get_context("spawn")
     threads = str(max(1, (os.cpu_count() or 1) // max(1, workers)))
     saved = {k: os.environ.get(k) for k in _THREAD_VARS}
@@ -590,6 +590,9 @@ def _run_pool(tasks, workers, on_result):
     one at a time, so a second death has a certain culprit, which is then
     recorded as failed.
     """
+    from concurrent.futures import FIRST_COMPLETED, wait
+    from concurrent.futures.process import BrokenProcessPool
+
     queue = deque(tasks)
     suspects = deque()
     inflight = {}
@@ -730,26 +733,10 @@ def _run_dask(tasks, cluster, workers, on_result):
 # --- the batch ----------------------------------------------------------------
 
 
-def _prepare_outdir(outdir):
-    outdir = Path(outdir)
-    if outdir.exists() and not outdir.is_dir():
-        raise NotADirectoryError(f"output folder {outdir} is a file; name a folder")
-    if not outdir.exists():
-        if not outdir.parent.exists():
-            raise FileNotFoundError(
-                f"cannot create output folder {outdir}: folder {outdir.parent} "
-                "does not exist")
-        outdir.mkdir()
-    return outdir
-
-
 def _check_method(method):
-    from ..maps.parameterize import available_methods
-
-    names = list(available_methods())
-    if method not in names:
+    if method not in method_names():
         raise ValueError(f"unknown method {method!r}; choose one of "
-                         + ", ".join(names))
+                         + ", ".join(method_names()))
 
 
 def _size(path):
@@ -762,7 +749,7 @@ def _size(path):
 def _run(meshes, outdir, *, method, workers, cluster, force, progress,
          map_format):
     map_format = "." + str(map_format).lstrip(".").lower()
-    if map_format not in _MAP_FORMATS:
+    if map_format not in WRITE_SUFFIXES:
         raise ValueError(f"map format {map_format!r}: use ply, obj or npz")
     _check_method(method)
     if cluster is not None:
@@ -770,7 +757,7 @@ def _run(meshes, outdir, *, method, workers, cluster, force, progress,
         _parse_cluster(cluster)
     if workers is not None and int(workers) < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
-    outdir = _prepare_outdir(outdir)
+    outdir = check_folder(outdir, create=True)
     names = output_names(meshes)
     tasks = [
         _Task(i, str(m), n, str(outdir / f"{n}_sphere{map_format}"),
@@ -880,7 +867,7 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
     ClusterUnavailable
         ``cluster`` was given and ``dask.distributed`` is not installed.
     ValueError
-        Unknown method, bad ``cluster`` or ``workers``.
+        Unknown method, bad ``cluster``, ``workers`` or ``map_format``.
     OSError
         The output folder cannot be made.
     KeyboardInterrupt
@@ -937,7 +924,23 @@ def _stop_on_sigterm():
         return None
 
 
-def _cmd_batch(args):
+def run(args):
+    """Run ``spherical batch`` on parsed arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        As parsed by the sub-parser :func:`register` adds.
+
+    Returns
+    -------
+    int
+        :data:`~spherical.cli.common.EXIT_OK` when every mesh is mapped or
+        up to date, :data:`~spherical.cli.common.EXIT_SOME_FAILED` when some
+        failed, :data:`~spherical.cli.common.EXIT_INPUT` when no input
+        matched or an option is bad,
+        :data:`~spherical.cli.common.EXIT_INTERRUPTED` on Ctrl-C or SIGTERM.
+    """
     meshes, unmatched = find_meshes(args.inputs, exclude=args.outdir)
     for text in unmatched:
         print(f"warning: input {text} matched no mesh file", file=sys.stderr)
@@ -987,10 +990,9 @@ def _positive_int(text):
     return value
 
 
-def register_batch(sub):
-    """Add the ``batch`` sub-parser to the ``spherical`` command's sub-parsers."""
-    from ..maps.parameterize import available_methods
-
+def register(sub):
+    """Add the ``batch`` sub-parser to ``sub`` (the sub-parsers of
+    :func:`spherical.cli.build_parser`) and return it."""
     p = sub.add_parser(
         "batch", help="map every mesh of files, folders and glob patterns",
         description="Map every mesh of INPUTS (files, folders searched "
@@ -1004,7 +1006,7 @@ def register_batch(sub):
                    help="mesh file, folder or quoted glob pattern")
     p.add_argument("-o", "--outdir", required=True, metavar="OUTDIR",
                    help="output folder (created if missing)")
-    p.add_argument("--method", default="auto", choices=list(available_methods()),
+    p.add_argument("--method", default="auto", choices=method_names(),
                    help="method (default: auto)")
     p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="worker processes (default: CPUs, fewer if memory is "
@@ -1019,15 +1021,25 @@ def register_batch(sub):
                    help="map file format (default: ply)")
     p.add_argument("-q", "--quiet", action="store_true",
                    help="no progress bar or closing line")
-    p.set_defaults(func=_cmd_batch)
+    p.set_defaults(func=run)
     return p
 
 
 def main(argv=None):
-    """``python -m spherical.batch ARGS``: the same as ``spherical batch ARGS``."""
+    """``python -m spherical.cli.batch ARGS``: the same as ``spherical batch ARGS``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``batch`` (default: ``sys.argv[1:]``).
+    Returns
+    -------
+    int
+        The exit status (see :func:`run`).
+    """
     parser = argparse.ArgumentParser(prog="spherical batch")
     sub = parser.add_subparsers(dest="command")
-    register_batch(sub)
+    register(sub)
     args = parser.parse_args(["batch", *(sys.argv[1:] if argv is None else argv)])
     try:
         return int(args.func(args))

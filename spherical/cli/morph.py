@@ -1,0 +1,97 @@
+"""``spherical morph A B [--landmarks LA LB] [--frames N] -o DIR [--gif G]``:
+the frames of a straight-line morph between two corresponded meshes."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .common import EXIT_OK, check_folder, check_output, write_json
+from .correspond import add_pair_arguments, run_correspondence, summary_line
+
+__all__ = ["register", "run", "frame_count"]
+
+
+def frame_count(text):
+    """``--frames``: an integer of at least 2 (the first frame A, the last B).
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    int
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not an integer, or below 2 (argparse then exits with status 2).
+    """
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected an integer, found {text!r}"
+        ) from None
+    if v < 2:
+        raise argparse.ArgumentTypeError(f"needs at least 2 frames, found {v}")
+    return v
+
+
+def run(args):
+    """Correspond ``args.mesh_a`` and ``args.mesh_b``, write the frames,
+    ``morph.json`` and the GIF ``args`` ask for; returns 0."""
+    from ..mesh.io import read_map, read_mesh
+    from ..pairs.morph import morph_frames
+
+    outdir = check_folder(args.output)
+    gif = None
+    if args.gif is not None:
+        gif = check_output(args.gif, [args.mesh_a, args.mesh_b],
+                           suffixes=(".gif",), name="--gif")
+    corr = run_correspondence(args)
+    A, B = (read_map(m)[:2] if Path(m).suffix.lower() == ".npz" else read_mesh(m)
+            for m in (args.mesh_a, args.mesh_b))
+    level = args.common
+    morph = morph_frames(A, B, corr, args.frames,
+                         connectivity="source" if level is None else "common",
+                         level=4 if level is None else level)
+    outdir.mkdir(exist_ok=True)
+    paths = morph.save_ply(outdir)
+    report = dict(corr.report)
+    report.update(morph.report, a=str(args.mesh_a), b=str(args.mesh_b),
+                  residuals=[float(x) for x in corr.residuals],
+                  frames_written=[p.name for p in paths])
+    if gif is not None:
+        morph.save_gif(gif)
+        report["gif"] = str(gif)
+    write_json(outdir / "morph.json", report)
+    if not args.quiet:
+        print(summary_line(args, corr) + f"; {len(paths)} frames -> {outdir}"
+              + (f", {args.gif}" if args.gif is not None else ""))
+    return EXIT_OK
+
+
+def register(sub):
+    """Add the ``morph`` sub-parser to ``sub`` (the sub-parsers of
+    :func:`spherical.cli.build_parser`) and return it."""
+    p = sub.add_parser(
+        "morph", help="morph between two meshes along their correspondence",
+        description="Correspond A and B through their spherical maps (see "
+        "'spherical correspond') and write the frames of the straight-line "
+        "morph from A to B as DIR/frame_000.ply ..., a JSON report "
+        "DIR/morph.json and optionally an animated GIF.",
+    )
+    add_pair_arguments(p)
+    p.add_argument("--frames", type=frame_count, default=10,
+                   help="number of frames, >= 2 (default: 10)")
+    p.add_argument("--common", type=int, default=None, metavar="LEVEL",
+                   help="interpolate in a common connectivity: an icosphere of "
+                   "LEVEL subdivisions pulled back through both maps (default: "
+                   "A's connectivity)")
+    p.add_argument("-o", "--output", required=True, metavar="DIR",
+                   help="output folder (created if missing)")
+    p.add_argument("--gif", default=None, help="also write an animated GIF")
+    p.set_defaults(func=run)
+    return p
