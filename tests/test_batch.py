@@ -1,8 +1,8 @@
 """Batch mapping: every good mesh mapped, every bad one named, faults survived.
 
 The runs use real worker processes (spawned), small meshes and two workers;
-worker deaths are simulated inside the workers through the testing hook
-``SPHERICAL_BATCH_TEST_FAULT`` of :mod:`spherical.cli.batch`.
+worker deaths are simulated inside the workers by the per-mesh job of
+``tests/batch_faults.py``, given to the batch through its ``mapper``.
 """
 
 import importlib
@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from batch_faults import MAPPER as FAULTY_MAPPER
 from spherical.cli.batch import (
     ClusterUnavailable,
     NoInputMatched,
@@ -170,15 +171,13 @@ def test_outputs_inside_an_input_folder_are_never_taken_as_inputs(tmp_path):
     assert [(r["name"], r["status"]) for r in rows] == [("one", "skipped")]
 
 
-def test_killed_worker_is_retried_once_then_recorded(tmp_path, monkeypatch):
+def test_killed_worker_is_retried_once_then_recorded(tmp_path):
     d = tmp_path / "m"
     d.mkdir()
     for i, name in enumerate(("a.ply", "dies_once.ply", "dies_always.ply",
                               "b.ply", "c.ply")):
         blob(d / name, 10 + i, subdivisions=1)
-    monkeypatch.setenv(batch_mod.TEST_FAULT_ENV,
-                       "kill:dies_once.ply:1,kill:dies_always.ply")
-    rows = by_name(batch(d, tmp_path / "out", workers=2))
+    rows = by_name(batch(d, tmp_path / "out", workers=2, mapper=FAULTY_MAPPER))
     assert rows["dies_always"]["status"] == "failed"
     assert rows["dies_always"]["error"] == "WorkerDied"
     assert rows["dies_always"]["attempts"] == 2
@@ -199,11 +198,12 @@ def test_ctrl_c_keeps_finished_results_and_resumes(tmp_path):
         blob(d / f"{n}.ply", 20 + i, subdivisions=1)
     blob(d / "zz_hang.ply", 30, subdivisions=1)  # sorted last: mapped last
     out = tmp_path / "out"
-    env = dict(os.environ, **{batch_mod.TEST_FAULT_ENV: "hang:zz_hang.ply"})
+    # the batch command (spherical.cli.batch.main) with the job that hangs
+    script = Path(__file__).with_name("batch_faults.py")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "spherical.cli.batch", str(d), "-o", str(out),
-         "--workers", "1", "-q"],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [sys.executable, str(script), str(d), "-o", str(out), "--workers", "1",
+         "-q"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 120
         while not all((out / f"{n}_report.json").exists() for n in names):
@@ -223,7 +223,8 @@ def test_ctrl_c_keeps_finished_results_and_resumes(tmp_path):
     assert status == {"a": "ok", "b": "ok", "c": "ok", "zz_hang": "interrupted"}
     assert summary["interrupted"] is True
     before = mtimes(out)
-    rows = by_name(batch(d, out, workers=1))  # the same command, resumed
+    # the same batch resumed: the job hangs on its first attempt only
+    rows = by_name(batch(d, out, workers=1, mapper=FAULTY_MAPPER))
     assert [rows[n]["status"] for n in names] == ["skipped"] * 3
     assert rows["zz_hang"]["status"] == "ok"
     after = mtimes(out)
@@ -355,3 +356,36 @@ def test_spherical_command_has_batch(tmp_path):
     assert cli.main(["batch", str(m), "-o", str(tmp_path / "o"), "-q",
                      "--workers", "1"]) == 0
     assert (tmp_path / "o" / "m_sphere.ply").exists()
+
+
+def test_mapper_is_checked_before_any_work(tmp_path, capsys):
+    m = blob(tmp_path / "m.ply", 1, subdivisions=1)
+    out = tmp_path / "out"
+    for bad, word in (("no_colon", "module:function"),
+                      ("no_such_module_xyz:f", "cannot import"),
+                      ("spherical.cli.batch:no_such_job", "has no no_such_job"),
+                      ("spherical.cli.batch:DEFAULT_MAPPER", "not a function")):
+        with pytest.raises(ValueError, match=word):
+            batch(m, out, mapper=bad)
+    assert not out.exists()
+    assert main([str(m), "-o", str(out)], mapper="no_colon") == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: mapper")
+
+
+def test_outputs_of_another_mapper_are_redone(tmp_path):
+    d = tmp_path / "m"
+    d.mkdir()
+    blob(d / "one.ply", 6, subdivisions=1)
+    out = tmp_path / "out"
+    first = batch(d, out, workers=1)
+    assert [r["status"] for r in first] == ["ok"]
+    report = json.loads((out / "one_report.json").read_text())
+    assert "mapper" not in report  # the default job's report is as it was
+    rows = batch(d, out, workers=1, mapper=FAULTY_MAPPER)
+    assert [r["status"] for r in rows] == ["ok"]  # not taken as up to date
+    report = json.loads((out / "one_report.json").read_text())
+    assert report["mapper"] == FAULTY_MAPPER
+    assert report["flips"] == first[0]["flips"] == 0
+    rows = batch(d, out, workers=1, mapper=FAULTY_MAPPER)
+    assert [r["status"] for r in rows] == ["skipped"]

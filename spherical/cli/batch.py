@@ -40,13 +40,12 @@ The default number of workers is :func:`default_workers`: the usable CPUs,
 fewer when ``MemAvailable`` cannot hold 200 MB plus 200 times the largest
 input file per worker.
 
-Testing hook: the environment variable ``SPHERICAL_BATCH_TEST_FAULT`` exists
-only so the test suite can simulate faults inside real worker processes (it is
-read by the worker function, so it works with spawned processes and Dask
-workers alike).  ``kill:FILE`` makes the worker that maps the input named
-``FILE`` kill itself with SIGKILL on every attempt, ``kill:FILE:N`` on the
-first N attempts only, ``hang:FILE`` makes it sleep for ten minutes; several
-such specs are separated by commas.  Never set it otherwise.
+What a worker does with one mesh is a function named by ``mapper``
+(``"module:function"``, imported in the worker): by default :func:`map_one`,
+which maps the mesh with :func:`spherical.parameterize` and writes the map.
+Any importable function with the same signature can take its place, for a
+custom per-mesh job (another map, a refinement, a remesh) with the batch's
+inputs, names, resume, fault handling and summary.
 """
 
 from __future__ import annotations
@@ -81,6 +80,7 @@ from .common import (
 
 __all__ = [
     "batch",
+    "map_one",
     "find_meshes",
     "output_names",
     "default_workers",
@@ -90,6 +90,7 @@ __all__ = [
     "NoInputMatched",
     "ClusterUnavailable",
     "SUMMARY_FIELDS",
+    "DEFAULT_MAPPER",
 ]
 
 #: Memory rule of the default worker count: a worker is estimated to need
@@ -102,7 +103,9 @@ WORKER_BASE_BYTES = 200 * 2**20
 WORKER_BYTES_PER_FILE_BYTE = 200
 
 SUMMARY_NAME = "summary"
-TEST_FAULT_ENV = "SPHERICAL_BATCH_TEST_FAULT"
+
+#: The per-mesh job of a batch unless it is given another (see :func:`map_one`).
+DEFAULT_MAPPER = "spherical.cli.batch:map_one"
 
 _DISTORTION_FIELDS = [
     "conformal_mean", "conformal_max", "conformal_p99",
@@ -136,6 +139,7 @@ class _Task(NamedTuple):
     map: str
     report: str
     method: str
+    mapper: str = DEFAULT_MAPPER
     attempt: int = 0
 
 
@@ -444,32 +448,83 @@ def _complete(task):
         return None
     if report.get("requested_method") != task.method:
         return None
+    if report.get("mapper", DEFAULT_MAPPER) != task.mapper:
+        return None
     return report
 
 
 # --- the worker ---------------------------------------------------------------
 
 
-def _init_worker():
+def map_one(mesh, output, *, method="auto", attempt=0):
+    """Map one mesh file and write its map: the default per-mesh job of a batch.
+
+    A custom job given to :func:`batch` as ``mapper="module:function"`` has
+    this signature and contract.  It runs in a worker process (spawned, or a
+    Dask worker), so it must be importable there by that name.
+
+    Parameters
+    ----------
+    mesh : str
+        The input file.
+    output : str
+        Where the map goes; its suffix (``.ply``, ``.obj`` or ``.npz``) picks
+        the format.  The job writes it (atomically, as
+        :func:`spherical.mesh.io.write_mesh` does).
+    method : str, default: "auto"
+        The batch's method (a name of :func:`spherical.available_methods`).
+    attempt : int, default: 0
+        0, or 1 when the mesh is tried again, alone, after a worker process
+        died while it was in flight (a job may then take a leaner way; this
+        one does the same).
+
+    Returns
+    -------
+    report : dict
+        JSON-ready; the batch adds ``input``, ``name``, ``map`` and
+        ``status`` and writes it as ``NAME_report.json``.  The summary row
+        takes ``method``, ``requested_method``, ``vertices``, ``faces``,
+        ``seconds``, ``flips``, ``collapsed`` and the ``distortion`` summary
+        from it (a key the report lacks is left empty).
+
+    Raises
+    ------
+    MeshError, MethodError, OSError, MemoryError
+        Recorded in the summary with the class name and message; any other
+        exception is recorded as an internal failure.
+    """
+    from ..maps.parameterize import parameterize
+
+    result = parameterize(mesh, method=method)
+    result.save(output)
+    return dict(result.report)
+
+
+def _load_mapper(target):
+    """The function ``"module:function"`` names, or a ValueError saying why not."""
+    module, sep, name = str(target).partition(":")
+    if not sep or not module or not name:
+        raise ValueError(f"mapper {target!r} is not of the form 'module:function', "
+                         f"e.g. {DEFAULT_MAPPER!r}")
+    try:
+        fn = getattr(importlib.import_module(module), name)
+    except ImportError as exc:
+        raise ValueError(f"mapper {target!r}: cannot import {module}: {exc}") from exc
+    except AttributeError:
+        raise ValueError(f"mapper {target!r}: {module} has no {name}") from None
+    if not callable(fn):
+        raise ValueError(f"mapper {target!r} is not a function")
+    return fn
+
+
+def _init_worker(mapper):
     """Pool initializer: leave Ctrl-C to the parent, import the methods once."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # the imports are the point: every mesh of this worker reuses them
     for name in ("trimesh", "spherical.mesh.io", "spherical.maps.kernel",
                  "spherical.sphere.metrics", "spherical.maps.parameterize"):
         importlib.import_module(name)
-
-
-def _test_fault(task):
-    """Testing only: simulate a dying or hanging worker (see the module doc)."""
-    for spec in os.environ.get(TEST_FAULT_ENV, "").split(","):
-        kind, _, rest = spec.strip().partition(":")
-        target, _, times = rest.partition(":")
-        if not target or Path(task.mesh).name != target:
-            continue
-        if kind == "kill" and (not times or task.attempt < int(times)):
-            os.kill(os.getpid(), signal.SIGKILL)
-        elif kind == "hang":
-            time.sleep(600)
+    _load_mapper(mapper)
 
 
 def _remove(path):
@@ -480,16 +535,15 @@ def _remove(path):
 
 
 def _run_task(task):
-    """Map one mesh, write its map and report, return its summary row."""
-    _test_fault(task)
-    from ..maps.parameterize import parameterize
-
+    """Run the mapper on one mesh, write its report, return its summary row."""
     try:
-        result = parameterize(task.mesh, method=task.method)
-        result.save(task.map)
-        report = dict(result.report)
+        job = _load_mapper(task.mapper)
+        report = dict(job(task.mesh, task.map, method=task.method,
+                          attempt=task.attempt))
         report.update(input=task.mesh, name=task.name, map=task.map,
                       status="ok")
+        if task.mapper != DEFAULT_MAPPER:
+            report["mapper"] = task.mapper
         write_json(task.report, report, indent=1)
     except (errors.MeshError, errors.MethodError, MemoryError, OSError) as exc:
         _remove(task.report)
@@ -509,7 +563,7 @@ def _run_task(task):
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def _new_pool(workers):
+def _new_pool(workers, mapper):
     """A spawn pool whose workers share the CPUs instead of fighting over them.
 
     Each worker's BLAS / OpenMP thread count is capped at ``cpus // workers``
@@ -527,7 +581,7 @@ def _new_pool(workers):
         os.environ.setdefault(k, threads)
     try:
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                                   initializer=_init_worker)
+                                   initializer=_init_worker, initargs=(mapper,))
         # spawn starts the workers lazily: start them now, while the
         # variables are set
         for f in [pool.submit(os.getpid) for _ in range(workers)]:
@@ -600,7 +654,7 @@ def _run_pool(tasks, workers, on_result):
     try:
         while queue or suspects or inflight:
             if executor is None:
-                executor = _new_pool(workers)
+                executor = _new_pool(workers, tasks[0].mapper)
             broken = False
             try:
                 if suspects:
@@ -747,11 +801,12 @@ def _size(path):
 
 
 def _run(meshes, outdir, *, method, workers, cluster, force, progress,
-         map_format):
+         map_format, mapper):
     map_format = "." + str(map_format).lstrip(".").lower()
     if map_format not in WRITE_SUFFIXES:
         raise ValueError(f"map format {map_format!r}: use ply, obj or npz")
     _check_method(method)
+    _load_mapper(mapper)
     if cluster is not None:
         _import_distributed()
         _parse_cluster(cluster)
@@ -761,7 +816,7 @@ def _run(meshes, outdir, *, method, workers, cluster, force, progress,
     names = output_names(meshes)
     tasks = [
         _Task(i, str(m), n, str(outdir / f"{n}_sphere{map_format}"),
-              str(outdir / f"{n}_report.json"), method)
+              str(outdir / f"{n}_report.json"), method, mapper)
         for i, (m, n) in enumerate(zip(meshes, names))
     ]
     rows = [_empty_row(t, "pending") for t in tasks]
@@ -821,7 +876,7 @@ def _run(meshes, outdir, *, method, workers, cluster, force, progress,
 
 
 def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
-          force=False, progress=False, map_format="ply"):
+          force=False, progress=False, map_format="ply", mapper=DEFAULT_MAPPER):
     """Map every mesh of a collection onto the sphere, in parallel.
 
     Parameters
@@ -851,6 +906,14 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
     map_format : {"ply", "obj", "npz"}, default: "ply"
         Format of the maps (PLY/OBJ: the sphere as vertex positions; NPZ:
         arrays ``V``, ``F``, ``S``).
+    mapper : str, default: :data:`DEFAULT_MAPPER`
+        The per-mesh job, ``"module:function"``: the extension point for
+        custom jobs.  The function is imported in every worker and called as
+        ``function(mesh, output, method=method, attempt=attempt)``; it writes
+        the map to
+        ``output`` and returns its report (the contract of :func:`map_one`,
+        the default).  Outputs made by another mapper are not taken as up to
+        date.
 
     Returns
     -------
@@ -867,7 +930,8 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
     ClusterUnavailable
         ``cluster`` was given and ``dask.distributed`` is not installed.
     ValueError
-        Unknown method, bad ``cluster``, ``workers`` or ``map_format``.
+        Unknown method, bad ``cluster``, ``workers`` or ``map_format``, or a
+        ``mapper`` that cannot be imported.
     OSError
         The output folder cannot be made.
     KeyboardInterrupt
@@ -897,7 +961,8 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
     if not meshes:
         raise NoInputMatched(_no_input_message(inputs))
     return _run(meshes, outdir, method=method, workers=workers, cluster=cluster,
-                force=force, progress=progress, map_format=map_format)
+                force=force, progress=progress, map_format=map_format,
+                mapper=mapper)
 
 
 def _no_input_message(inputs):
@@ -930,7 +995,8 @@ def run(args):
     Parameters
     ----------
     args : argparse.Namespace
-        As parsed by the sub-parser :func:`register` adds.
+        As parsed by the sub-parser :func:`register` adds (its ``mapper``
+        default is :data:`DEFAULT_MAPPER`; :func:`main` can set another).
 
     Returns
     -------
@@ -952,7 +1018,8 @@ def run(args):
         rows = _run(meshes, args.outdir, method=args.method,
                     workers=args.workers, cluster=args.cluster,
                     force=args.force, progress=not args.quiet,
-                    map_format=args.format)
+                    map_format=args.format,
+                    mapper=getattr(args, "mapper", DEFAULT_MAPPER))
     except ClusterUnavailable as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
@@ -1021,17 +1088,21 @@ def register(sub):
                    help="map file format (default: ply)")
     p.add_argument("-q", "--quiet", action="store_true",
                    help="no progress bar or closing line")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, mapper=DEFAULT_MAPPER)
     return p
 
 
-def main(argv=None):
+def main(argv=None, *, mapper=DEFAULT_MAPPER):
     """``python -m spherical.cli.batch ARGS``: the same as ``spherical batch ARGS``.
 
     Parameters
     ----------
     argv : list of str, optional
         The arguments after ``batch`` (default: ``sys.argv[1:]``).
+    mapper : str, default: :data:`DEFAULT_MAPPER`
+        The per-mesh job (see :func:`batch`): a script can run the batch
+        command with its own job, ``sys.exit(main(mapper="mymod:myjob"))``.
+
     Returns
     -------
     int
@@ -1039,7 +1110,7 @@ def main(argv=None):
     """
     parser = argparse.ArgumentParser(prog="spherical batch")
     sub = parser.add_subparsers(dest="command")
-    register(sub)
+    register(sub).set_defaults(mapper=mapper)
     args = parser.parse_args(["batch", *(sys.argv[1:] if argv is None else argv)])
     try:
         return int(args.func(args))
