@@ -13,12 +13,9 @@ Registered through the ``spherical.commands`` entry-point group (see
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from pathlib import Path
-
-import numpy as np
 
 __all__ = ["register", "run_uv", "uv_picture"]
 
@@ -34,6 +31,7 @@ def uv_picture(atlas, path, *, size=1024):
     size : int, default: 1024
         Width and height in pixels; ``v = 1`` is the top row.
     """
+    import numpy as np
     from PIL import Image, ImageDraw
 
     img = Image.new("RGB", (size, size), (255, 255, 255))
@@ -47,6 +45,7 @@ def uv_picture(atlas, path, *, size=1024):
 
 
 def _read_image(path):
+    import numpy as np
     from PIL import Image
 
     with Image.open(os.fspath(path)) as im:
@@ -56,6 +55,7 @@ def _read_image(path):
 def run_uv(args):
     """Run ``spherical uv`` on parsed arguments; returns the exit status."""
     from spherical import errors
+    from spherical.cli.common import write_json
     from spherical.mesh.io import read_mesh
 
     from . import checkerboard, disk_atlas, latlong_atlas, write_glb, write_obj_with_uv
@@ -112,7 +112,7 @@ def run_uv(args):
         "seconds": float(r["seconds"]),
     }
     if args.report:
-        Path(args.report).write_text(json.dumps(summary, indent=2) + "\n")
+        write_json(args.report, summary)
     if not args.quiet:
         print(
             f"{mesh.name}: {atlas.layout} atlas ({method}) -> {out}: "

@@ -6,37 +6,56 @@ the sphere (an icosphere, a UV sphere, the Delaunay triangulation of samples)
 becomes a new mesh of the surface, closed and genus 0 by construction.  A
 disc chart (from :mod:`cutting`) can be triangulated the same way, with its
 seam welded so the result closes up again.
+
+Names are imported on first use (PEP 562, :func:`spherical.mesh.lazy.exports`),
+so ``import remesh`` (and the ``spherical remesh`` sub-parser) costs nothing.
 """
 
-from ._common import Remesh
-from .chart_remesh import CHART_SAMPLINGS, ChartRemesh, chart_remesh
-from .delaunay_remesh import delaunay_remesh
-from .grid_remesh import grid_remesh, normal_flips, sphere_triangulation_remesh
-from .pull_back import PullBack, interpolate, pull_back
-from .quality import remesh_quality, surface_distances, triangle_angles
-from .remeshing_map import remeshing_map
-from .sample_sphere import SAMPLINGS, area_samples, fibonacci_sphere, random_sphere
-from .spherical_delaunay import spherical_delaunay
+import sys as _sys
 
-__all__ = [
-    "Remesh",
-    "ChartRemesh",
-    "chart_remesh",
-    "CHART_SAMPLINGS",
-    "PullBack",
-    "pull_back",
-    "interpolate",
-    "grid_remesh",
-    "sphere_triangulation_remesh",
-    "delaunay_remesh",
-    "normal_flips",
-    "remesh_quality",
-    "remeshing_map",
-    "surface_distances",
-    "triangle_angles",
-    "spherical_delaunay",
-    "fibonacci_sphere",
-    "random_sphere",
-    "area_samples",
-    "SAMPLINGS",
-]
+from spherical.mesh.lazy import exports as _exports
+
+_EXPORTS = {
+    "Remesh": "._common",
+    "ChartRemesh": ".chart_remesh",
+    "chart_remesh": ".chart_remesh",
+    "CHART_SAMPLINGS": ".chart_remesh",
+    "PullBack": ".pull_back",
+    "pull_back": ".pull_back",
+    "interpolate": ".pull_back",
+    "grid_remesh": ".grid_remesh",
+    "sphere_triangulation_remesh": ".grid_remesh",
+    "delaunay_remesh": ".delaunay_remesh",
+    "normal_flips": ".grid_remesh",
+    "remesh_quality": ".quality",
+    "remeshing_map": ".remeshing_map",
+    "surface_distances": ".quality",
+    "triangle_angles": ".quality",
+    "spherical_delaunay": ".spherical_delaunay",
+    "fibonacci_sphere": ".sample_sphere",
+    "random_sphere": ".sample_sphere",
+    "area_samples": ".sample_sphere",
+    "SAMPLINGS": ".sample_sphere",
+}
+
+__all__ = list(_EXPORTS)
+__getattr__, __dir__ = _exports(__name__, _EXPORTS)
+
+
+class _Package(type(_sys.modules[__name__])):
+    """Keep ``remesh.pull_back`` the function when the module of that name loads.
+
+    Importing a submodule binds it as an attribute of the package, which would
+    hide the function of the same name that the package exports; this binds
+    the function instead.  (To move into :func:`spherical.mesh.lazy.exports`,
+    where the floors of ``spherical`` need the same.)
+    """
+
+    def __setattr__(self, name, value):
+        if _EXPORTS.get(name) == f".{name}" and getattr(value, "__name__", None) \
+                == f"{__name__}.{name}":
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+_sys.modules[__name__].__class__ = _Package
