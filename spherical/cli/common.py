@@ -90,8 +90,8 @@ def check_output(path, inputs=(), *, suffixes=None, name=None):
 
     Examples
     --------
-    >>> check_output("out.ply", suffixes=(".ply", ".obj"))
-    PosixPath('out.ply')
+    >>> str(check_output("out.ply", suffixes=(".ply", ".obj")))
+    'out.ply'
     >>> check_output("out.stl", suffixes=(".ply", ".obj"))
     Traceback (most recent call last):
     ...
