@@ -82,7 +82,7 @@ def run_uv(args):
         if not smap.bijective:
             raise errors.MeshError(
                 f"the {smap.method} map of {mesh.name} is not bijective "
-                f"({smap.flips} flipped faces); a latlong atlas needs a "
+                f"({smap.flipped} flipped faces); a latlong atlas needs a "
                 "bijective map: try another "
                 "--method or --layout disk"
             )

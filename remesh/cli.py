@@ -99,10 +99,10 @@ def _run_sphere(args, mesh, grid, chart):
     if not result.bijective:
         raise CommandError(
             f"the {result.method} map of {mesh.name} is not bijective "
-            f"({result.flips} flipped faces); pull-back needs a bijective map: "
+            f"({result.flipped} flipped faces); pull-back needs a bijective map: "
             "choose another --method"
         )
-    info = {"map": result.report}
+    info = {"map": result.report()}
     if grid is not None:
         r = grid_remesh(result.V, result.F, result.S, **grid,
                         fix_normals=not args.no_repair)

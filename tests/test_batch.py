@@ -86,7 +86,7 @@ def check_good(out, good, rows):
         V0, F0 = read_mesh(src)
         assert np.array_equal(F, F0) and S.shape == V0.shape
         assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-12)
-        assert independent_flips(S, F) == 0 == r["flips"]
+        assert independent_flips(S, F) == 0 == r["flipped"]
         assert r["vertices"] == len(V0) and r["faces"] == len(F0)
         report = json.loads((out / f"{name}_report.json").read_text())
         assert report["status"] == "ok" and report["input"] == str(src.resolve())
@@ -386,6 +386,6 @@ def test_outputs_of_another_mapper_are_redone(tmp_path):
     assert [r["status"] for r in rows] == ["ok"]  # not taken as up to date
     report = json.loads((out / "one_report.json").read_text())
     assert report["mapper"] == FAULTY_MAPPER
-    assert report["flips"] == first[0]["flips"] == 0
+    assert report["flipped"] == first[0]["flipped"] == 0
     rows = batch(d, out, workers=1, mapper=FAULTY_MAPPER)
     assert [r["status"] for r in rows] == ["skipped"]

@@ -8,7 +8,7 @@ writes, in the output folder,
 - ``NAME_sphere.ply`` (or ``.obj`` / ``.npz``): the map, and
   ``NAME_report.json``: its report plus ``input``, ``map`` and ``status``;
 - ``summary.csv`` and ``summary.json``: one row per mesh (mesh, vertices,
-  faces, method, seconds, flips, the distortion summary, status, error class
+  faces, method, seconds, flipped and collapsed faces, the distortion summary, status, error class
   and message), rewritten atomically as results arrive.
 
 ``NAME`` is derived from the input's path: its stem, then, only when two
@@ -118,7 +118,7 @@ _DISTORTION_FIELDS = [
 #: Columns of ``summary.csv`` (and keys of each row of ``summary.json``).
 SUMMARY_FIELDS = [
     "mesh", "name", "status", "error", "message", "method", "requested_method",
-    "vertices", "faces", "seconds", "flips", "collapsed",
+    "vertices", "faces", "seconds", "flipped", "collapsed",
 ] + _DISTORTION_FIELDS + ["attempts", "map", "report"]
 
 
@@ -383,7 +383,7 @@ def _empty_row(task, status):
 def _row_from_report(task, report, status):
     row = _empty_row(task, status)
     for key in ("method", "requested_method", "vertices", "faces", "seconds",
-                "flips", "collapsed"):
+                "flipped", "collapsed"):
         row[key] = report.get(key)
     d = report.get("distortion") or {}
     for key in _DISTORTION_FIELDS:
@@ -484,7 +484,7 @@ def map_one(mesh, output, *, method="auto", attempt=0):
         JSON-ready; the batch adds ``input``, ``name``, ``map`` and
         ``status`` and writes it as ``NAME_report.json``.  The summary row
         takes ``method``, ``requested_method``, ``vertices``, ``faces``,
-        ``seconds``, ``flips``, ``collapsed`` and the ``distortion`` summary
+        ``seconds``, ``flipped``, ``collapsed`` and the ``distortion`` summary
         from it (a key the report lacks is left empty).
 
     Raises
@@ -497,7 +497,7 @@ def map_one(mesh, output, *, method="auto", attempt=0):
 
     result = parameterize(mesh, method=method)
     result.save(output)
-    return dict(result.report)
+    return result.report()
 
 
 def _load_mapper(target):
@@ -952,7 +952,7 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
     >>> from spherical.cli.batch import batch
     >>> out = tempfile.mkdtemp()
     >>> rows = batch([spherical.bundled_mesh()], out, workers=1)  # doctest: +SKIP
-    >>> rows[0]["status"], rows[0]["flips"]  # doctest: +SKIP
+    >>> rows[0]["status"], rows[0]["flipped"]  # doctest: +SKIP
     ('ok', 0)
     """
     meshes, unmatched = find_meshes(inputs, exclude=outdir)

@@ -123,7 +123,7 @@ def summary_line(args, corr):
     if len(res):
         text += (f", {len(res)} landmarks, residual max {res.max():.3g} mean "
                  f"{res.mean():.3g} rad")
-    text += f", flipped faces {r['flips_a']} (A aligned) / {r['flips_b']} (B)"
+    text += f", flipped faces {r['flipped_a']} (A aligned) / {r['flipped_b']} (B)"
     return text
 
 

@@ -12,20 +12,21 @@ _YES = {True: "yes", False: "no", None: "n/a"}
 
 
 def run(args):
-    """Print what :func:`spherical.mesh.validate.mesh_info` finds about
+    """Print what :func:`spherical.mesh.validate.diagnose` finds about
     ``args.mesh`` (as JSON with ``args.json``), and whether the mesh is
     star-shaped when it is valid; returns 0."""
     from ..maps.kernel import is_star_shaped
     from ..mesh.io import read_mesh
-    from ..mesh.validate import mesh_info
+    from ..mesh.validate import diagnose
 
-    V, F = read_mesh(args.mesh)
-    info = mesh_info(V, F)
+    diag = diagnose(*read_mesh(args.mesh))
+    info = diag.info
     info["path"] = str(args.mesh)
     info["star_shaped"] = None
     info["star_margin"] = None
-    if not info["problems"]:
-        star, margin = is_star_shaped(V, F)
+    if diag.valid:
+        # a valid mesh: reuse its validation instead of validating again
+        star, margin = is_star_shaped(diag.check)
         info["star_shaped"] = bool(star)
         info["star_margin"] = float(margin)
     if args.json:

@@ -39,11 +39,11 @@ def run(args):
             check_output(extra, [mesh])
     result = parameterize(mesh, method=args.method, progress=not args.quiet,
                           refine=None if args.refine == "none" else args.refine)
-    report = dict(result.report)
+    report = dict(result.report())
     report["input"] = str(mesh)
     if args.require_bijective and not result.bijective:
         print(
-            f"error: the map is not bijective ({result.flips} flipped, "
+            f"error: the map is not bijective ({result.flipped} flipped, "
             f"{report['collapsed']} collapsed faces); nothing written",
             file=sys.stderr,
         )
@@ -54,7 +54,7 @@ def run(args):
         from ..maps.picture import render_map
 
         render_map(result.V, result.F, result.S, args.picture,
-                   orientation=1 if report["orientation"] == "outward" else -1,
+                   orientation=result.orientation,
                    title=f"{mesh.name}: {result.method}")
         report["picture"] = str(args.picture)
     if args.report is not None:
@@ -66,7 +66,7 @@ def run(args):
         print(
             f"{mesh.name}: {report['vertices']} vertices, {report['faces']} "
             f"faces -> {out} ({result.method}, {report['seconds']:.3f} s, "
-            f"{report['flips']} flipped faces, conformal "
+            f"{report['flipped']} flipped faces, conformal "
             f"{d['conformal']['mean']:.4f}, mean |log area ratio| "
             f"{d['mean_abs_log_area_ratio']:.4f})"
         )
