@@ -1,38 +1,37 @@
-"""Seams: cutting closed meshes open, seam layout, (u, v) atlases."""
+"""Seams: cutting closed meshes open, seam layout, (u, v) atlases.
 
-from .atlas import (Atlas, boundary_crossings, crossing_pairs, flat_triangles, orient2d,
-                    uv_distortion, uv_signed_area)
-from .cut import Cut, CutError, cut, weld
-from .cut_to_disk import angle_defect, cut_to_disk, seam_length
-from .disk_atlas import disk_atlas
-from .latlong_atlas import latlong_atlas
-from .obj_uv import read_obj_with_uv, write_obj_with_uv
-from .texture import checkerboard, corner_colors, sample_image, write_glb
-from .untangle import untangle, within_rings
+Names are imported on first use (PEP 562, :func:`spherical.mesh.lazy.exports`),
+so ``import cutting`` (and the ``spherical uv`` sub-parser) costs nothing.
+"""
 
-__all__ = [
-    "Atlas",
-    "Cut",
-    "CutError",
-    "angle_defect",
-    "boundary_crossings",
-    "checkerboard",
-    "corner_colors",
-    "crossing_pairs",
-    "cut",
-    "cut_to_disk",
-    "disk_atlas",
-    "flat_triangles",
-    "latlong_atlas",
-    "orient2d",
-    "read_obj_with_uv",
-    "sample_image",
-    "seam_length",
-    "untangle",
-    "uv_distortion",
-    "uv_signed_area",
-    "weld",
-    "within_rings",
-    "write_glb",
-    "write_obj_with_uv",
-]
+from spherical.mesh.lazy import exports as _exports
+
+_EXPORTS = {
+    "Atlas": ".atlas",
+    "boundary_crossings": ".atlas",
+    "crossing_pairs": ".atlas",
+    "flat_triangles": ".atlas",
+    "orient2d": ".atlas",
+    "uv_distortion": ".atlas",
+    "uv_signed_area": ".atlas",
+    "Cut": ".cut",
+    "CutError": ".cut",
+    "cut": ".cut",
+    "weld": ".cut",
+    "angle_defect": ".cut_to_disk",
+    "cut_to_disk": ".cut_to_disk",
+    "seam_length": ".cut_to_disk",
+    "disk_atlas": ".disk_atlas",
+    "latlong_atlas": ".latlong_atlas",
+    "read_obj_with_uv": ".obj_uv",
+    "write_obj_with_uv": ".obj_uv",
+    "checkerboard": ".texture",
+    "corner_colors": ".texture",
+    "sample_image": ".texture",
+    "write_glb": ".texture",
+    "untangle": ".untangle",
+    "within_rings": ".untangle",
+}
+
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = _exports(__name__, _EXPORTS, bind=True)

@@ -115,9 +115,12 @@ def test_check_attributes_copies_the_dict():
 
 
 def test_one_core_for_remesh_and_the_sphere_floor():
+    import importlib
+
     import remesh
     import spherical
-    import spherical.sphere.pull_back as core
+
+    core = importlib.import_module("spherical.sphere.pull_back")
 
     for name in ("PullBack", "pull_back", "interpolate"):
         assert getattr(remesh, name) is getattr(core, name) is getattr(spherical, name)

@@ -40,13 +40,12 @@ The default number of workers is :func:`default_workers`: the usable CPUs,
 fewer when ``MemAvailable`` cannot hold 200 MB plus 200 times the largest
 input file per worker.
 
-Testing hook: the environment variable ``SPHERICAL_BATCH_TEST_FAULT`` exists
-only so the test suite can simulate faults inside real worker processes (it is
-read by the worker function, so it works with spawned processes and Dask
-workers alike).  ``kill:FILE`` makes the worker that maps the input named
-``FILE`` kill itself with SIGKILL on every attempt, ``kill:FILE:N`` on the
-first N attempts only, ``hang:FILE`` makes it sleep for ten minutes; several
-such specs are separated by commas.  Never set it otherwise.
+What a worker does with one mesh is a function named by ``mapper``
+(``"module:function"``, imported in the worker): by default :func:`map_one`,
+which maps the mesh with :func:`spherical.parameterize` and writes the map.
+Any importable function with the same signature can take its place, for a
+custom per-mesh job (another map, a refinement, a remesh) with the batch's
+inputs, names, resume, fault handling and summary.
 """
 
 from __future__ import annotations
@@ -55,39 +54,44 @@ import argparse
 import csv
 import glob
 import hashlib
+import importlib
 import io
 import json
-import multiprocessing
 import os
 import signal
 import sys
 import time
 import warnings
 from collections import deque
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import NamedTuple
 
+from ..maps.registry import method_names
 from ..mesh import errors
-from ..mesh.io import MESH_SUFFIXES
+from ..mesh.io import MESH_SUFFIXES, WRITE_SUFFIXES, atomic_output
+from .common import (
+    EXIT_INPUT,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_SOME_FAILED,
+    check_folder,
+    write_json,
+)
 
 __all__ = [
     "batch",
+    "map_one",
     "find_meshes",
     "output_names",
     "default_workers",
-    "register_batch",
+    "register",
+    "run",
     "main",
     "NoInputMatched",
     "ClusterUnavailable",
     "SUMMARY_FIELDS",
+    "DEFAULT_MAPPER",
 ]
-
-EXIT_OK = 0
-EXIT_INPUT = 2
-EXIT_SOME_FAILED = 4
-EXIT_INTERRUPTED = 130
 
 #: Memory rule of the default worker count: a worker is estimated to need
 #: ``WORKER_BASE_BYTES + WORKER_BYTES_PER_FILE_BYTE * size`` for the largest
@@ -99,7 +103,9 @@ WORKER_BASE_BYTES = 200 * 2**20
 WORKER_BYTES_PER_FILE_BYTE = 200
 
 SUMMARY_NAME = "summary"
-TEST_FAULT_ENV = "SPHERICAL_BATCH_TEST_FAULT"
+
+#: The per-mesh job of a batch unless it is given another (see :func:`map_one`).
+DEFAULT_MAPPER = "spherical.cli.batch:map_one"
 
 _DISTORTION_FIELDS = [
     "conformal_mean", "conformal_max", "conformal_p99",
@@ -114,8 +120,6 @@ SUMMARY_FIELDS = [
     "mesh", "name", "status", "error", "message", "method", "requested_method",
     "vertices", "faces", "seconds", "flipped", "collapsed",
 ] + _DISTORTION_FIELDS + ["attempts", "map", "report"]
-
-_MAP_FORMATS = (".ply", ".obj", ".npz")
 
 
 class NoInputMatched(errors.MeshError):
@@ -135,6 +139,7 @@ class _Task(NamedTuple):
     map: str
     report: str
     method: str
+    mapper: str = DEFAULT_MAPPER
     attempt: int = 0
 
 
@@ -397,12 +402,10 @@ def _failed_row(task, error, message, attempts):
     return row
 
 
-def _write_atomic(path, text):
-    path = Path(path)
-    tmp = path.with_name(path.name + ".part")
-    with open(tmp, "w", newline="") as fh:
+def _write_text(path, text):
+    """Write ``text`` atomically, line ends as given (the CSV's ``\\n``)."""
+    with atomic_output(path) as tmp, open(tmp, "w", newline="") as fh:
         fh.write(text)
-    os.replace(tmp, path)
 
 
 def _counts(rows):
@@ -419,11 +422,11 @@ def _write_summary(outdir, rows, meta):
     for r in rows:
         writer.writerow({k: ("" if r.get(k) is None else r.get(k))
                          for k in SUMMARY_FIELDS})
-    _write_atomic(outdir / f"{SUMMARY_NAME}.csv", buf.getvalue())
+    _write_text(outdir / f"{SUMMARY_NAME}.csv", buf.getvalue())
     data = dict(meta)
     data["counts"] = _counts(rows)
     data["rows"] = rows
-    _write_atomic(outdir / f"{SUMMARY_NAME}.json", json.dumps(data, indent=1) + "\n")
+    write_json(outdir / f"{SUMMARY_NAME}.json", data, indent=1)
 
 
 def _complete(task):
@@ -445,34 +448,83 @@ def _complete(task):
         return None
     if report.get("requested_method") != task.method:
         return None
+    if report.get("mapper", DEFAULT_MAPPER) != task.mapper:
+        return None
     return report
 
 
 # --- the worker ---------------------------------------------------------------
 
 
-def _init_worker():
+def map_one(mesh, output, *, method="auto", attempt=0):
+    """Map one mesh file and write its map: the default per-mesh job of a batch.
+
+    A custom job given to :func:`batch` as ``mapper="module:function"`` has
+    this signature and contract.  It runs in a worker process (spawned, or a
+    Dask worker), so it must be importable there by that name.
+
+    Parameters
+    ----------
+    mesh : str
+        The input file.
+    output : str
+        Where the map goes; its suffix (``.ply``, ``.obj`` or ``.npz``) picks
+        the format.  The job writes it (atomically, as
+        :func:`spherical.mesh.io.write_mesh` does).
+    method : str, default: "auto"
+        The batch's method (a name of :func:`spherical.available_methods`).
+    attempt : int, default: 0
+        0, or 1 when the mesh is tried again, alone, after a worker process
+        died while it was in flight (a job may then take a leaner way; this
+        one does the same).
+
+    Returns
+    -------
+    report : dict
+        JSON-ready; the batch adds ``input``, ``name``, ``map`` and
+        ``status`` and writes it as ``NAME_report.json``.  The summary row
+        takes ``method``, ``requested_method``, ``vertices``, ``faces``,
+        ``seconds``, ``flipped``, ``collapsed`` and the ``distortion`` summary
+        from it (a key the report lacks is left empty).
+
+    Raises
+    ------
+    MeshError, MethodError, OSError, MemoryError
+        Recorded in the summary with the class name and message; any other
+        exception is recorded as an internal failure.
+    """
+    from ..maps.parameterize import parameterize
+
+    result = parameterize(mesh, method=method)
+    result.save(output)
+    return result.report()
+
+
+def _load_mapper(target):
+    """The function ``"module:function"`` names, or a ValueError saying why not."""
+    module, sep, name = str(target).partition(":")
+    if not sep or not module or not name:
+        raise ValueError(f"mapper {target!r} is not of the form 'module:function', "
+                         f"e.g. {DEFAULT_MAPPER!r}")
+    try:
+        fn = getattr(importlib.import_module(module), name)
+    except ImportError as exc:
+        raise ValueError(f"mapper {target!r}: cannot import {module}: {exc}") from exc
+    except AttributeError:
+        raise ValueError(f"mapper {target!r}: {module} has no {name}") from None
+    if not callable(fn):
+        raise ValueError(f"mapper {target!r} is not a function")
+    return fn
+
+
+def _init_worker(mapper):
     """Pool initializer: leave Ctrl-C to the parent, import the methods once."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # the imports are the point: every mesh of this worker reuses them
-    import importlib
-
     for name in ("trimesh", "spherical.mesh.io", "spherical.maps.kernel",
                  "spherical.sphere.metrics", "spherical.maps.parameterize"):
         importlib.import_module(name)
-
-
-def _test_fault(task):
-    """Testing only: simulate a dying or hanging worker (see the module doc)."""
-    for spec in os.environ.get(TEST_FAULT_ENV, "").split(","):
-        kind, _, rest = spec.strip().partition(":")
-        target, _, times = rest.partition(":")
-        if not target or Path(task.mesh).name != target:
-            continue
-        if kind == "kill" and (not times or task.attempt < int(times)):
-            os.kill(os.getpid(), signal.SIGKILL)
-        elif kind == "hang":
-            time.sleep(600)
+    _load_mapper(mapper)
 
 
 def _remove(path):
@@ -483,17 +535,16 @@ def _remove(path):
 
 
 def _run_task(task):
-    """Map one mesh, write its map and report, return its summary row."""
-    _test_fault(task)
-    from ..maps.parameterize import parameterize
-
+    """Run the mapper on one mesh, write its report, return its summary row."""
     try:
-        result = parameterize(task.mesh, method=task.method)
-        result.save(task.map)
-        report = dict(result.report())
+        job = _load_mapper(task.mapper)
+        report = dict(job(task.mesh, task.map, method=task.method,
+                          attempt=task.attempt))
         report.update(input=task.mesh, name=task.name, map=task.map,
                       status="ok")
-        _write_atomic(task.report, json.dumps(report, indent=1) + "\n")
+        if task.mapper != DEFAULT_MAPPER:
+            report["mapper"] = task.mapper
+        write_json(task.report, report, indent=1)
     except (errors.MeshError, errors.MethodError, MemoryError, OSError) as exc:
         _remove(task.report)
         return _failed_row(task, type(exc).__name__, str(exc), task.attempt + 1)
@@ -512,7 +563,7 @@ def _run_task(task):
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def _new_pool(workers):
+def _new_pool(workers, mapper):
     """A spawn pool whose workers share the CPUs instead of fighting over them.
 
     Each worker's BLAS / OpenMP thread count is capped at ``cpus // workers``
@@ -520,6 +571,9 @@ def _new_pool(workers):
     slow each other down.  The variables must be in the environment before a
     worker imports numpy, so they are set around the pool's creation.
     """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
     ctx = multiprocessing.get_context("spawn")
     threads = str(max(1, (os.cpu_count() or 1) // max(1, workers)))
     saved = {k: os.environ.get(k) for k in _THREAD_VARS}
@@ -527,7 +581,7 @@ def _new_pool(workers):
         os.environ.setdefault(k, threads)
     try:
         pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                                   initializer=_init_worker)
+                                   initializer=_init_worker, initargs=(mapper,))
         # spawn starts the workers lazily: start them now, while the
         # variables are set
         for f in [pool.submit(os.getpid) for _ in range(workers)]:
@@ -590,6 +644,9 @@ def _run_pool(tasks, workers, on_result):
     one at a time, so a second death has a certain culprit, which is then
     recorded as failed.
     """
+    from concurrent.futures import FIRST_COMPLETED, wait
+    from concurrent.futures.process import BrokenProcessPool
+
     queue = deque(tasks)
     suspects = deque()
     inflight = {}
@@ -597,7 +654,7 @@ def _run_pool(tasks, workers, on_result):
     try:
         while queue or suspects or inflight:
             if executor is None:
-                executor = _new_pool(workers)
+                executor = _new_pool(workers, tasks[0].mapper)
             broken = False
             try:
                 if suspects:
@@ -730,26 +787,10 @@ def _run_dask(tasks, cluster, workers, on_result):
 # --- the batch ----------------------------------------------------------------
 
 
-def _prepare_outdir(outdir):
-    outdir = Path(outdir)
-    if outdir.exists() and not outdir.is_dir():
-        raise NotADirectoryError(f"output folder {outdir} is a file; name a folder")
-    if not outdir.exists():
-        if not outdir.parent.exists():
-            raise FileNotFoundError(
-                f"cannot create output folder {outdir}: folder {outdir.parent} "
-                "does not exist")
-        outdir.mkdir()
-    return outdir
-
-
 def _check_method(method):
-    from ..maps.parameterize import available_methods
-
-    names = list(available_methods())
-    if method not in names:
+    if method not in method_names():
         raise ValueError(f"unknown method {method!r}; choose one of "
-                         + ", ".join(names))
+                         + ", ".join(method_names()))
 
 
 def _size(path):
@@ -760,21 +801,22 @@ def _size(path):
 
 
 def _run(meshes, outdir, *, method, workers, cluster, force, progress,
-         map_format):
+         map_format, mapper):
     map_format = "." + str(map_format).lstrip(".").lower()
-    if map_format not in _MAP_FORMATS:
+    if map_format not in WRITE_SUFFIXES:
         raise ValueError(f"map format {map_format!r}: use ply, obj or npz")
     _check_method(method)
+    _load_mapper(mapper)
     if cluster is not None:
         _import_distributed()
         _parse_cluster(cluster)
     if workers is not None and int(workers) < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
-    outdir = _prepare_outdir(outdir)
+    outdir = check_folder(outdir, create=True)
     names = output_names(meshes)
     tasks = [
         _Task(i, str(m), n, str(outdir / f"{n}_sphere{map_format}"),
-              str(outdir / f"{n}_report.json"), method)
+              str(outdir / f"{n}_report.json"), method, mapper)
         for i, (m, n) in enumerate(zip(meshes, names))
     ]
     rows = [_empty_row(t, "pending") for t in tasks]
@@ -834,7 +876,7 @@ def _run(meshes, outdir, *, method, workers, cluster, force, progress,
 
 
 def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
-          force=False, progress=False, map_format="ply"):
+          force=False, progress=False, map_format="ply", mapper=DEFAULT_MAPPER):
     """Map every mesh of a collection onto the sphere, in parallel.
 
     Parameters
@@ -864,6 +906,14 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
     map_format : {"ply", "obj", "npz"}, default: "ply"
         Format of the maps (PLY/OBJ: the sphere as vertex positions; NPZ:
         arrays ``V``, ``F``, ``S``).
+    mapper : str, default: :data:`DEFAULT_MAPPER`
+        The per-mesh job, ``"module:function"``: the extension point for
+        custom jobs.  The function is imported in every worker and called as
+        ``function(mesh, output, method=method, attempt=attempt)``; it writes
+        the map to
+        ``output`` and returns its report (the contract of :func:`map_one`,
+        the default).  Outputs made by another mapper are not taken as up to
+        date.
 
     Returns
     -------
@@ -880,7 +930,8 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
     ClusterUnavailable
         ``cluster`` was given and ``dask.distributed`` is not installed.
     ValueError
-        Unknown method, bad ``cluster`` or ``workers``.
+        Unknown method, bad ``cluster``, ``workers`` or ``map_format``, or a
+        ``mapper`` that cannot be imported.
     OSError
         The output folder cannot be made.
     KeyboardInterrupt
@@ -910,7 +961,8 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
     if not meshes:
         raise NoInputMatched(_no_input_message(inputs))
     return _run(meshes, outdir, method=method, workers=workers, cluster=cluster,
-                force=force, progress=progress, map_format=map_format)
+                force=force, progress=progress, map_format=map_format,
+                mapper=mapper)
 
 
 def _no_input_message(inputs):
@@ -937,7 +989,24 @@ def _stop_on_sigterm():
         return None
 
 
-def _cmd_batch(args):
+def run(args):
+    """Run ``spherical batch`` on parsed arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        As parsed by the sub-parser :func:`register` adds (its ``mapper``
+        default is :data:`DEFAULT_MAPPER`; :func:`main` can set another).
+
+    Returns
+    -------
+    int
+        :data:`~spherical.cli.common.EXIT_OK` when every mesh is mapped or
+        up to date, :data:`~spherical.cli.common.EXIT_SOME_FAILED` when some
+        failed, :data:`~spherical.cli.common.EXIT_INPUT` when no input
+        matched or an option is bad,
+        :data:`~spherical.cli.common.EXIT_INTERRUPTED` on Ctrl-C or SIGTERM.
+    """
     meshes, unmatched = find_meshes(args.inputs, exclude=args.outdir)
     for text in unmatched:
         print(f"warning: input {text} matched no mesh file", file=sys.stderr)
@@ -949,7 +1018,8 @@ def _cmd_batch(args):
         rows = _run(meshes, args.outdir, method=args.method,
                     workers=args.workers, cluster=args.cluster,
                     force=args.force, progress=not args.quiet,
-                    map_format=args.format)
+                    map_format=args.format,
+                    mapper=getattr(args, "mapper", DEFAULT_MAPPER))
     except ClusterUnavailable as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
@@ -987,10 +1057,9 @@ def _positive_int(text):
     return value
 
 
-def register_batch(sub):
-    """Add the ``batch`` sub-parser to the ``spherical`` command's sub-parsers."""
-    from ..maps.parameterize import available_methods
-
+def register(sub):
+    """Add the ``batch`` sub-parser to ``sub`` (the sub-parsers of
+    :func:`spherical.cli.build_parser`) and return it."""
     p = sub.add_parser(
         "batch", help="map every mesh of files, folders and glob patterns",
         description="Map every mesh of INPUTS (files, folders searched "
@@ -1004,7 +1073,7 @@ def register_batch(sub):
                    help="mesh file, folder or quoted glob pattern")
     p.add_argument("-o", "--outdir", required=True, metavar="OUTDIR",
                    help="output folder (created if missing)")
-    p.add_argument("--method", default="auto", choices=list(available_methods()),
+    p.add_argument("--method", default="auto", choices=method_names(),
                    help="method (default: auto)")
     p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="worker processes (default: CPUs, fewer if memory is "
@@ -1019,15 +1088,29 @@ def register_batch(sub):
                    help="map file format (default: ply)")
     p.add_argument("-q", "--quiet", action="store_true",
                    help="no progress bar or closing line")
-    p.set_defaults(func=_cmd_batch)
+    p.set_defaults(func=run, mapper=DEFAULT_MAPPER)
     return p
 
 
-def main(argv=None):
-    """``python -m spherical.batch ARGS``: the same as ``spherical batch ARGS``."""
+def main(argv=None, *, mapper=DEFAULT_MAPPER):
+    """``python -m spherical.cli.batch ARGS``: the same as ``spherical batch ARGS``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``batch`` (default: ``sys.argv[1:]``).
+    mapper : str, default: :data:`DEFAULT_MAPPER`
+        The per-mesh job (see :func:`batch`): a script can run the batch
+        command with its own job, ``sys.exit(main(mapper="mymod:myjob"))``.
+
+    Returns
+    -------
+    int
+        The exit status (see :func:`run`).
+    """
     parser = argparse.ArgumentParser(prog="spherical batch")
     sub = parser.add_subparsers(dest="command")
-    register_batch(sub)
+    register(sub).set_defaults(mapper=mapper)
     args = parser.parse_args(["batch", *(sys.argv[1:] if argv is None else argv)])
     try:
         return int(args.func(args))

@@ -13,7 +13,6 @@ _EXPORTS = {
     "align_warp": ".align",
     "landmark_residuals": ".align",
     "Correspondence": ".correspond",
-    "correspond": ".correspond",
     "read_landmarks": ".correspond",
     "Morph": ".morph",
     "morph_frames": ".morph",

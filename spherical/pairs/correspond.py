@@ -92,17 +92,15 @@ class Correspondence:
     def save(self, path):
         """Write the arrays to an ``.npz`` file (``face``, ``bary``, ``points``,
         ``reverse_*``, ``residuals``, ``S_a``, ``S_b``)."""
-        import os
+        from ..mesh.io import atomic_output
 
         path = Path(path)
-        tmp = path.with_name(path.name + ".part")
-        with open(tmp, "wb") as fh:
+        with atomic_output(path) as tmp, open(tmp, "wb") as fh:
             np.savez(fh, face=self.face, bary=self.bary, points=self.points,
                      reverse_face=self.reverse_face,
                      reverse_bary=self.reverse_bary,
                      reverse_points=self.reverse_points,
                      residuals=self.residuals, S_a=self.S_a, S_b=self.S_b)
-        os.replace(tmp, path)
         return path
 
 
@@ -259,108 +257,3 @@ def read_landmarks(path):
     if not out:
         raise errors.MeshError(f"landmarks {path}: the file lists no vertex")
     return np.asarray(out, dtype=np.int64)
-
-
-# --- the command ----------------------------------------------------------------
-
-
-def _add_common(p):
-    p.add_argument("mesh_a", metavar="A",
-                   help="first mesh file (OBJ, PLY, OFF, ...), or an .npz map "
-                   "written by 'spherical map' (its map is used as it is)")
-    p.add_argument("mesh_b", metavar="B", help="second mesh file or .npz map")
-    p.add_argument("--landmarks", nargs=2, metavar=("LA", "LB"), default=None,
-                   help="landmark files, one vertex index per line (line i of "
-                   "LA corresponds to line i of LB)")
-    p.add_argument("--align", default="rotation",
-                   choices=("rotation", "mobius", "warp", "none"),
-                   help="alignment of A's map to B's (default: rotation; "
-                   "without --landmarks: none)")
-    p.add_argument("--method", default="conformal",
-                   help="sphere map for mesh files (default: conformal, whose "
-                   "maps of two triangulations differ only by a Moebius map)")
-    p.add_argument("-q", "--quiet", action="store_true", help="no summary line")
-
-
-def _run_correspond(args):
-    """Read, map and correspond the two meshes of ``args``."""
-    from ..cli import CommandError
-
-    for m in (args.mesh_a, args.mesh_b):
-        if not Path(m).is_file():
-            raise CommandError(f"cannot read {m}: no such file")
-    meshes = []
-    for m in (args.mesh_a, args.mesh_b):
-        if Path(m).suffix.lower() == ".npz":  # a map saved by `spherical map`
-            from ..mesh.io import read_map
-
-            V, F, S = read_map(m)
-            meshes.append((V, F) if S is None else (V, F, S))
-        else:
-            meshes.append(m)
-    landmarks = None
-    if args.landmarks is not None:
-        landmarks = (read_landmarks(args.landmarks[0]),
-                     read_landmarks(args.landmarks[1]))
-    elif args.align not in ("rotation", "none"):
-        raise CommandError(f"--align {args.align} needs --landmarks LA LB")
-    from ..maps.parameterize import available_methods
-
-    if args.method not in available_methods():
-        raise CommandError(
-            f"unknown --method {args.method!r}; choose one of "
-            + ", ".join(available_methods())
-        )
-    return correspond(meshes[0], meshes[1], landmarks=landmarks,
-                      align=args.align if landmarks is not None else "none",
-                      method=args.method)
-
-
-def _summary(args, corr):
-    r = corr.report
-    res = corr.residuals
-    text = (f"{Path(args.mesh_a).name} -> {Path(args.mesh_b).name}: "
-            f"{r['vertices_a']} and {r['vertices_b']} vertices, align "
-            f"{r['alignment']['method']}")
-    if len(res):
-        text += (f", {len(res)} landmarks, residual max {res.max():.3g} mean "
-                 f"{res.mean():.3g} rad")
-    text += f", flipped faces {r['flipped_a']} (A aligned) / {r['flipped_b']} (B)"
-    return text
-
-
-def _cmd_correspond(args):
-    from ..cli import CommandError, _check_output, _write_json
-
-    out = _check_output(args.output, [args.mesh_a, args.mesh_b])
-    if out.suffix.lower() != ".npz":
-        raise CommandError(f"output {out} must end in .npz")
-    if args.report is not None:
-        _check_output(args.report, [args.mesh_a, args.mesh_b])
-    corr = _run_correspond(args)
-    corr.save(out)
-    if args.report is not None:
-        rep = dict(corr.report)
-        rep.update(a=str(args.mesh_a), b=str(args.mesh_b), output=str(out),
-                   residuals=[float(x) for x in corr.residuals])
-        _write_json(args.report, rep)
-    if not args.quiet:
-        print(_summary(args, corr) + f" -> {out}")
-    return 0
-
-
-def register_correspond(sub):
-    """Add the ``correspond`` sub-parser to the ``spherical`` command."""
-    p = sub.add_parser(
-        "correspond", help="point correspondence of two meshes by their maps",
-        description="Map A and B onto the sphere, align A's map to B's by "
-        "landmark pairs and write, for every vertex of A, the face of B, the "
-        "barycentric coordinates and the 3D point on B (arrays face, bary, "
-        "points), the same from B to A (reverse_*), and the landmark "
-        "residuals in radians (residuals).",
-    )
-    _add_common(p)
-    p.add_argument("-o", "--output", required=True, help="output .npz")
-    p.add_argument("--report", default=None, help="write a JSON report")
-    p.set_defaults(func=_cmd_correspond)
-    return p

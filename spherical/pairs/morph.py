@@ -117,14 +117,15 @@ class Morph:
         import pyvista as pv
         from PIL import Image
 
-        from ..maps.picture import _polydata
+        from ..mesh.convert import to_polydata
+        from ..mesh.io import atomic_output
 
         path = Path(path)
         if path.suffix.lower() != ".gif":
             raise errors.MeshError(f"GIF output {path} must end in .gif")
         lo = self.frames.reshape(-1, 3).min(axis=0)
         hi = self.frames.reshape(-1, 3).max(axis=0)
-        mesh = _polydata(self.frames[0], self.F)
+        mesh = to_polydata(self.frames[0], self.F)
         kw = {}
         if scalars is not None:
             sc = np.asarray(scalars, dtype=np.float64)
@@ -162,12 +163,10 @@ class Morph:
             plotter.close()
         if loop and len(images) > 2:
             images = images + images[-2:0:-1]
-        tmp = path.with_name(path.name + ".part")
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=int(round(1000 * duration)), loop=0)
-        import os
-
-        os.replace(tmp, path)
+        with atomic_output(path) as tmp:
+            images[0].save(tmp, format="GIF", save_all=True,
+                           append_images=images[1:],
+                           duration=int(round(1000 * duration)), loop=0)
         return path
 
 
@@ -257,84 +256,3 @@ def morph_frames(A, B, corr, n_frames, *, connectivity="source", level=4):
     return Morph(frames=frames, F=np.asarray(F, dtype=np.int64), t=t,
                  connectivity=connectivity, report=report)
 
-
-# --- the command ----------------------------------------------------------------
-
-
-def _positive_frames(text):
-    import argparse
-
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected an integer, found {text!r}"
-        ) from None
-    if v < 2:
-        raise argparse.ArgumentTypeError(f"needs at least 2 frames, found {v}")
-    return v
-
-
-def _cmd_morph(args):
-    from ..cli import CommandError, _check_output, _write_json
-    from .correspond import _run_correspond, _summary
-
-    outdir = Path(args.output)
-    if outdir.exists() and not outdir.is_dir():
-        raise CommandError(f"output {outdir} exists and is not a folder")
-    if not outdir.parent.exists():
-        raise CommandError(
-            f"cannot write {outdir}: folder {outdir.parent} does not exist"
-        )
-    if args.gif is not None:
-        gif = _check_output(args.gif, [args.mesh_a, args.mesh_b])
-        if gif.suffix.lower() != ".gif":
-            raise CommandError(f"--gif {gif} must end in .gif")
-    corr = _run_correspond(args)
-    from ..mesh.io import read_map, read_mesh
-
-    A, B = (read_map(m)[:2] if Path(m).suffix.lower() == ".npz" else read_mesh(m)
-            for m in (args.mesh_a, args.mesh_b))
-    level = args.common
-    morph = morph_frames(A, B, corr, args.frames,
-                         connectivity="source" if level is None else "common",
-                         level=4 if level is None else level)
-    outdir.mkdir(exist_ok=True)
-    paths = morph.save_ply(outdir)
-    report = dict(corr.report)
-    report.update(morph.report, a=str(args.mesh_a), b=str(args.mesh_b),
-                  residuals=[float(x) for x in corr.residuals],
-                  frames_written=[p.name for p in paths])
-    if args.gif is not None:
-        morph.save_gif(gif)
-        report["gif"] = str(gif)
-    _write_json(outdir / "morph.json", report)
-    if not args.quiet:
-        print(_summary(args, corr) + f"; {len(paths)} frames -> {outdir}"
-              + (f", {args.gif}" if args.gif is not None else ""))
-    return 0
-
-
-def register_morph(sub):
-    """Add the ``morph`` sub-parser to the ``spherical`` command."""
-    from .correspond import _add_common
-
-    p = sub.add_parser(
-        "morph", help="morph between two meshes along their correspondence",
-        description="Correspond A and B through their spherical maps (see "
-        "'spherical correspond') and write the frames of the straight-line "
-        "morph from A to B as DIR/frame_000.ply ..., a JSON report "
-        "DIR/morph.json and optionally an animated GIF.",
-    )
-    _add_common(p)
-    p.add_argument("--frames", type=_positive_frames, default=10,
-                   help="number of frames, >= 2 (default: 10)")
-    p.add_argument("--common", type=int, default=None, metavar="LEVEL",
-                   help="interpolate in a common connectivity: an icosphere of "
-                   "LEVEL subdivisions pulled back through both maps (default: "
-                   "A's connectivity)")
-    p.add_argument("-o", "--output", required=True, metavar="DIR",
-                   help="output folder (created if missing)")
-    p.add_argument("--gif", default=None, help="also write an animated GIF")
-    p.set_defaults(func=_cmd_morph)
-    return p

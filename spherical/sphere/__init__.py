@@ -6,7 +6,6 @@ from ..mesh.lazy import exports as _exports
 
 _EXPORTS = {
     "SphereLocator": ".locate",
-    "locate": ".locate",
     "Distortion": ".metrics",
     "triple_products": ".metrics",
     "collapsed_mask": ".metrics",
@@ -27,7 +26,6 @@ _EXPORTS = {
     "MobiusInfo": ".mobius",
     "tangent_basis": ".tangent",
     "PullBack": ".pull_back",
-    "pull_back": ".pull_back",
     "interpolate": ".pull_back",
 }
 
