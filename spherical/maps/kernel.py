@@ -372,7 +372,7 @@ def _refute_on_a_sample(check):
     ``_SAMPLE`` of them) already leave no interior point: their intersection
     contains the kernel, so an empty one proves the mesh is not star-shaped
     without the planes of all faces (a third of ``auto``'s kernel test on
-    the 954k-face bunny).  Returns quietly otherwise."""
+    a scanned animal of 954k faces).  Returns quietly otherwise."""
     F = check.F_outward
     faces = np.arange(0, len(F), max(1, len(F) // _SAMPLE))
     mid, diag, Vn = _frame(check.V)

@@ -2,8 +2,8 @@
 
 Convex-combination maps onto a triangle, lifted by inverse stereographic
 projection, pack the vertices of long protrusions exponentially densely: in
-float64 their triangles collapse to zero area and flip (on the corpus horse
-and scorpion by thousands).  This module avoids that by never solving a
+float64 their triangles collapse to zero area and flip (by thousands on a
+shape with long legs or a long curled tail).  This module avoids that by never solving a
 global system.  The mesh is coarsened by levels of half-edge collapses down to
 a tetrahedron, the tetrahedron is embedded on the sphere, and the vertices are
 put back level by level, each strictly inside the spherical kernel of its
@@ -705,7 +705,7 @@ def progressive_map(V, F=None, *, smooth=3, progress=False):
     dropped.  If a step fails numerically, or the smallest triangle ends below
     1e-10 of the mean area, the refinement is redone with the next relaxation
     setting of ``_ATTEMPTS`` and the best bijective result is kept (on the
-    corpus the first setting always succeeded).  The final map is checked
+    test meshes the first setting always succeeded).  The final map is checked
     independently (orientation of every face, chordal areas above 1e-14 of
     the mean, covering degree 1 from the sum of spherical excesses).
 

@@ -21,7 +21,7 @@ circle span a chordal triangle whose area stays about ``L^3 / 16`` (its
 sagitta) however close to the great circle they get, and the spherical
 triangle can pass through zero and flip while its chordal area barely
 changes.  ``log |N|`` alone is then no barrier: on the progressive map of
-the corpus scorpion, 12,508 faces had ``det / |N| < 0.5`` (long slivers
+a shape with many long thin legs, 12,508 faces had ``det / |N| < 0.5`` (long slivers
 along great circles, edges up to 0.9 rad against a median of 0.03) and the
 Newton steps of a chordal-only energy pushed them through zero at step
 lengths down to 3e-5, so the flip-safe line search froze the refinement
@@ -42,7 +42,7 @@ tangential displacement of all vertices at once, ``(H + mu R) u = -g``:
   6 x 6 face block projected onto its positive eigenvalues.  The second
   derivative of ``det`` is what sees a step that keeps the linearised area of
   a sliver right but shears it through zero; without it the step length on
-  the scorpion stayed at 1/64.
+  the many-legged shape stayed at 1/64.
 * a face whose linearised oriented area the step drives below
   ``1 - _STIFFEN`` of its value has its Gauss-Newton weight raised (by the
   square of the overshoot, remembered and halved on later steps), the
@@ -60,7 +60,7 @@ tangential displacement of all vertices at once, ``(H + mu R) u = -g``:
   by orders of magnitude (the protrusions of a Tutte map) do not dominate
   the step; when that step does not go downhill for the true energy (a few
   far-off faces can outweigh the clip, as on the progressive map of the
-  corpus bumpy, which then stalled at 0.48), the exact gradient is used.
+  radially bumpy sphere, which then stalled at 0.48), the exact gradient is used.
 * after a step of length at least 1/2 the factorisation serves the next
   step too (at most ``reuse`` steps): the model was good.
 
@@ -71,7 +71,7 @@ the first did at least a quarter of the global step's work): the vertices of
 one independent set (no two in a face; about 7 sets) move at once, each by a
 Newton step of the energy of its own star with backtracking.  Within a star
 ``det`` and ``N`` are affine in the moving vertex, so these moves are exact
-where the global linearisation is poorest (around slivers); on the scorpion
+where the global linearisation is poorest (around slivers); on the many-legged shape
 the first sweep took 18% off the energy where the global step took 2%.
 Every accepted state has every face positively oriented, so the result is
 bijective by construction, and the energy decreases at every step.
@@ -281,8 +281,8 @@ def _colour_classes(F, n, ei, ej):
     Jones-Plassmann colouring: in each round the uncoloured vertices whose
     random priority beats all their uncoloured neighbours' take the smallest
     colour none of their neighbours has (a bit mask per vertex), so a colour
-    is reused across rounds and there are few classes (about 7 on the
-    corpus).  Each class comes with its corners: the incident faces ``f``,
+    is reused across rounds and there are few classes (about 7 on
+    typical meshes).  Each class comes with its corners: the incident faces ``f``,
     the class-local vertex of each corner and the two other vertices.
     """
     prio = np.random.default_rng(0).random(n)
@@ -426,8 +426,9 @@ def _line_search(st, D, F, w, log_w, margin):
     stays above its floor and the energy decreases.  All vertices take the
     same ``t``: holding back the vertices of the faces that would fall below
     their floor (the first version did) shears their neighbours, which then
-    fall below theirs -- on the Tutte map of the bunny 65 such faces became
-    189 after the per-vertex halvings, on the progressive map of the scorpion
+    fall below theirs -- on the Tutte map of a scanned animal 65 such faces
+    became 189 after the per-vertex halvings, on the progressive map of the
+    many-legged shape
     they froze most of the mesh.
     """
     floor = _floor(st.det, margin)

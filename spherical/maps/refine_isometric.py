@@ -1,8 +1,9 @@
 """Flip-safe refinement of a bijective spherical map towards an isometry.
 
 Conformal maps (``tutte``, ``conformal``, ``hemispheres``) keep angles and
-crush areas: on the corpus bunny a fifth of the faces cover less than a
-tenth of their share of the sphere, and the largest area ratio is 10^6.
+crush areas: on a scanned animal with long ears a fifth of the faces cover
+less than a tenth of their share of the sphere, and the largest area ratio is
+10^6.
 Equal-area refinement (:mod:`spherical.maps.refine_area`) fixes the areas at the
 price of the angles.  This module moves the vertices over the sphere to
 lower both at once, with the symmetric Dirichlet energy (Smith and Schaefer,
@@ -42,9 +43,10 @@ oriented, so the result is bijective by construction, and the energy
 decreases at every step.  The first trial step of an iteration is four
 times the last accepted one (at most 1).
 
-The proxy's steps are long on round-faced starts (the bunny's Tutte map:
-13 steps) and short on anisotropic ones (the area-refined scorpion: steps of
-2e-4 to 0.03, energy 15.6 after 40).  Once a proxy step is shorter than 1/16
+The proxy's steps are long on round-faced starts (a Tutte map of a
+scanned animal: 13 steps) and short on anisotropic ones (the area-refined map
+of a shape with many long thin legs: steps of 2e-4 to 0.03, energy 15.6 after
+40).  Once a proxy step is shorter than 1/16
 and lowers the energy by less than a fifth, the refinement switches to
 projected Newton steps (Teran, Sifakis, Irving and Fedkiw 2005): per face,
 the exact 9 x 9 Hessian of the energy in the corner positions (through
@@ -52,14 +54,14 @@ the exact 9 x 9 Hessian of the energy in the corner positions (through
 to the corners' tangent planes with the sphere's curvature term
 ``-(g . x) I``, projected onto its positive eigenvalues.  A Newton step costs
 about three proxy steps (the batched 6 x 6 eigendecompositions) and goes
-much further there: on the area-refined scorpion energy 5.75 after 40.
-Far from the minimum the proxy is better (from the bunny's Tutte map it
+much further there: on that many-legged shape energy 5.75 after 40.  Far
+from the minimum the proxy is better (from the scanned animal's Tutte map it
 divides the energy by 1,000 in one step, Newton by 5), hence the switch.
 
-Starts with long slivers (the progressive map of the corpus scorpion:
+Starts with long slivers (the progressive map of the many-legged shape:
 12,508 faces with ``det / |N| < 0.5``) leave the tangent-plane model poor:
 its first steps there were about 1e-8 long.  (Extreme area ratios alone do
-not: on the Tutte map of the corpus horse, area ratios up to 10^11, the
+not: on the Tutte map of a four-legged animal, area ratios up to 10^11, the
 steps grow from 2e-4 to 0.06 in five iterations.)  When each of the first
 five steps is shorter than ``1e-3`` the map is first refined towards equal
 area (:func:`spherical.maps.refine_area.refine_area`, which handles slivers with

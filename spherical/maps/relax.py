@@ -14,7 +14,7 @@ the heat flow, with one sparse factorisation and one solve per step, so each
 step moves the whole map instead of one ring of neighbours per sweep;
 ``"jacobi"`` takes explicit sweeps (one sparse product each); ``"multires"``
 starts from a coarse-to-fine relaxation of a collapse hierarchy instead of
-the centroid projection.  On the corpus the implicit schedule reaches zero
+the centroid projection.  On the test meshes the implicit schedule reaches zero
 flips on more meshes, and sooner, than the other two (see
 ``benchmarks/bench_relax.py``).
 
@@ -489,7 +489,7 @@ def relax_map(V, F=None, *, weights="uniform", max_sweeps=2000, tol=1e-6,
                         break
                     if sweep - best_sweep >= _PATIENCE:
                         # near its (folded) fixed point the flow only creeps:
-                        # on the corpus the fewest flips never came later
+                        # on the test meshes the fewest flips never came later
                         stopped = "no_progress"
                         break
     finally:

@@ -332,8 +332,8 @@ def tutte_map(V, F=None, *, weights="mean_value", face=None, normalize=True,
 
     The face removed by default (:func:`choose_face`) is a large, regular
     face near the graph centre of the mesh, away from every protrusion: on
-    the corpus it matters more than anything else (a random face gives up to
-    hundreds of flipped faces on the horse and the scorpion, the chosen one
+    shapes with protrusions it matters more than anything else (a random face gives up to
+    hundreds of flipped faces on shapes with long legs, the chosen one
     none).
 
     After the lift, two things can go wrong in float64 and are checked:
@@ -360,13 +360,13 @@ def tutte_map(V, F=None, *, weights="mean_value", face=None, normalize=True,
     positive, so every round is again a Tutte embedding.  This is the stretch-minimising
     reweighting of Yoshizawa, Belyaev and Seidel ("A fast and simple
     stretch-minimizing mesh parameterization", SMI 2004) with the area
-    stretch of the lifted map.  On the horse it removes all 3,579 collapsed
+    stretch of the lifted map.  On a four-legged animal it removes all 3,579 collapsed
     faces in five rounds and lowers the mean |log area ratio| from 5.3 to
-    1.9; on the scorpion it only helps a little.
+    1.9; on a shape with many long thin legs it only helps a little.
 
     Orientation is tested with ``a . ((b - a) x (c - a))`` (see
     :func:`face_orientation`), which is reliable for faces far smaller than
-    the textbook ``a . (b x c)`` can resolve: on the horse and the scorpion,
+    the textbook ``a . (b x c)`` can resolve: on shapes with long legs,
     faces of 1e-11 across are correctly oriented but ``a . (b x c)`` gets
     hundreds of them wrong.
 

@@ -42,8 +42,8 @@ def lu_solver(A, *, step="sparse solve"):
 
 # up to this size SuperLU in symmetric mode (minimum degree on A + A^T, no
 # pivoting) factors faster than CHOLMOD through cholespy, whose set-up
-# dominates small systems (spot, 2,930 vertices: 7.6 ms against 10.2 ms for
-# factor + solve); above it CHOLMOD's ordering wins by far (igea, 134k:
+# dominates small systems (2,930 unknowns: 7.6 ms against 10.2 ms for
+# factor + solve); above it CHOLMOD's ordering wins by far (134k unknowns:
 # 1.3 s against 6.2 s) and PARDISO more so (below)
 _SMALL = 10000
 
@@ -188,8 +188,8 @@ def _cholmod_solver(C, step):
 # above _SMALL PARDISO (two threads here) is the fastest: factor + two
 # one-column solves of the Tutte system (benchmarks/bench_solvers.py) take,
 # SuperLU / CHOLMOD / PARDISO, 0.0505 / 0.0585 / 0.0264 s at 10k unknowns,
-# 0.172 / 0.177 / 0.081 s at 30k (bunny), 6.24 / 1.33 / 0.48 s at 134k
-# (igea), - / 7.2 / 1.8 s at 477k; from 2.5k to 8k SuperLU and PARDISO are
+# 0.172 / 0.177 / 0.081 s at 30k, 6.24 / 1.33 / 0.48 s at 134k,
+# - / 7.2 / 1.8 s at 477k; from 2.5k to 8k SuperLU and PARDISO are
 # within 10% of each other, below that SuperLU or CHOLMOD win
 
 

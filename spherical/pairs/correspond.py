@@ -123,8 +123,9 @@ def correspond(A, B, *, landmarks=None, align="rotation", method="conformal",
     method : str, default: "conformal"
         The sphere map for meshes given without one.  Conformal maps of two
         triangulations of one surface differ only by a Möbius map, which the
-        landmark alignment takes out (spot and a subdivided, renumbered copy
-        with 6 landmarks: mean error 0.1% of the bounding-box diagonal; with
+        landmark alignment takes out (a smooth animal model and a subdivided,
+        renumbered copy with 6 landmarks: mean error 0.1% of the bounding-box
+        diagonal; with
         ``tutte`` maps, which depend on the triangulation, 6 to 16%).
         ``conformal`` falls back to a bijective map where it must.
     **options
