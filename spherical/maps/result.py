@@ -274,6 +274,90 @@ class SphericalMap:
         else:
             write_mesh(path, self.S, self.F, overwrite=overwrite)
 
+    def _mesh_data(self, which):
+        """Positions of ``which`` mesh, and the per-face and per-vertex data
+        that :meth:`to_trimesh` and :meth:`to_pyvista` attach."""
+        if which not in ("sphere", "surface"):
+            raise ValueError(f"which must be 'sphere' or 'surface', found {which!r}")
+        from ..sphere.metrics import distortion
+
+        d = distortion(self.V, self.F, self.S, orientation=self.orientation)
+        faces = {"conformal": d.conformal, "log_area_ratio": d.log_area_ratio,
+                 "flipped": d.flipped}
+        if which == "sphere":
+            return self.S, faces, {"surface": self.V}
+        return self.V, faces, {"sphere": self.S}
+
+    def to_trimesh(self, which="sphere"):
+        """The map as a ``trimesh.Trimesh``, with its distortion per face.
+
+        Parameters
+        ----------
+        which : {"sphere", "surface"}, default: "sphere"
+            ``"sphere"``: the vertices are ``S`` (the sphere mesh, chordal
+            triangles); ``"surface"``: the vertices are ``V``.  The faces are
+            ``F`` either way, the vertex order that of ``V``.
+
+        Returns
+        -------
+        trimesh.Trimesh
+            Built with ``process=False`` (nothing merged or re-ordered).
+            ``face_attributes``: ``"conformal"`` (``0.5 (s1/s2 + s2/s1)``),
+            ``"log_area_ratio"`` (log of the normalised area ratio) and
+            ``"flipped"`` (bool), as :func:`spherical.distortion` defines
+            them; ``vertex_attributes``: the other mesh's positions
+            (``"surface"`` on the sphere mesh, ``"sphere"`` on the surface).
+
+        Examples
+        --------
+        >>> import spherical
+        >>> m = spherical.parameterize(*spherical.icosphere(1)).to_trimesh()
+        >>> m.vertices.shape, sorted(m.face_attributes)
+        ((42, 3), ['conformal', 'flipped', 'log_area_ratio'])
+        """
+        import trimesh
+
+        X, faces, points = self._mesh_data(which)
+        return trimesh.Trimesh(vertices=np.array(X), faces=np.array(self.F),
+                               process=False, face_attributes=faces,
+                               vertex_attributes={k: np.array(v)
+                                                  for k, v in points.items()})
+
+    def to_pyvista(self, which="sphere"):
+        """The map as a ``pyvista.PolyData``, with its distortion as cell data.
+
+        Parameters
+        ----------
+        which : {"sphere", "surface"}, default: "sphere"
+            ``"sphere"``: the points are ``S`` (the sphere mesh, chordal
+            triangles); ``"surface"``: the points are ``V``.  The cells are
+            the faces ``F`` either way, in order.
+
+        Returns
+        -------
+        pyvista.PolyData
+            ``cell_data``: ``"conformal"``, ``"log_area_ratio"`` and
+            ``"flipped"`` (as in :meth:`to_trimesh`); ``point_data``: the
+            other mesh's positions (``"surface"`` or ``"sphere"``), so
+            ``mesh.warp_by_vector`` or a second ``PolyData`` shows both.
+
+        Examples
+        --------
+        >>> import spherical
+        >>> p = spherical.parameterize(*spherical.icosphere(1)).to_pyvista()
+        >>> p.n_points, p.n_cells, sorted(p.cell_data.keys())
+        (42, 80, ['conformal', 'flipped', 'log_area_ratio'])
+        """
+        from ..mesh.objects import to_polydata
+
+        X, faces, points = self._mesh_data(which)
+        mesh = to_polydata(X, self.F)
+        for k, v in faces.items():
+            mesh.cell_data[k] = np.asarray(v)
+        for k, v in points.items():
+            mesh.point_data[k] = np.array(v)
+        return mesh
+
     # the array protocol: code that used the arrays the map functions
     # returned before they returned this result keeps working
     def __array__(self, dtype=None, copy=None):

@@ -1,4 +1,5 @@
-"""Meshes from the objects users hold: files, ``(V, F)`` pairs, trimesh meshes.
+"""Meshes from the objects users hold: files, ``(V, F)`` pairs, trimesh,
+pyvista and meshio meshes.
 
 The outer layer of the toolkit (:func:`spherical.parameterize`, the other entry
 points users call, the command line) accepts a mesh in any of these forms;
@@ -13,17 +14,24 @@ import sys
 import numpy as np
 
 from . import errors
+from .objects import meshio_arrays, polydata_arrays, to_polydata
 
 __all__ = ["mesh_arrays", "to_polydata"]
 
 
 def mesh_arrays(mesh):
-    """``(V, F)`` of a mesh given as a path, a ``trimesh.Trimesh`` or a pair.
+    """``(V, F)`` of a mesh given as a path, a mesh object or a pair.
 
     Parameters
     ----------
-    mesh : str, os.PathLike, trimesh.Trimesh or (V, F) pair
-        The mesh.
+    mesh : str, os.PathLike, trimesh.Trimesh, pyvista.PolyData, meshio.Mesh or (V, F) pair
+        The mesh.  A file is read by :func:`spherical.mesh.io.read_mesh`; a
+        ``pyvista.PolyData`` must hold triangles (its flat face array is
+        read by :func:`spherical.mesh.objects.polydata_arrays`; an
+        ``UnstructuredGrid`` of triangle cells is accepted too); of a
+        ``meshio.Mesh`` the triangle cell blocks are taken
+        (:func:`spherical.mesh.objects.meshio_arrays`).  Every object keeps
+        its vertex order.
 
     Returns
     -------
@@ -36,7 +44,15 @@ def mesh_arrays(mesh):
     MeshReadError
         A file that cannot be read as a mesh.
     ArrayShapeError
-        ``mesh`` is none of the accepted forms.
+        ``mesh`` is none of the accepted forms, or an object whose faces are
+        not triangles (the message says what was found).
+
+    Examples
+    --------
+    >>> import pyvista as pv
+    >>> V, F = mesh_arrays(pv.Icosphere(nsub=1))
+    >>> V.shape, F.shape
+    ((42, 3), (80, 3))
     """
     if isinstance(mesh, (str, os.PathLike)):
         from .io import read_mesh
@@ -44,43 +60,18 @@ def mesh_arrays(mesh):
         return read_mesh(mesh)
     if isinstance(mesh, (tuple, list)) and len(mesh) == 2:
         return mesh[0], mesh[1]
-    # a Trimesh exists only once trimesh is imported (importing it costs 0.2 s)
+    # an object of a library exists only once that library is imported (so
+    # nothing is imported here: trimesh alone costs 0.2 s)
     trimesh = sys.modules.get("trimesh")
     if trimesh is not None and isinstance(mesh, trimesh.Trimesh):
         return np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    pyvista = sys.modules.get("pyvista")
+    if pyvista is not None and isinstance(mesh, pyvista.DataSet):
+        return polydata_arrays(mesh)
+    meshio = sys.modules.get("meshio")
+    if meshio is not None and isinstance(mesh, meshio.Mesh):
+        return meshio_arrays(mesh)
     raise errors.ArrayShapeError(
-        "mesh must be a file path, a trimesh.Trimesh or a (V, F) pair, "
-        f"found {type(mesh).__name__}"
+        "mesh must be a file path, a trimesh.Trimesh, a pyvista.PolyData, a "
+        f"meshio.Mesh or a (V, F) pair, found {type(mesh).__name__}"
     )
-
-
-def to_polydata(V, F):
-    """A ``pyvista.PolyData`` of a triangle mesh, for pictures.
-
-    pyvista is imported here, on first use, never when this module is.
-
-    Parameters
-    ----------
-    V : (n, 3) array_like of float
-        Vertex positions (copied as float64; the caller's array is not kept).
-    F : (m, 3) array_like of int
-        Triangles.
-
-    Returns
-    -------
-    pyvista.PolyData
-        ``n`` points and ``m`` triangle cells.
-
-    Examples
-    --------
-    >>> from spherical.mesh.icosphere import icosphere
-    >>> V, F = icosphere(1)
-    >>> mesh = to_polydata(V, F)
-    >>> mesh.n_points, mesh.n_cells
-    (42, 80)
-    """
-    import pyvista as pv
-
-    F = np.asarray(F, dtype=np.int64).reshape(-1, 3)
-    cells = np.hstack([np.full((len(F), 1), 3, dtype=np.int64), F]).ravel()
-    return pv.PolyData(np.array(V, dtype=np.float64), cells)
