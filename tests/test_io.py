@@ -143,7 +143,7 @@ def test_bad_obj_lines(tmp_path):
 def test_write_refuses_unknown_suffix_and_overwrite(tmp_path, mesh):
     V, F = mesh
     with pytest.raises(ValueError, match="unknown output format"):
-        write_mesh(tmp_path / "m.stl", V, F)
+        write_mesh(tmp_path / "m.nosuchformat", V, F)
     p = tmp_path / "m.ply"
     write_mesh(p, V, F)
     with pytest.raises(ValueError, match="will not overwrite"):

@@ -27,11 +27,15 @@ def run(args):
     written) when ``--require-bijective`` is given and the map is not
     bijective."""
     from ..maps.parameterize import parameterize
+    from ..mesh.formats import output_format
     from ..mesh.io import WRITE_SUFFIXES, bundled_mesh
 
     mesh = Path(args.mesh) if args.mesh is not None else bundled_mesh()
     if args.output is not None:
-        out = check_output(args.output, [mesh], suffixes=WRITE_SUFFIXES)
+        # lh.NAME (FreeSurfer), .gii.gz and meshio's formats: no plain suffix
+        known = output_format(args.output, builtin=WRITE_SUFFIXES) is not None
+        out = check_output(args.output, [mesh],
+                           suffixes=None if known else WRITE_SUFFIXES)
     else:
         out = default_output(mesh, "_sphere.ply")
     for extra in (args.report, args.picture):

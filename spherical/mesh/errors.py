@@ -17,6 +17,7 @@ import numpy as np
 EXCEPTIONS = (
     "MeshError",
     "MeshReadError",
+    "MissingDependencyError",
     "EmptyMeshError",
     "ArrayShapeError",
     "FaceIndexError",
@@ -66,6 +67,15 @@ class MeshError(ValueError):
 
 class MeshReadError(MeshError):
     """A file could not be read as a triangle mesh."""
+
+
+class MissingDependencyError(MeshError, ImportError):
+    """A file format or a mesh object needs an optional package that is not
+    installed; the message names the package and the ``pip`` extra that
+    brings it (``pip install 'spherical[neuro]'``).
+
+    Both a :class:`MeshError` (the input cannot be used as it is) and an
+    :class:`ImportError` (what is missing is a package)."""
 
 
 class EmptyMeshError(MeshError):

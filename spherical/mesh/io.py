@@ -14,15 +14,21 @@ from pathlib import Path
 
 import numpy as np
 
+from . import formats
 from .errors import MeshReadError
 
 __all__ = ["read_mesh", "write_mesh", "read_map", "bundled_mesh", "jsonable",
            "atomic_output", "MESH_SUFFIXES", "WRITE_SUFFIXES"]
 
 MESH_SUFFIXES = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
+_OWN_SUFFIXES = MESH_SUFFIXES
+# the formats read through nibabel, pyvista and meshio (spherical.mesh.formats)
+MESH_SUFFIXES += formats.READ_SUFFIXES
 
 #: The suffixes :func:`write_mesh` writes.
 WRITE_SUFFIXES = (".ply", ".obj", ".npz")
+_OWN_WRITE = WRITE_SUFFIXES
+WRITE_SUFFIXES += formats.WRITE_SUFFIXES
 
 
 @contextmanager
@@ -152,7 +158,10 @@ def read_mesh(path):
         into one mesh; polygons are triangulated.  OBJ files are read by
         position index, so texture coordinates never split a vertex; STL
         files, which have no vertex list, get one vertex per distinct
-        position, in file order.
+        position, in file order.  GIfTI (``.gii``, ``.gii.gz``), FreeSurfer
+        surfaces (by their magic number, whatever the name), VTK (``.vtk``,
+        ``.vtp``, ``.vtu``) and, with meshio installed, its formats are read
+        by :mod:`spherical.mesh.formats`.
 
     Returns
     -------
@@ -172,6 +181,9 @@ def read_mesh(path):
         raise MeshReadError(f"cannot read {path}: no such file")
     if path.is_dir():
         raise MeshReadError(f"cannot read {path}: it is a folder, not a mesh file")
+    fmt = formats.input_format(path, builtin=_OWN_SUFFIXES)
+    if fmt is not None:  # GIfTI, FreeSurfer, VTK, meshio: spherical.mesh.formats
+        return formats.read_format(path, fmt)
     suffix = path.suffix.lower()
     if suffix not in MESH_SUFFIXES:
         raise MeshReadError(
@@ -249,15 +261,18 @@ def _write_obj(path, V, F):
         np.savetxt(fh, np.asarray(F) + 1, fmt="f %d %d %d")
 
 
-def write_mesh(path, V, F, S=None, *, overwrite=True):
-    """Write a mesh, or a spherical map, to PLY, OBJ or NPZ.
+def write_mesh(path, V, F, S=None, *, overwrite=True, format=None):
+    """Write a mesh, or a spherical map, to PLY, OBJ, NPZ or another format.
 
     Parameters
     ----------
     path : str or os.PathLike
         Output file; the suffix picks the format: ``.ply`` (binary, float64
         coordinates), ``.obj`` (17 significant digits) or ``.npz`` (arrays
-        ``V``, ``F`` and, when given, ``S``).
+        ``V``, ``F`` and, when given, ``S``); also GIfTI (``.gii``,
+        ``.gii.gz``), VTK (``.vtk``, ``.vtp``, ``.vtu``), FreeSurfer for a
+        name ``lh.NAME`` / ``rh.NAME`` and, with meshio installed, its
+        formats (:mod:`spherical.mesh.formats`).
     V : (n, 3) array_like of float
         Vertices.  For PLY and OBJ this is what is written as positions (pass
         the sphere ``S`` as ``V`` to write the map as a mesh).
@@ -267,14 +282,27 @@ def write_mesh(path, V, F, S=None, *, overwrite=True):
         A spherical map, stored in NPZ files only.
     overwrite : bool, default: True
         When False, an existing file is an error.
+    format : {None, "gifti", "freesurfer", "vtk", "meshio"}, default: None
+        Write this format whatever the name says (``"freesurfer"`` for a
+        file not named ``lh.NAME`` / ``rh.NAME``).
 
     Raises
     ------
     ValueError
-        Unknown suffix, or the file exists and ``overwrite`` is False.
+        Unknown suffix or format, or the file exists and ``overwrite`` is
+        False.
+    MissingDependencyError
+        The format needs nibabel or meshio, which is not installed.
     """
     path = Path(os.fspath(path))
     suffix = path.suffix.lower()
+    fmt = formats.output_format(path, format, builtin=_OWN_WRITE)
+    if fmt is not None:  # GIfTI, FreeSurfer, VTK, meshio: spherical.mesh.formats
+        if not overwrite and path.exists():
+            raise ValueError(f"will not overwrite {path}: the file exists")
+        with atomic_output(path) as tmp:
+            formats.write_format(tmp, V, F, fmt, name=path)
+        return
     if suffix not in WRITE_SUFFIXES:
         raise ValueError(
             f"cannot write {path}: unknown output format {suffix!r}; "
