@@ -23,12 +23,15 @@ globals().update({name: getattr(_errors, name) for name in _errors.EXCEPTIONS})
 
 _EXPORTS = {
     "errors": "spherical.mesh.errors",
+    "shapes": "spherical.mesh.shapes",
     # mesh
     "MeshCheck": "spherical.mesh.validate",
     "prepare": "spherical.mesh.validate",
     "check_arrays": "spherical.mesh.validate",
     "mesh_info": "spherical.mesh.validate",
     "validate_mesh": "spherical.mesh.validate",
+    "clean_mesh": "spherical.mesh.clean",
+    "CleanResult": "spherical.mesh.clean",
     "boundary_loop": "spherical.mesh.boundary",
     "map_to_circle": "spherical.mesh.boundary",
     "map_to_polygon": "spherical.mesh.boundary",

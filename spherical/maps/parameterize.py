@@ -12,6 +12,7 @@ from __future__ import annotations
 import inspect
 import time
 
+from ..mesh.clean import prepare_clean
 from ..mesh.validate import prepare
 from .registry import AUTO, available_methods, get_method
 from .result import SphericalMap
@@ -40,7 +41,7 @@ def _refiner(name):
 
 
 def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
-                 **options):
+                 clean=False, **options):
     """Map a closed genus-0 mesh onto the unit sphere.
 
     Parameters
@@ -62,6 +63,13 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
         bijective map (and raise otherwise).
     progress : bool, default: False
         Show a progress bar for methods that iterate.
+    clean : bool, default: False
+        First drop the vertices that belong to no face and merge exactly
+        coincident vertices (:func:`spherical.mesh.clean.clean_mesh`), and
+        nothing else; the result's ``V``, ``F`` and ``S`` are then those of
+        the cleaned mesh, ``result.options["clean"]`` holds the counts
+        (``dropped``, ``merged``) and the ``index`` from input to output
+        vertices (-1 for dropped), and a warning says what was done.
     **options
         Passed to the method (see its function, e.g.
         :func:`spherical.tutte_map`); ``auto`` takes none.
@@ -114,7 +122,10 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
     from .policy import run
 
     t0 = time.perf_counter()
-    check = prepare(mesh, F)
+    if clean:
+        check, cleaning = prepare_clean(mesh, F)
+    else:
+        check, cleaning = prepare(mesh, F), None
     t_valid = time.perf_counter() - t0
     result = run(method, check, options, progress=progress, started=t0)
     if refine is not None:
@@ -124,6 +135,10 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
         result.refinement = ref.details
         result.warnings = result.warnings + [w for w in ref.warnings
                                              if w not in result.warnings]
+    if cleaning is not None:
+        result.options["clean"] = cleaning.as_dict()
+        if cleaning.changed:
+            result.warnings = [cleaning.summary()] + result.warnings
     result.validation_seconds = t_valid
     result.seconds = time.perf_counter() - t0
     result._report = None  # the fields changed: report anew

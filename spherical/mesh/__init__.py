@@ -1,6 +1,7 @@
 """Floor 1, meshes as arrays: errors, validation (the prepared
-:class:`MeshCheck`), topology, weights, boundary loops and disc maps, sparse
-solvers, file I/O, generated spheres.
+:class:`MeshCheck`), cleaning on request, topology, weights, boundary loops
+and disc maps, sparse solvers, file I/O and formats, other libraries' mesh
+objects, generated spheres and shapes.
 """
 
 from .lazy import exports as _exports
@@ -10,6 +11,11 @@ _EXPORTS = {
     "map_to_circle": ".boundary",
     "map_to_polygon": ".boundary",
     "mesh_arrays": ".convert",
+    "to_polydata": ".convert",
+    "clean_mesh": ".clean",
+    "CleanResult": ".clean",
+    "polydata_arrays": ".objects",
+    "meshio_arrays": ".objects",
     "DiscSolution": ".disc",
     "solve_disc": ".disc",
     "tutte_disc": ".disc",
@@ -30,6 +36,8 @@ _EXPORTS = {
     "bundled_mesh": ".io",
     "jsonable": ".io",
     "MESH_SUFFIXES": ".io",
+    "WRITE_SUFFIXES": ".io",
+    "formats": ".formats",
     "exports": ".lazy",
     "spd_solver": ".sparse",
     "lu_solver": ".sparse",
@@ -58,6 +66,7 @@ _EXPORTS = {
     "mean_value_weights": ".weights",
     "laplacian": ".weights",
     "errors": ".errors",
+    "shapes": ".shapes",
 }
 
 __all__ = list(_EXPORTS)

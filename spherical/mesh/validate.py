@@ -368,6 +368,30 @@ def _sphere_fast_path(V, F, rep, info, zero_area_tol):
     return info
 
 
+#: How the advice of an error names the cleaning (spherical.mesh.clean).
+_CLEAN = "parameterize(..., clean=True), or spherical map --clean"
+
+
+def _coincident(V, F, labels=None):
+    """For an error's advice: ``(count, a, b)`` of the used vertices that
+    share their exact position with another used vertex (of another face
+    component when ``labels``, per face, is given), ``a`` and ``b`` a first
+    such pair; ``(0, None, None)`` when there are none."""
+    used = np.unique(F)
+    _, first, inv = np.unique(V[used] + 0.0, axis=0, return_index=True,
+                              return_inverse=True)
+    inv = inv.ravel()
+    twin = np.flatnonzero(used != used[first[inv]])  # not the first of its position
+    if labels is not None and len(twin):
+        comp = np.empty(len(V), dtype=np.int64)
+        comp[F.ravel()] = np.repeat(labels, 3)
+        twin = twin[comp[used[twin]] != comp[used[first[inv[twin]]]]]
+    if not len(twin):
+        return 0, None, None
+    b = int(used[twin[0]])
+    return len(twin), int(used[first[inv[twin[0]]]]), b
+
+
 def _analyse(V, F, *, zero_area_tol=1e-12):
     """All facts about a mesh with valid arrays; problems as (class, message)."""
     n, m = len(V), len(F)
@@ -439,12 +463,18 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
         sizes = np.bincount(labels)
         second = int(np.argsort(-sizes)[1])
         f2 = int(np.flatnonzero(labels == second)[0])
+        touching, a, b = _coincident(V, F, labels)
+        advice = ("map each piece on its own (e.g. trimesh.Trimesh.split) or "
+                  "keep the largest")
+        if touching:
+            advice = (f"the pieces touch at {touching} exactly coincident "
+                      f"vertices (vertex {b} is at the place of vertex {a}): "
+                      f"merge them ({_CLEAN})")
         problems.append((
             errors.ComponentsError,
             f"several components: the faces form {k} connected pieces "
             f"(largest {int(sizes.max())} faces, next {int(sizes[second])} "
-            f"faces starting at face {f2}); map each piece on its own "
-            "(e.g. trimesh.Trimesh.split) or keep the largest",
+            f"faces starting at face {f2}); {advice}",
             np.array([f2]),
         ))
 
@@ -455,12 +485,19 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
     info["closed"] = len(bnd) == 0
     if len(bnd):
         first_v = int(loops[0].min())
+        seam, a, b = _coincident(V, bnd)
+        advice = ("fill the holes (e.g. trimesh.repair.fill_holes) before "
+                  "mapping to the sphere")
+        if seam:
+            advice = (f"{seam} boundary vertices lie exactly on other vertices "
+                      f"(vertex {b} on vertex {a}): a seam stored twice; merge "
+                      f"them ({_CLEAN}), or fill the holes (e.g. "
+                      "trimesh.repair.fill_holes)")
         problems.append((
             errors.OpenBoundaryError,
             f"mesh is not closed: {len(loops)} boundary loop"
             f"{'s' if len(loops) != 1 else ''} ({len(bnd)} edges), first at "
-            f"vertex {first_v}; fill the holes (e.g. "
-            "trimesh.repair.fill_holes) before mapping to the sphere",
+            f"vertex {first_v}; {advice}",
             np.array([int(lp.min()) for lp in loops[:SHOW]]),
         ))
 
@@ -540,8 +577,8 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
         problems.append((
             errors.UnreferencedVertexError,
             f"unreferenced vertices: {len(unref)} vertices belong to no face, "
-            f"first at vertices {first_indices(unref)}; remove them "
-            "(e.g. igl.remove_unreferenced)",
+            f"first at vertices {first_indices(unref)}; drop them ({_CLEAN}; "
+            "or igl.remove_unreferenced)",
             unref,
         ))
 
