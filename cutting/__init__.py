@@ -13,6 +13,8 @@ _EXPORTS = {
     "flat_triangles": ".atlas",
     "orient2d": ".atlas",
     "uv_distortion": ".atlas",
+    "uv_face_distortion": ".atlas",
+    "uv_picture": ".picture",
     "uv_signed_area": ".atlas",
     "Cut": ".cut",
     "CutError": ".cut",

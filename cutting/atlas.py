@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Atlas", "uv_signed_area", "uv_distortion", "boundary_crossings",
-           "orient2d", "crossing_pairs", "flat_triangles"]
+__all__ = ["Atlas", "uv_signed_area", "uv_distortion", "uv_face_distortion",
+           "boundary_crossings", "orient2d", "crossing_pairs", "flat_triangles"]
 
 
 @dataclass
@@ -134,6 +134,55 @@ def uv_distortion(V, F, uv):
         "area": float((w * 0.5 * (det + 1.0 / det)).sum()),
         "max_conformal": float(conf.max()) if len(conf) else float("nan"),
     }
+
+
+def uv_face_distortion(V, F, uv):
+    """Per-face distortion of a chart (3D triangle -> (u, v) triangle).
+
+    The per-face values whose weighted means :func:`uv_distortion` gives.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+    F : (m, 3) array_like of int
+    uv : (m, 3, 2) array_like of float
+        Per-corner (u, v).
+
+    Returns
+    -------
+    conformal : (m,) numpy float64 array
+        ``0.5 (s1/s2 + s2/s1)``; NaN on flipped, collapsed or degenerate faces.
+    log_area_ratio : (m,) numpy float64 array
+        ``log`` of the (u, v) area over the 3D area, after scaling the chart
+        to the mesh's total area (0: the face keeps its share of the area);
+        NaN where ``conformal`` is.
+    flipped : (m,) numpy bool array
+        Signed (u, v) area ``<= 0``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    >>> K, L, flipped = uv_face_distortion(V, [[0, 1, 2]], [[[0, 0], [2, 0], [0, 1]]])
+    >>> round(float(K[0]), 6), round(float(L[0]), 6), bool(flipped[0])
+    (1.25, 0.0, False)
+    """
+    uv = np.asarray(uv, dtype=np.float64)
+    P, dbl = flat_triangles(V, F)
+    A2 = 0.5 * uv_signed_area(uv)
+    A3 = 0.5 * dbl
+    flipped = ~(A2 > 0)
+    ok = ~flipped & (A3 > 0) & np.isfinite(P).all(axis=(1, 2))
+    conformal = np.full(len(A2), np.nan)
+    log_ratio = np.full(len(A2), np.nan)
+    if ok.any():
+        Q = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], axis=2)
+        s = np.linalg.svd(Q[ok] @ np.linalg.inv(P[ok]), compute_uv=False)
+        s2 = np.maximum(s[:, 1], 1e-300)
+        conformal[ok] = 0.5 * (s[:, 0] / s2 + s2 / s[:, 0])
+        scale = A3[ok].sum() / A2[ok].sum()
+        log_ratio[ok] = np.log(scale * A2[ok] / A3[ok])
+    return conformal, log_ratio, flipped
 
 
 def flat_triangles(V, F):

@@ -17,31 +17,7 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["register", "run_uv", "uv_picture"]
-
-
-def uv_picture(atlas, path, *, size=1024):
-    """Draw the (u, v) triangles of an atlas into a PNG (white background).
-
-    Parameters
-    ----------
-    atlas : Atlas
-    path : str or os.PathLike
-        Output ``.png``.
-    size : int, default: 1024
-        Width and height in pixels; ``v = 1`` is the top row.
-    """
-    import numpy as np
-    from PIL import Image, ImageDraw
-
-    img = Image.new("RGB", (size, size), (255, 255, 255))
-    draw = ImageDraw.Draw(img)
-    P = np.empty_like(atlas.uv)
-    P[..., 0] = atlas.uv[..., 0] * (size - 1)
-    P[..., 1] = (1.0 - atlas.uv[..., 1]) * (size - 1)
-    for tri in P.reshape(-1, 6).tolist():  # one polygon per face (drawing)
-        draw.polygon(tri, outline=(40, 90, 200))
-    img.save(os.fspath(path))
+__all__ = ["register", "run_uv"]
 
 
 def _read_image(path):
@@ -96,7 +72,9 @@ def run_uv(args):
     else:
         write_glb(out, atlas, image if image is not None else checkerboard())
     if args.picture:
-        uv_picture(atlas, args.picture)
+        from .picture import uv_picture
+
+        uv_picture(atlas, args.picture, title=mesh.name)
     r = atlas.report
     summary = {
         "input": str(mesh),

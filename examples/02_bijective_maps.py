@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from spherical.mesh.render import offscreen_plotter
 import spherical
 from spherical.mesh.io import read_mesh
 from spherical.sphere.metrics import distortion
@@ -68,15 +69,14 @@ from spherical.maps.picture import render_map  # noqa: E402
 for method, r in results.items():
     path = out / f"02_{name}_{method}.png"
     render_map(V, F, r.S, path, title=f"{method} ({r.method})", clim=(1.0, 1.5),
-               window_size=(800, 400))
+               window_size=(800, 700))
     print("wrote", path)
 
 # %% All spheres side by side, one colour range
 import pyvista as pv  # noqa: E402
 
-plotter = pv.Plotter(off_screen=True, shape=(1, len(results)),
+plotter = offscreen_plotter(shape=(1, len(results)),
                      window_size=(300 * len(results), 340), border=False)
-plotter.set_background("white")
 cells = np.hstack([np.full((len(F), 1), 3), F]).ravel()
 for col, (method, r) in enumerate(results.items()):
     plotter.subplot(0, col)

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 import pyvista as pv
 
+from spherical.mesh.render import offscreen_plotter
 import spherical
 from spherical.mesh.io import read_mesh
 from spherical.sphere.metrics import distortion, distortion_summary
@@ -81,8 +82,7 @@ print(f"refine_isometric: {d.iterations} steps ({d.stopped}), energy "
       f"{d.energy_before:.4g} -> {d.energy_after:.4g}, {iso.seconds:.2f} s")
 
 # %% The plot: flips and area distortion against sweeps / steps
-plotter = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1400, 600))
-plotter.set_background("white")
+plotter = offscreen_plotter(shape=(1, 2), window_size=(1400, 600))
 
 plotter.subplot(0, 0)
 chart = pv.Chart2D(x_label="relaxation sweep", y_label="count / value")

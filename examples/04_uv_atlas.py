@@ -21,6 +21,7 @@ import manifold3d as m3d
 import numpy as np
 import pyvista as pv
 
+from spherical.mesh.render import offscreen_plotter
 import spherical
 from cutting import checkerboard, disk_atlas, latlong_atlas, write_obj_with_uv
 from spherical.mesh.io import read_mesh
@@ -62,8 +63,7 @@ for layout, atlas in atlases.items():
 # %% Render both with a checkerboard texture, one fixed camera
 image = checkerboard(512, 16)
 texture = pv.Texture(image)
-p = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1200, 600))
-p.set_background("white")
+p = offscreen_plotter(shape=(1, 2), window_size=(1200, 600))
 for col, (layout, atlas) in enumerate(atlases.items()):
     p.subplot(0, col)
     cells = np.hstack([np.full((len(atlas.F_cut), 1), 3), atlas.F_cut]).ravel()

@@ -19,15 +19,15 @@ landmarks picked the same way by code.
 from pathlib import Path
 
 import numpy as np
-import pyvista as pv
 
+from spherical.mesh.render import offscreen_plotter
 import spherical
 from spherical.pairs.correspond import correspond
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import read_mesh
 from spherical.sphere.metrics import flipped_faces
 from spherical.pairs.morph import morph_frames
-from spherical.maps.picture import _polydata
+from spherical.mesh.convert import to_polydata
 
 out = Path("output")
 out.mkdir(exist_ok=True)
@@ -84,8 +84,7 @@ print(f"align warp    : landmark residuals (rad) {np.round(corr.residuals, 4)}, 
 colA = (VA - VA.min(axis=0)) / np.ptp(VA, axis=0)
 colB = np.einsum("qi,qij->qj", corr.reverse_bary, colA[FA[corr.reverse_face]])
 
-p = pv.Plotter(off_screen=True, shape=(1, 4), window_size=(1800, 460))
-p.set_background("white")
+p = offscreen_plotter(shape=(1, 4), window_size=(1800, 460))
 panels = [
     (f"A: {names[0]}", VA, FA, colA, VA[la]),
     ("A's aligned map", corr.S_a, FA, colA, corr.S_a[la]),
@@ -94,7 +93,7 @@ panels = [
 ]
 for col, (title, P, G, C, L) in enumerate(panels):
     p.subplot(0, col)
-    mesh = _polydata(P, G)
+    mesh = to_polydata(P, G)
     mesh.point_data["rgb"] = (np.clip(C, 0, 1) * 255).astype(np.uint8)
     p.add_mesh(mesh, scalars="rgb", rgb=True, smooth_shading=True)
     p.add_points(L, color="black", point_size=12, render_points_as_spheres=True)

@@ -17,10 +17,11 @@ from pathlib import Path
 
 import pyvista as pv
 
+from spherical.mesh.render import offscreen_plotter
 import spherical
 from remesh import delaunay_remesh, grid_remesh, remeshing_map
 from spherical.mesh.io import read_mesh
-from spherical.maps.picture import _polydata
+from spherical.mesh.convert import to_polydata
 
 out = Path("output")
 out.mkdir(exist_ok=True)
@@ -48,12 +49,11 @@ for name, r in schemes.items():
           f"genus {q['genus']}  normal flips {q['normal_flips']}")
 
 # %% Pictures with wireframes, one fixed camera
-p = pv.Plotter(off_screen=True, shape=(1, 5), window_size=(2000, 420))
-p.set_background("white")
+p = offscreen_plotter(shape=(1, 5), window_size=(2000, 420))
 panels = [("original", V, F)] + [(k, r.V, r.F) for k, r in schemes.items()]
 for col, (name, P, G) in enumerate(panels):
     p.subplot(0, col)
-    p.add_mesh(_polydata(P, G), color="#d9c7a0", show_edges=True,
+    p.add_mesh(to_polydata(P, G), color="#d9c7a0", show_edges=True,
                edge_color="#333333", line_width=0.4)
     p.add_text(name, font_size=9, color="black")
     p.view_isometric()
@@ -85,20 +85,19 @@ for name, r in charts.items():
           f"closed {q['closed']}  genus {q['genus']}  normal flips {q['normal_flips']}")
 
 # %% Pictures: the chart triangulation (seam in red) and the welded remesh
-p = pv.Plotter(off_screen=True, shape=(1, 4), window_size=(1800, 460))
-p.set_background("white")
+p = offscreen_plotter(shape=(1, 4), window_size=(1800, 460))
 for col, (name, r) in enumerate(charts.items()):
     # the chart lives on corners: one point per face corner
     uv = np.column_stack([r.uv.reshape(-1, 2), np.zeros(3 * len(r.F))])
     p.subplot(0, 2 * col)
-    p.add_mesh(_polydata(uv, np.arange(3 * len(r.F)).reshape(-1, 3)),
+    p.add_mesh(to_polydata(uv, np.arange(3 * len(r.F)).reshape(-1, 3)),
                color="#f4f1ea", show_edges=True, edge_color="#555555",
                line_width=0.3)
     p.add_text(f"{name}: the chart", font_size=9, color="black")
     p.view_xy()
     p.reset_camera()
     p.subplot(0, 2 * col + 1)
-    p.add_mesh(_polydata(r.V, r.F), color="#d9c7a0", show_edges=True,
+    p.add_mesh(to_polydata(r.V, r.F), color="#d9c7a0", show_edges=True,
                edge_color="#333333", line_width=0.4)
     seam = pv.PolyData(r.V, lines=np.hstack([np.full((len(r.seam), 1), 2),
                                              r.seam]).ravel())

@@ -137,12 +137,11 @@ def _run_disk_chart(mesh, options):
 
 def _picture(V0, F0, r, path):
     import numpy as np
-    import pyvista as pv
 
     from spherical.mesh.convert import to_polydata
+    from spherical.mesh.render import offscreen_plotter
 
-    p = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1200, 600))
-    p.set_background("white")
+    p = offscreen_plotter(shape=(1, 2), window_size=(1200, 600))
     back = np.asarray(r.report.get("backward_faces", []), dtype=np.int64)
     for col, (V, F, label) in enumerate(((V0, F0, "original"),
                                          (r.V, r.F, "remeshed"))):

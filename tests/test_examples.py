@@ -14,6 +14,7 @@ def test_example_runs(tmp_path, script):
     proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path,
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "X server" not in proc.stderr, proc.stderr[-3000:]  # quiet headless
     pictures = list((tmp_path / "output").glob("*.png")) + list(
         (tmp_path / "output").glob("*.gif"))
     assert pictures, "the example wrote no picture"

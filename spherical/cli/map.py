@@ -58,7 +58,7 @@ def run(args):
         from ..maps.picture import render_map
 
         render_map(result.V, result.F, result.S, args.picture,
-                   orientation=result.orientation,
+                   orientation=result.orientation, seconds=result.seconds,
                    title=f"{mesh.name}: {result.method}")
         report["picture"] = str(args.picture)
     if args.report is not None:
