@@ -9,7 +9,8 @@ from spherical import errors
 from spherical.pairs.correspond import correspond
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import read_mesh, write_mesh
-from spherical.pairs.morph import morph_frames
+from spherical.mesh.validate import mesh_info
+from spherical.pairs.morph import common_triangulation, morph_frames, normalized_frames
 from spherical.sphere.pull_back import pull_back
 
 
@@ -45,14 +46,54 @@ def test_common_connectivity_ends_on_both_surfaces(corpus):
     B = (V * np.array([1.5, 1.0, 1.0]), F)
     c = correspond(A, (B[0], B[1], V), align="none")
     m = morph_frames(A, B, c, 4, connectivity="common", level=3)
-    Q, G = icosphere(3)
+    Q, G, ia, ib = common_triangulation(c.S_a, V, 3)
     assert m.connectivity == "common" and np.array_equal(m.F, G)
+    # a closed genus-0 triangulation through every vertex of both maps
+    info = mesh_info(Q, G)
+    assert info["genus"] == 0 and info["unreferenced_vertices"] == 0
+    assert np.allclose(Q[ia], c.S_a) and np.allclose(Q[ib], V)
+    assert len(Q) <= len(c.S_a) + len(V) + len(icosphere(3)[0])
+    # the ends are exact at the vertices of their meshes, on the surface elsewhere
+    assert np.array_equal(m.frames[0][ia], A.V)
+    assert np.array_equal(m.frames[-1][ib], B[0])
     assert np.allclose(m.frames[0], pull_back(A.V, A.F, c.S_a, Q).points)
     assert np.allclose(m.frames[-1], pull_back(B[0], B[1], V, Q).points)
-    # the last frame lies on B's surface: the ellipsoid's equation, up to chords
     X = m.frames[-1] / np.array([1.5, 1.0, 1.0])
     r = np.linalg.norm(X, axis=1)
     assert r.max() <= 1.0 + 1e-9 and r.min() > 0.95
+
+
+def test_common_connectivity_keeps_a_protrusion_an_icosphere_misses():
+    """A ball with a long thin leg: the conformal map shrinks the leg to a
+    speck of the sphere, which an icosphere alone misses; the common
+    triangulation holds the leg's vertices, so the first frame has the leg."""
+    from spherical.maps.parameterize import parameterize
+    from spherical.mesh.shapes import octopus
+
+    V, F = octopus(legs=1, length=3.0, r=0.1, edge=0.2)
+    A = parameterize(V, F, method="conformal")
+    c = correspond(A, A, align="none")
+    m = morph_frames(A, A, c, 2, connectivity="common", level=3)
+    reach = np.linalg.norm(V - V.mean(axis=0), axis=1).max()
+    assert np.linalg.norm(m.frames[0] - V.mean(axis=0), axis=1).max() == pytest.approx(reach)
+    alone = pull_back(A.V, A.F, A.S, icosphere(3)[0]).points
+    assert np.linalg.norm(alone - V.mean(axis=0), axis=1).max() < 0.9 * reach
+
+
+def test_common_level_is_checked(pair):
+    A, B, c = pair
+    for bad in (-2, 1.5, True):
+        with pytest.raises(errors.MeshError, match="level must be an integer"):
+            morph_frames(A, B, c, 3, connectivity="common", level=bad)
+
+
+def test_gif_frames_are_normalised_in_size():
+    X = np.random.default_rng(0).normal(size=(2, 50, 3))
+    X[1] = 100 * X[0] + 7
+    N = normalized_frames(X)
+    assert np.allclose(N[0], N[1])
+    assert np.allclose(np.sqrt((N[0] ** 2).sum(axis=1).mean()), 1.0)
+    assert np.allclose(N.mean(axis=1), 0.0)
 
 
 def test_save_ply_and_gif(pair, tmp_path):

@@ -3,9 +3,16 @@
 :func:`morph_frames` interpolates linearly between A and the points of B that
 correspond to A's vertices (frames with A's connectivity), or between the
 pull-backs of one common sphere triangulation through both aligned maps
-(frames with that connectivity, exact at both ends up to the resolution of the
-common mesh).  :class:`Morph` writes the frames as PLY files and an animated
-GIF rendered off screen with pyvista.
+(frames with that connectivity, :func:`common_triangulation`).  :class:`Morph`
+writes the frames as PLY files and an animated GIF rendered off screen with
+pyvista, each frame scaled to the same size.
+
+Why the common triangulation holds every vertex of both meshes: a spherical
+map shrinks long protrusions (a cow's head and horns, an animal's legs) to
+tiny patches of the sphere (by factors of 1e-4 on a conformal map), so an
+icosphere alone, which samples the sphere evenly, puts few or no points there
+and the pulled-back frame loses the head.  With both meshes' vertices in it,
+each end passes through every vertex of its mesh.
 """
 
 from __future__ import annotations
@@ -18,7 +25,7 @@ import numpy as np
 from ..mesh import errors
 from ..sphere.pull_back import pull_back
 
-__all__ = ["Morph", "morph_frames"]
+__all__ = ["Morph", "morph_frames", "common_triangulation", "normalized_frames"]
 
 CONNECTIVITIES = ("source", "common")
 
@@ -52,10 +59,11 @@ class Morph:
     t : (k,) numpy float64 array
         Interpolation parameter of each frame, from 0 (A) to 1 (B).
     connectivity : str
-        ``"source"`` (A's faces) or ``"common"`` (an icosphere pulled back).
+        ``"source"`` (A's faces) or ``"common"`` (a triangulation of the
+        sphere through both maps' vertices, pulled back through both).
     report : dict
         Frame count, vertices, faces, and for ``"common"`` the icosphere
-        level.
+        level that fills it in.
     """
 
     frames: np.ndarray
@@ -85,12 +93,17 @@ class Morph:
                  scalars=None, color="#d9c7a0", cmap=None, show_edges=False):
         """Render the frames off screen with pyvista and write an animated GIF.
 
-        The camera is fixed (isometric direction, distance fitted to the
-        bounding sphere of all frames) so every frame is seen from the same
-        place.  Frames are
-        rendered with ``Plotter(off_screen=True)`` and written with Pillow
-        (a dependency of the project), which ``Plotter.open_gif`` would need
-        ``imageio`` for.
+        Each frame is drawn centred on its centroid and scaled to the same
+        size (root-mean-square distance of its vertices from the centroid),
+        so a small shape and a large one both fill the picture and the
+        animation shows the change of shape, not of size (the PLY frames of
+        :meth:`save_ply` keep the true positions).  The camera is fixed
+        (isometric direction, distance fitted to the bounding sphere of all
+        normalised frames) so every frame is seen from the same place.
+        Frames are rendered off screen
+        (:func:`spherical.mesh.render.offscreen_plotter`) and written with
+        Pillow (a dependency of the project), which ``Plotter.open_gif``
+        would need ``imageio`` for.
 
         Parameters
         ----------
@@ -114,18 +127,19 @@ class Morph:
         -------
         path : pathlib.Path
         """
-        import pyvista as pv
         from PIL import Image
 
         from ..mesh.convert import to_polydata
         from ..mesh.io import atomic_output
+        from ..mesh.render import offscreen_plotter
 
         path = Path(path)
         if path.suffix.lower() != ".gif":
             raise errors.MeshError(f"GIF output {path} must end in .gif")
-        lo = self.frames.reshape(-1, 3).min(axis=0)
-        hi = self.frames.reshape(-1, 3).max(axis=0)
-        mesh = to_polydata(self.frames[0], self.F)
+        frames = normalized_frames(self.frames)
+        lo = frames.reshape(-1, 3).min(axis=0)
+        hi = frames.reshape(-1, 3).max(axis=0)
+        mesh = to_polydata(frames[0], self.F)
         kw = {}
         if scalars is not None:
             sc = np.asarray(scalars, dtype=np.float64)
@@ -137,8 +151,7 @@ class Morph:
                 kw = {"scalars": "value", "cmap": cmap, "show_scalar_bar": False}
         else:
             kw = {"color": color}
-        plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
-        plotter.set_background("white")
+        plotter = offscreen_plotter(window_size=list(window_size))
         plotter.add_mesh(mesh, smooth_shading=True, show_edges=show_edges, **kw)
         # one camera for all frames: isometric direction, distance fitted to
         # the bounding sphere of every frame (set explicitly, so pyvista does
@@ -155,7 +168,7 @@ class Morph:
                                          dist + 2 * radius)
         images = []
         try:
-            for X in self.frames:
+            for X in frames:
                 mesh.points = X
                 plotter.render()
                 images.append(Image.fromarray(plotter.screenshot(return_img=True)))
@@ -168,6 +181,96 @@ class Morph:
                            append_images=images[1:],
                            duration=int(round(1000 * duration)), loop=0)
         return path
+
+
+def normalized_frames(frames):
+    """Frames centred on their centroids and scaled to unit RMS radius.
+
+    Parameters
+    ----------
+    frames : (k, n, 3) array_like of float
+
+    Returns
+    -------
+    (k, n, 3) numpy float64 array
+        ``(X - mean(X)) / sqrt(mean |X - mean(X)|^2)`` for each frame ``X``
+        (a frame of one point, or of coincident points, is only centred).
+    """
+    X = np.asarray(frames, dtype=np.float64)
+    X = X - X.mean(axis=1, keepdims=True)
+    rms = np.sqrt((X ** 2).sum(axis=2).mean(axis=1))
+    return X / np.where(rms > 0, rms, 1.0)[:, None, None]
+
+
+def common_triangulation(S_a, S_b, level=4, *, tol=1e-10):
+    """One triangulation of the sphere through both maps' vertices.
+
+    The spherical Delaunay triangulation (the convex hull) of the points of
+    A's aligned map, of B's map and of an icosphere of ``level``
+    subdivisions, points closer than ``tol`` (radians) taken as one.
+
+    Parameters
+    ----------
+    S_a, S_b : (nA, 3), (nB, 3) array_like of float
+        Unit vectors: A's map aligned to B's, and B's map.
+    level : int, default: 4
+        Icosphere subdivisions (4: 2,562 points) that fill in where neither
+        map has vertices; ``None`` or ``-1``: none.
+    tol : float, default: 1e-10
+
+    Returns
+    -------
+    Q : (q, 3) numpy float64 array
+        The points (A's first, in order, then those of B and of the
+        icosphere that are not already there).
+    F : (f, 3) numpy int64 array
+        Faces wound outward (counter-clockwise seen from outside).
+    index_a, index_b : (nA,), (nB,) numpy int64 arrays
+        The point of ``Q`` each vertex of A and of B is.
+
+    Examples
+    --------
+    >>> from spherical.mesh.icosphere import icosphere
+    >>> S, _ = icosphere(1)
+    >>> Q, F, ia, ib = common_triangulation(S, S, None)
+    >>> len(Q), len(F), bool((ia == ib).all())
+    (42, 80, True)
+    """
+    from scipy.spatial import ConvexHull, cKDTree
+
+    if level is not None and (isinstance(level, bool) or not isinstance(
+            level, (int, np.integer)) or level < -1):
+        raise errors.MeshError(
+            f"level must be an integer >= -1 (icosphere subdivisions that fill "
+            f"in the common triangulation; -1: none), found {level!r}")
+    S_a = np.asarray(S_a, dtype=np.float64)
+    S_b = np.asarray(S_b, dtype=np.float64)
+    parts = [S_a, S_b]
+    if level is not None and level >= 0:
+        from ..mesh.icosphere import icosphere
+
+        parts.append(icosphere(level)[0])
+    P = np.concatenate(parts)
+    # keep the first of every group of points within tol (A before B before
+    # the icosphere): a point's representative is the lowest index near it
+    rep = np.arange(len(P))
+    for i, j in sorted(cKDTree(P).query_pairs(tol)):
+        rep[j] = min(rep[j], rep[i])
+    while True:  # chains of near points: follow to the root
+        nxt = rep[rep]
+        if np.array_equal(nxt, rep):
+            break
+        rep = nxt
+    keep = np.flatnonzero(rep == np.arange(len(P)))
+    new = np.full(len(P), -1, dtype=np.int64)
+    new[keep] = np.arange(len(keep))
+    index = new[rep]
+    Q = P[keep]
+    F = ConvexHull(Q).simplices.astype(np.int64)
+    a, b, c = Q[F[:, 0]], Q[F[:, 1]], Q[F[:, 2]]
+    inward = np.einsum("ij,ij->i", a, np.cross(b - a, c - a)) < 0
+    F[inward] = F[inward][:, ::-1]
+    return Q, F, index[:len(S_a)], index[len(S_a):len(S_a) + len(S_b)]
 
 
 def morph_frames(A, B, corr, n_frames, *, connectivity="source", level=4):
@@ -185,12 +288,19 @@ def morph_frames(A, B, corr, n_frames, *, connectivity="source", level=4):
         ``"source"``: frames have A's faces; vertex ``i`` moves on a straight
         line from ``A.V[i]`` to ``corr.points[i]`` on B (the last frame is B
         resampled at A's vertices, so it is B only up to that resolution).
-        ``"common"``: an icosphere of ``level`` subdivisions is pulled back
-        through A's aligned map and through B's map; its vertices move on
-        straight lines between the two pull-backs, so both ends are
-        resamplings of the two surfaces with the same connectivity.
+        ``"common"``: one triangulation of the sphere through every vertex
+        of A's aligned map and of B's map, filled in with an icosphere of
+        ``level`` subdivisions (:func:`common_triangulation`), is pulled back
+        through both maps; its vertices move on straight lines between the
+        two pull-backs.  Both ends are exact at the vertices: the first
+        frame passes through every vertex of A (at exactly its position) and
+        the last through every vertex of B, the other points of each lie on
+        that surface, so no feature of either is lost.  The faces are the
+        common triangulation's, not A's or B's: each end is its surface
+        re-triangulated through (at least) all its own vertices.
     level : int, default: 4
-        Icosphere subdivisions for ``"common"`` (4: 2,562 vertices).
+        Icosphere subdivisions for ``"common"`` (4: 2,562 points; ``-1``:
+        none, only the two meshes' vertices).
 
     Returns
     -------
@@ -245,11 +355,11 @@ def morph_frames(A, B, corr, n_frames, *, connectivity="source", level=4):
     if connectivity == "source":
         P0, P1, F = VA, corr.points, FA
     else:
-        from ..mesh.icosphere import icosphere
-
-        Q, F = icosphere(level)
+        Q, F, ia, ib = common_triangulation(corr.S_a, corr.S_b, level)
         P0 = pull_back(VA, FA, corr.S_a, Q, orientation=corr.orientation_a).points
         P1 = pull_back(VB, FB, corr.S_b, Q, orientation=corr.orientation_b).points
+        P0[ia] = VA  # the ends are exact at the vertices
+        P1[ib] = VB
         report["level"] = int(level)
     frames = (1.0 - t)[:, None, None] * P0[None] + t[:, None, None] * P1[None]
     report.update(vertices=int(frames.shape[1]), faces=int(len(F)))
