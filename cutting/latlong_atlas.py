@@ -10,6 +10,7 @@ from scipy.sparse.csgraph import breadth_first_order, connected_components, dijk
 from scipy.sparse.linalg import splu, spsolve, spsolve_triangular
 
 from spherical import errors
+from spherical.mesh.geometry import double_areas
 from spherical.mesh.topology import unique_edges
 from spherical.mesh.validate import prepare
 from spherical.mesh.weights import laplacian, mean_value_weights, uniform_weights
@@ -46,8 +47,7 @@ def _least_area_rotation(V, F, S, *, n_poles=48, n_meridians=16, width=0.1,
     half great circle from ``p`` through ``m`` to ``-p`` (Gaussian weight of the
     angular distance, ``width`` radians).
     """
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    A = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    A = 0.5 * double_areas(V, F)
     C = S[F].sum(axis=1)
     C /= np.linalg.norm(C, axis=1, keepdims=True)
     step = max(1, len(F) // max_faces)

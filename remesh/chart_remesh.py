@@ -377,7 +377,10 @@ def _split(T, P, nb, wid):
 
 
 def _corner_angles(X, i, j, k):
-    """Angle at ``k`` of the 3D triangles ``i, j, k`` (radians)."""
+    """Angle at ``k`` of the 3D triangles ``i, j, k`` (radians).
+
+    By hand: the corners are those of candidate edge flips, not faces of a
+    mesh, so igl.internal_angles (per face) does not apply."""
     u, w = X[i] - X[k], X[j] - X[k]
     c = np.einsum("ij,ij->i", u, w)
     s = np.linalg.norm(np.cross(u, w), axis=1)

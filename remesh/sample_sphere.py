@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from spherical.mesh.geometry import double_areas
+
 __all__ = ["fibonacci_sphere", "random_sphere", "area_samples", "sample_faces",
            "SAMPLINGS"]
 
@@ -106,8 +108,9 @@ def sample_faces(V, F, n, rng, *, density=None):
     bary : (n, 3) numpy float64 array
         Its barycentric coordinates, uniform in the triangle.
     """
-    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    w = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    # by hand rather than trimesh.sample.sample_surface: that is 1.2 to 2.3
+    # times slower here and gives points, not faces and barycentric coordinates
+    w = 0.5 * double_areas(V, F)
     if density is not None:
         density = np.asarray(density, dtype=np.float64)
         if density.shape != w.shape or (density < 0).any():

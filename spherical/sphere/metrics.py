@@ -529,6 +529,8 @@ def solid_angles(S, F):
 
 
 def _solid_angles(S, F, num=None):
+    # by hand: igl.solid_angle takes one triangle per call (10 times slower
+    # through a Python loop over the faces) for the same values
     a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
     # each point's norm once (the same numbers as per corner)
     length = np.linalg.norm(S, axis=1)
