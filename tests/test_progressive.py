@@ -2,22 +2,48 @@
 
 from __future__ import annotations
 
+import manifold3d as m3d
 import numpy as np
 import pytest
 import trimesh
 
 from spherical.mesh.errors import MeshError, MethodError, OpenBoundaryError
 from spherical.mesh.io import read_mesh
-from spherical.mesh.shapes import octopus
 from spherical.maps.progressive import _verify, progressive_map
 from spherical.maps.hierarchy import build_hierarchy
 from spherical.mesh.validate import validate_mesh
 
 
-def _octopus(legs=6):
+def _capsule(p, q, r, seg=12):
+    p, q = np.asarray(p, float), np.asarray(q, float)
+    d = q - p
+    length = np.linalg.norm(d)
+    z = d / length
+    ang_y = np.degrees(np.arccos(z[2]))
+    ang_z = np.degrees(np.arctan2(z[1], z[0]))
+    cyl = m3d.Manifold.cylinder(length, r, r, seg)
+    cyl = cyl.rotate([0, ang_y, 0]).rotate([0, 0, ang_z]).translate(p)
+    return cyl + m3d.Manifold.sphere(r, seg).translate(p) + m3d.Manifold.sphere(
+        r, seg
+    ).translate(q)
+
+
+def _octopus(legs=6, length=3.0, r=0.12, edge=None):
     """A ball with long thin legs: a shape where Tutte maps crowd badly
-    (manifold3d's own coarse triangulation)."""
-    return octopus(legs=legs, edge=None)
+    (``edge``: refined to edges at most this long)."""
+    body = m3d.Manifold.sphere(0.8, 24)
+    for i in range(legs):
+        a = 2 * np.pi * i / legs
+        p = np.array([0.5 * np.cos(a), 0.5 * np.sin(a), -0.2])
+        q = p + length * np.array([np.cos(a), np.sin(a), -0.3 + 0.2 * i])
+        body = body + _capsule(p, q, r)
+    if edge is not None:
+        body = body.refine_to_length(edge)
+    mesh = body.to_mesh()
+    return (
+        np.asarray(mesh.vert_properties[:, :3], dtype=np.float64),
+        np.asarray(mesh.tri_verts, dtype=np.int64),
+    )
 
 
 def _independent_check(S, F, orientation=1):
