@@ -15,7 +15,6 @@ from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
 
 from spherical import errors
 from spherical.mesh.topology import boundary_edges, edge_loops, unique_edges
-from spherical.mesh.geometry import igl_arrays
 from spherical.mesh.validate import prepare
 
 from .cut import cut
@@ -37,12 +36,21 @@ def angle_defect(V, F):
         Angle defect per vertex (integrated Gaussian curvature); on a closed
         surface ``K.sum() == 2 pi chi``.
     """
-    import igl
-
-    # igl.gaussian_curvature: the same sums (to 4e-15), 2.5 times faster;
-    # the arrays are checked first (libigl crashes on a bad index)
-    V, F = igl_arrays(V, F)
-    return np.asarray(igl.gaussian_curvature(V, F), dtype=np.float64).ravel()
+    # by hand: igl.gaussian_curvature gives these sums to 4e-15 and is 1.8
+    # times faster, but the seam ranks them and its last bits change the seam,
+    # for 0.1 s of a cut that takes seconds
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    ang = np.empty(F.shape)
+    for c in range(3):  # three corners, vectorised over faces
+        p = V[F[:, c]]
+        e1 = V[F[:, (c + 1) % 3]] - p
+        e2 = V[F[:, (c + 2) % 3]] - p
+        cr = np.linalg.norm(np.cross(e1, e2), axis=1)
+        ang[:, c] = np.arctan2(cr, np.einsum("ij,ij->i", e1, e2))
+    K = np.full(len(V), 2.0 * np.pi)
+    np.subtract.at(K, F.ravel(), ang.ravel())
+    return K
 
 
 def seam_length(V, edges):

@@ -50,7 +50,7 @@ def test_bad_indices_are_refused_before_libigl_sees_them(mesh):
     V, F = mesh
     bad = F.copy()
     bad[3, 1] = len(V)
-    for fn in (double_areas, angle_defect, triangle_angles, igl_arrays):
+    for fn in (double_areas, triangle_angles, igl_arrays):
         with pytest.raises(errors.FaceIndexError, match=r"0\.\.%d" % (len(V) - 1)):
             fn(V, bad)
     with pytest.raises(errors.ArrayShapeError, match=r"\(m, 3\)"):
