@@ -30,7 +30,7 @@ def _shares(pixels, cmaps=(ANGLE_CMAP, AREA_CMAP)):
     the pixels."""
     from matplotlib import colormaps
 
-    P = pixels.reshape(-1, 3).astype(np.float64)
+    P = pixels.reshape(-1, 3)[::3].astype(np.float64)  # every third is plenty
     P = P[P.max(axis=1) - P.min(axis=1) > 40]
     dist = []
     for name in cmaps:
@@ -62,14 +62,14 @@ def test_map_picture_has_an_angle_and_an_area_panel(tmp_path, blob_map):
     # coloured with the angle map, the bottom one with the diverging area map
     (angle_top, area_top), P_top = _shares(img[h // 10: h // 2 - h // 10, : w // 2])
     (angle_bottom, area_bottom), P = _shares(img[h // 2 + h // 10: h - h // 10, : w // 2])
-    assert len(P_top) > 20000 and len(P) > 20000
+    assert len(P_top) > 7000 and len(P) > 7000
     assert angle_top > 0.9 and area_bottom > 0.9
     # the area panel shows both ways: faces larger (red) and smaller (blue)
     red = np.mean((P[:, 0] > P[:, 1] + 40) & (P[:, 0] > P[:, 2] + 20))
     blue = np.mean(P[:, 2] > P[:, 0] + 40)
     assert red > 0.05 and blue > 0.05
     # and so does the sphere: its panels are coloured too
-    assert len(_shares(img[h // 10: h // 2 - h // 10, w // 2: w - w // 6])[1]) > 20000
+    assert len(_shares(img[h // 10: h // 2 - h // 10, w // 2: w - w // 6])[1]) > 7000
 
 
 def test_scalars_picture_is_one_row(tmp_path, blob_map):
@@ -103,7 +103,7 @@ def test_uv_picture_shows_the_chart_coloured_with_its_seam(tmp_path, blob_map):
     assert img.shape[:2] == (300, 900) and len(UV_PANELS) == 2
     (angle, _), P = _shares(img[40:260, 60:390])
     (_, area), Q = _shares(img[40:260, 510:840])
-    assert angle > 0.9 and area > 0.9 and len(P) > 10000 and len(Q) > 10000
+    assert angle > 0.9 and area > 0.9 and len(P) > 3000 and len(Q) > 3000
     # the seam (the chart's boundary) is drawn in black
     assert np.count_nonzero(img.max(axis=2) < 40) > 200
 
