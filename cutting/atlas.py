@@ -116,24 +116,37 @@ def uv_distortion(V, F, uv):
         ``max_conformal``.  Means are weighted by 3D area; flipped or collapsed
         faces are left out (count them with :func:`uv_signed_area`).
     """
-    uv = np.asarray(uv, dtype=np.float64)
-    P, dbl = flat_triangles(V, F)
-    A3 = 0.5 * dbl
-    Q = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], axis=2)  # (m,2,2)
-    A2 = 0.5 * uv_signed_area(uv)
-    ok = (A2 > 0) & (A3 > 0)
-    scale = np.sqrt(A3[ok].sum() / A2[ok].sum()) if ok.any() else 1.0
-    J = scale * Q[ok] @ np.linalg.inv(P[ok])
-    s = np.linalg.svd(J, compute_uv=False)
-    s1, s2 = s[:, 0], np.maximum(s[:, 1], 1e-300)
-    w = A3[ok] / A3[ok].sum()
-    conf = 0.5 * (s1 / s2 + s2 / s1)
-    det = s1 * s2
+    conformal, log_ratio, _, A3 = _face_measures(V, F, uv)
+    ok = np.isfinite(conformal)
+    w = A3[ok] / A3[ok].sum() if ok.any() else A3[ok]
+    conf = conformal[ok]
+    det = np.exp(log_ratio[ok])  # of the Jacobian of the chart scaled to the mesh's area
     return {
         "conformal": float((w * conf).sum()),
         "area": float((w * 0.5 * (det + 1.0 / det)).sum()),
         "max_conformal": float(conf.max()) if len(conf) else float("nan"),
     }
+
+
+def _face_measures(V, F, uv):
+    """Per face: conformal distortion, log area ratio (NaN where undefined),
+    flipped, 3D area."""
+    uv = np.asarray(uv, dtype=np.float64)
+    P, dbl = flat_triangles(V, F)
+    A2 = 0.5 * uv_signed_area(uv)
+    A3 = 0.5 * dbl
+    flipped = ~(A2 > 0)
+    ok = ~flipped & (A3 > 0) & np.isfinite(P).all(axis=(1, 2))
+    conformal = np.full(len(A2), np.nan)
+    log_ratio = np.full(len(A2), np.nan)
+    if ok.any():
+        Q = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], axis=2)  # (m,2,2)
+        s = np.linalg.svd(Q[ok] @ np.linalg.inv(P[ok]), compute_uv=False)
+        s2 = np.maximum(s[:, 1], 1e-300)
+        conformal[ok] = 0.5 * (s[:, 0] / s2 + s2 / s[:, 0])
+        scale = A3[ok].sum() / A2[ok].sum()
+        log_ratio[ok] = np.log(scale * A2[ok] / A3[ok])
+    return conformal, log_ratio, flipped, A3
 
 
 def uv_face_distortion(V, F, uv):
@@ -167,21 +180,7 @@ def uv_face_distortion(V, F, uv):
     >>> round(float(K[0]), 6), round(float(L[0]), 6), bool(flipped[0])
     (1.25, 0.0, False)
     """
-    uv = np.asarray(uv, dtype=np.float64)
-    P, dbl = flat_triangles(V, F)
-    A2 = 0.5 * uv_signed_area(uv)
-    A3 = 0.5 * dbl
-    flipped = ~(A2 > 0)
-    ok = ~flipped & (A3 > 0) & np.isfinite(P).all(axis=(1, 2))
-    conformal = np.full(len(A2), np.nan)
-    log_ratio = np.full(len(A2), np.nan)
-    if ok.any():
-        Q = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], axis=2)
-        s = np.linalg.svd(Q[ok] @ np.linalg.inv(P[ok]), compute_uv=False)
-        s2 = np.maximum(s[:, 1], 1e-300)
-        conformal[ok] = 0.5 * (s[:, 0] / s2 + s2 / s[:, 0])
-        scale = A3[ok].sum() / A2[ok].sum()
-        log_ratio[ok] = np.log(scale * A2[ok] / A3[ok])
+    conformal, log_ratio, flipped, _ = _face_measures(V, F, uv)
     return conformal, log_ratio, flipped
 
 

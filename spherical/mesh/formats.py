@@ -317,8 +317,13 @@ def _read_vtk(path):
         raise errors.MeshReadError(
             f"cannot read {path} as a VTK file: {type(exc).__name__}: {exc}"
         ) from exc
+    return _arrays_of(path, data, polydata_arrays)
+
+
+def _arrays_of(path, obj, convert):
+    """``convert(obj)``, its MeshError as a MeshReadError naming ``path``."""
     try:
-        return polydata_arrays(data)
+        return convert(obj)
     except errors.MeshError as exc:
         raise errors.MeshReadError(f"cannot read {path}: {exc}") from exc
 
@@ -336,10 +341,7 @@ def _read_meshio(path):
         raise errors.MeshReadError(
             f"cannot read {path} with meshio: {type(exc).__name__}: {exc}"
         ) from exc
-    try:
-        return meshio_arrays(mesh)
-    except errors.MeshError as exc:
-        raise errors.MeshReadError(f"cannot read {path}: {exc}") from exc
+    return _arrays_of(path, mesh, meshio_arrays)
 
 
 def write_format(path, V, F, format, *, name=None):
