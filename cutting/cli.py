@@ -76,9 +76,10 @@ def run_uv(args):
 
     V, F = read_mesh(mesh)
     if args.layout == "latlong":
-        from spherical.maps.parameterize import parameterize
+        from spherical.maps.parameterize import map_for_job
 
-        smap = parameterize(V, F, method=args.method)
+        # the uv job's map (balanced) unless --method names another
+        smap = map_for_job((V, F), "uv", method=args.method)
         if not smap.bijective:
             raise errors.MeshError(
                 f"the {smap.method} map of {mesh.name} is not bijective "
@@ -127,6 +128,8 @@ def run_uv(args):
 
 def register(sub):
     """Add the ``uv`` sub-parser to ``spherical``'s sub-parsers."""
+    from spherical.maps.registry import JOBS, method_names
+
     p = sub.add_parser(
         "uv",
         help="cut a mesh open and write a (u, v) atlas (OBJ with vt, or GLB)",
@@ -137,8 +140,9 @@ def register(sub):
     )
     p.add_argument("mesh", help="mesh file (OBJ, PLY, OFF, STL, GLB)")
     p.add_argument("--layout", choices=("latlong", "disk"), default="latlong")
-    p.add_argument("--method", default="auto",
-                   help="spherical method for --layout latlong (default: auto)")
+    p.add_argument("--method", default=None, choices=method_names(),
+                   help=f"spherical method for --layout latlong (default: "
+                   f"{JOBS['uv'].method}, the uv job's map: {JOBS['uv'].why})")
     p.add_argument("--rotate", action="store_true",
                    help="latlong: put the seam where the mesh has the least area")
     p.add_argument("-o", "--output", required=True,

@@ -61,6 +61,9 @@ def run(args):
     write_mesh(out, r.V, r.F, S)
     report = {"input": str(mesh), "output": str(out), **info, "scheme": scheme,
               **r.report}
+    report["warnings"] = quality_warnings(r.report, info.get("map"), args)
+    for w in report["warnings"]:
+        print(f"warning: {w}", file=sys.stderr)
     if args.picture is not None:
         _picture(V0, F0, r, args.picture)
         report["picture"] = str(args.picture)
@@ -79,23 +82,65 @@ def run(args):
     return EXIT_OK
 
 
+#: A remesh farther than this from the surface (symmetric Hausdorff distance,
+#: relative to the bounding-box diagonal) is reported with a warning.
+HAUSDORFF_WARNING = 0.01
+
+
+def quality_warnings(report, map_report, args):
+    """The warnings of a remesh: too far from the surface, or faces facing
+    backwards, each with its figure and the option that would help.
+
+    Parameters
+    ----------
+    report : dict
+        The remesh's quality report (``hausdorff``, ``normal_flips``).
+    map_report : dict or None
+        The report of the spherical map it was pulled back through.
+    args : argparse.Namespace
+        The command's options (to say which to change).
+
+    Returns
+    -------
+    list of str
+    """
+    out = []
+    balanced = map_report is not None and map_report.get("method") == "balanced"
+    h = report.get("hausdorff")
+    if h is not None and h > HAUSDORFF_WARNING:
+        if not balanced and map_report is not None:
+            hint = ("map through the balanced map (--method balanced), whose "
+                    "areas are bounded, or sample by area (--delaunay N "
+                    "--sampling area)")
+        elif args.delaunay is not None and args.sampling != "area":
+            hint = "sample by area (--sampling area) or take more points"
+        elif args.delaunay is not None:
+            hint = "take more points (--delaunay with a larger N)"
+        else:
+            hint = ("take a finer grid, or Delaunay points sampled by area "
+                    "(--delaunay N --sampling area)")
+        out.append(f"the remesh is {100 * h:.2f}% of the bounding-box diagonal "
+                   f"from the surface (more than {100 * HAUSDORFF_WARNING:g}%): "
+                   f"parts of it are undersampled; {hint}")
+    nb = report.get("normal_flips")
+    if nb:
+        hint = ("--method balanced" if not balanced and map_report is not None
+                else "more samples (a finer --grid or a larger --delaunay N)")
+        out.append(f"{nb} faces of the remesh face backwards (their normal opposes "
+                   f"the surface's); try {hint}")
+    return out
+
+
 def _run_sphere(args, mesh, grid, chart):
     """Map to the sphere, then a sphere grid, Delaunay, or a latlong chart."""
-    from spherical.maps.parameterize import parameterize
-
     from .delaunay_remesh import delaunay_remesh
     from .grid_remesh import grid_remesh
+    from .remeshing_map import remeshing_map
 
-    refine = None if args.refine == "none" else args.refine
-    if chart is None:
-        # grids and Delaunay: the most conformal bijective map at hand
-        from .remeshing_map import remeshing_map
-
-        result = remeshing_map(mesh, method=args.method, refine=refine,
-                               progress=not args.quiet)
-    else:
-        result = parameterize(mesh, method=args.method, refine=refine,
-                              progress=not args.quiet)
+    refine = None if args.refine in (None, "none") else args.refine
+    # the remesh job's map (the balanced map) unless --method names another
+    result = remeshing_map(mesh, method=args.method, refine=refine,
+                           progress=not args.quiet)
     if not result.bijective:
         raise CommandError(
             f"the {result.method} map of {mesh.name} is not bijective "
@@ -167,7 +212,7 @@ def register(sub):
     """Add the ``remesh`` sub-parser to ``sub`` (the sub-parsers of
     :func:`spherical.cli.build_parser`) and return it."""
     from spherical.cli.map import REFINEMENTS
-    from spherical.maps.registry import method_names
+    from spherical.maps.registry import JOBS, method_names
 
     from .sample_sphere import SAMPLINGS  # numpy only
 
@@ -194,14 +239,12 @@ def register(sub):
     p.add_argument("--no-repair", action="store_true",
                    help="keep the sphere triangulation as it is: do not repair "
                    "faces whose normal opposes the surface (--grid, --delaunay)")
-    p.add_argument("--method", default="auto", choices=method_names(),
-                   help="spherical map method (default: auto, where a progressive "
-                   "map gives way to a more conformal one for --grid and "
-                   "--delaunay: remesh.remeshing_map)")
-    p.add_argument("--refine", choices=REFINEMENTS, default="none",
+    p.add_argument("--method", default=None, choices=method_names(),
+                   help=f"spherical map method (default: {JOBS['remesh'].method}, "
+                   f"the remesh job's map: {JOBS['remesh'].why})")
+    p.add_argument("--refine", choices=REFINEMENTS, default=None,
                    help="refine the map before remeshing (spherical.parameterize's "
-                   "refine): 'isometric' bounds the area distortion, so grids and "
-                   "Fibonacci points sample thin parts better (default: none)")
+                   "refine; default: none)")
     p.add_argument("-o", "--output", required=True, help="output .ply/.obj/.npz")
     p.add_argument("--report", default=None, help="write the quality report as JSON")
     p.add_argument("--picture", default=None, help="write a PNG, with wireframes")

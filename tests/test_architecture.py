@@ -179,6 +179,7 @@ def test_every_method_gives_one_result_type_with_the_same_report_keys(method):
 
 MAP_FUNCTIONS = {
     "kernel_map": lambda V, F: spherical.kernel_map(V, F),
+    "balanced_map": lambda V, F: spherical.balanced_map(V, F),
     "tutte_map": lambda V, F: spherical.tutte_map(V, F),
     "tutte_map(fallback=False)": lambda V, F: spherical.tutte_map(V, F, fallback=False),
     "hemispheres_map": lambda V, F: spherical.hemispheres_map(V, F),

@@ -284,7 +284,29 @@ def test_conformal_maps_correspond_a_retriangulated_non_star_mesh(corpus):
     Vb, Fb = np.asarray(Vs)[perm], inv[np.asarray(Fs)]
     ext = [int(np.argmax(V[:, k] * s)) for k in range(3) for s in (1, -1)]
     lb = [int(inv[i]) for i in ext]  # subdivision keeps the old vertices first
-    c = correspond_fn((V, F), (Vb, Fb), landmarks=(ext, lb), align="mobius")
+    c = correspond_fn((V, F), (Vb, Fb), landmarks=(ext, lb), align="mobius",
+                      method="conformal")
     diag = np.linalg.norm(V.max(axis=0) - V.min(axis=0))
     assert np.linalg.norm(c.points - V, axis=1).mean() < 0.01 * diag
     assert c.report["method_a"] == "conformal"
+
+
+def test_default_maps_of_a_rotated_renumbered_copy_correspond_exactly(corpus):
+    # the correspond job's map (balanced) depends on the geometry only: a
+    # rotated copy with renumbered vertices gets the same map up to a
+    # rotation, which four landmark pairs take out
+    from scipy.spatial.transform import Rotation
+
+    from spherical import correspond as correspond_fn
+    from spherical.mesh.io import read_mesh
+
+    V, F = read_mesh(corpus("good/spot.obj"))
+    perm = np.random.default_rng(1).permutation(len(V))
+    inv = np.argsort(perm)
+    R = Rotation.from_euler("xyz", [0.4, -1.2, 2.3]).as_matrix()
+    Vb, Fb = (V @ R.T)[perm], inv[F]
+    la = np.array([0, 100, 1000, 2000])
+    c = correspond_fn((V, F), (Vb, Fb), landmarks=(la, inv[la]))
+    assert c.report["method_a"] == c.report["method_b"] == "balanced"
+    err = np.linalg.norm(c.points - Vb[inv], axis=1)
+    assert err.mean() < 1e-4 * _diag(V)

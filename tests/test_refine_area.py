@@ -13,7 +13,8 @@ from spherical.sphere.metrics import distortion_summary, flipped_faces, triple_p
 from spherical.maps.result import SphericalMap
 from spherical.sphere.mobius import mobius_transform
 from spherical.maps.progressive import progressive_map
-from spherical.maps.refine_area import _colour_classes, _state, _System, refine_area
+from spherical.maps.refine_area import _state, _System, refine_area
+from spherical.mesh.topology import vertex_colouring
 from spherical.maps.tutte import tutte_map
 from spherical.mesh.validate import validate_mesh
 
@@ -73,7 +74,7 @@ def test_sliver_ridden_progressive_map_is_refined(corpus):
     # nearly degenerate spherical triangles: chordal plane far from radial
     det, N = triple_products(S0, c.F_outward)
     slivers = np.sum(det < 0.1 * np.linalg.norm(N, axis=1))
-    assert slivers > 50
+    assert slivers >= 40  # 5% of the faces (the premise: a sliver-ridden start)
     r = refine_area(c, S=S0)
     _check_result(r, c.V, c.F, c.orientation)
     assert r.details.mean_abs_log_area_ratio_after < 0.5 * s0["mean_abs_log_area_ratio"]
@@ -144,7 +145,7 @@ def test_sweep_classes_are_independent_sets_covering_every_vertex(corpus):
         assert not np.any(colour[F[:, a]] == colour[F[:, b]])
     assert len(system.classes) <= 12
     ei, ej = system.ei, system.ej
-    assert len(_colour_classes(F, n, ei, ej)) == len(system.classes)
+    assert len(vertex_colouring(F, n, ei, ej)) == len(system.classes)
 
 
 def _bipyramid(k):

@@ -13,6 +13,7 @@ from spherical.cli import main
 from spherical.mesh.io import read_map, read_mesh
 from spherical.sphere.metrics import distortion_summary, flipped_faces, singular_values
 from spherical.maps.parameterize import parameterize
+from spherical.maps.dirichlet import SymmetricDirichlet
 from spherical.maps.tutte import tutte_map
 from spherical.mesh.validate import validate_mesh
 
@@ -65,7 +66,7 @@ def test_gradient_matches_finite_differences(corpus):
     # bumpy's Tutte map: area ratios up to 10, so central differences are accurate
     V, F, S = _tutte(corpus, "good/bumpy.off")
     check = validate_mesh(V, F)
-    en = ri._Energy(check.V, check.F_outward)
+    en = SymmetricDirichlet(check.V, check.F_outward)
     E, _, G = en(S, grad=True)
     rng = np.random.default_rng(1)
     for _ in range(3):
@@ -83,7 +84,7 @@ def test_face_hessians_match_finite_differences_of_the_gradient(corpus):
     V, F, S = _tutte(corpus, "good/bumpy.off")
     check = validate_mesh(V, F)
     Fo = check.F_outward
-    en = ri._Energy(check.V, Fo)
+    en = SymmetricDirichlet(check.V, Fo)
     H, gf = ri._face_hessians(en, S)
     # the face gradients sum to the energy's gradient
     _, _, G = en(S, grad=True)

@@ -122,33 +122,23 @@ def test_remesh_repairs_backward_faces_unless_told_not_to(tmp_path, corpus, caps
     assert red[True] > 0 and red[False] == 0
 
 
-def test_remesh_uses_a_more_conformal_map_than_the_progressive_one(tmp_path, monkeypatch):
-    # a thin-legged octopus whose auto map is made the progressive one (what
-    # auto returns on the scorpion); remeshing then maps it again with the
-    # two-hemisphere map, its collapsed faces grown by area refinement
-    import importlib
-
-    from test_progressive import _octopus
-
+def test_remesh_uses_the_balanced_map_by_default_and_says_why(tmp_path):
+    # a thin-legged octopus: the remesh job's map is the balanced one (bounded
+    # angles and areas), the report says so and why; a method named by the
+    # user is kept as it is
     from spherical.mesh.io import write_mesh
+    from spherical.mesh.shapes import octopus
 
-    policy = importlib.import_module("spherical.maps.policy")
-    # auto made to return the progressive map at once
-    monkeypatch.setitem(policy.POLICY, "auto", policy.POLICY["progressive"])
-    V, F = _octopus(legs=6, length=5.0, r=0.06, edge=0.2)
+    V, F = octopus(legs=6, length=3.0, r=0.12, edge=0.2)
     src = tmp_path / "octopus.ply"
     write_mesh(src, V, F)
     out, rep = tmp_path / "o.ply", tmp_path / "o.json"
     assert main(["remesh", str(src), "--grid", "icosphere:3", "-o", str(out),
                  "--report", str(rep), "-q"]) == 0
     report = json.loads(rep.read_text())
-    used = report["map"]["remeshing_map"]
-    assert report["map"]["method"] == "hemispheres" and report["map"]["flipped"] == 0
-    assert used["replaced"] == "progressive"
-    assert used["used_conformal"] < used["replaced_conformal"]
-    assert report["map"]["distortion"]["conformal"]["mean"] == used["used_conformal"]
+    assert report["map"]["method"] == "balanced" and report["map"]["flipped"] == 0
+    assert report["map"]["reason"].startswith("remesh uses the balanced map by default")
     assert report["genus"] == 0 and report["closed"]
-    # a method named by the user is kept as it is
     from remesh import remeshing_map
 
     assert remeshing_map((V, F), method="progressive").method == "progressive"
@@ -162,8 +152,9 @@ def test_remesh_through_the_isometric_refinement_samples_thin_parts(tmp_path, co
     reports = {}
     for refine in ("none", "isometric"):
         out, rep = tmp_path / f"{refine}.ply", tmp_path / f"{refine}.json"
-        assert main(["remesh", str(knight), "--grid", "icosphere:4", "--refine", refine,
-                     "-o", str(out), "--report", str(rep), "-q"]) == 0
+        assert main(["remesh", str(knight), "--grid", "icosphere:4", "--method", "tutte",
+                     "--refine", refine, "-o", str(out), "--report", str(rep),
+                     "-q"]) == 0
         reports[refine] = json.loads(rep.read_text())
         assert reports[refine]["closed"] and reports[refine]["genus"] == 0
     iso = reports["isometric"]

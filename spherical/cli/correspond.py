@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..maps.registry import JOBS, method_names
 from .common import EXIT_OK, CommandError, check_output, write_json
 
 __all__ = ["register", "run", "add_pair_arguments", "run_correspondence",
@@ -40,9 +41,10 @@ def add_pair_arguments(p):
     p.add_argument("--align", default="rotation", choices=ALIGNMENTS,
                    help="alignment of A's map to B's (default: rotation; "
                    "without --landmarks: none)")
-    p.add_argument("--method", default="conformal",
-                   help="sphere map for mesh files (default: conformal, whose "
-                   "maps of two triangulations differ only by a Moebius map)")
+    p.add_argument("--method", default=None, choices=method_names(),
+                   help=f"sphere map for mesh files (default: "
+                   f"{JOBS['correspond'].method}, the correspond job's map: "
+                   f"{JOBS['correspond'].why})")
     p.add_argument("-q", "--quiet", action="store_true", help="no summary line")
 
 
@@ -82,7 +84,6 @@ def run_correspondence(args):
         A file is missing, ``--align`` needs landmarks that were not given,
         or ``--method`` is unknown.
     """
-    from ..maps.registry import method_names
     from ..pairs.correspond import correspond, read_landmarks
 
     meshes = _meshes(args)
@@ -92,11 +93,6 @@ def run_correspondence(args):
                      read_landmarks(args.landmarks[1]))
     elif args.align not in ("rotation", "none"):
         raise CommandError(f"--align {args.align} needs --landmarks LA LB")
-    if args.method not in method_names():
-        raise CommandError(
-            f"unknown --method {args.method!r}; choose one of "
-            + ", ".join(method_names())
-        )
     return correspond(meshes[0], meshes[1], landmarks=landmarks,
                       align=args.align if landmarks is not None else "none",
                       method=args.method)

@@ -5,6 +5,16 @@ fallback policy, the methods and :func:`parameterize`.
 from ..mesh.lazy import exports as _exports
 
 _EXPORTS = {
+    "balanced_map": ".balanced",
+    "BalancedDetails": ".balanced",
+    "rest_triangles": ".balanced",
+    "SymmetricDirichlet": ".dirichlet",
+    "LocalSweeps": ".dirichlet",
+    "LevelState": ".progressive",
+    "coarse_to_fine": ".progressive",
+    "JOBS": ".registry",
+    "Job": ".registry",
+    "job_map": ".registry",
     "conformal_map": ".conformal",
     "ConformalDetails": ".conformal",
     "CAP_ANGLES": ".conformal",

@@ -31,7 +31,10 @@ import scipy.sparse as sp
 
 from ..mesh.errors import MethodError
 
-__all__ = ["Level", "Hierarchy", "adjacency", "build_hierarchy"]
+__all__ = ["Level", "Hierarchy", "adjacency", "build_hierarchy", "geometric_order"]
+
+# lengths are compared after rounding to this many parts of the mean edge
+_QUANTUM = float(2**26)
 
 
 @dataclass
@@ -54,6 +57,56 @@ class Hierarchy:
     levels: list  # of Level, finest first
     F_coarse: np.ndarray  # (4, 3) faces of the final tetrahedron
     coarse_vertices: np.ndarray  # (4,) vertices of the tetrahedron
+
+
+def geometric_order(V, F, scale=None):
+    """A rank of the vertices that depends on the geometry, not the numbering.
+
+    Parameters
+    ----------
+    V : (n, 3) numpy float64 array
+    F : (m, 3) numpy int64 array
+    scale : float, optional
+        The length unit of the rounding (default: the mean edge length).
+
+    Returns
+    -------
+    rank : (n,) numpy int64 array
+        A permutation of ``0 .. n-1``.
+
+    Notes
+    -----
+    Vertices are ordered by their distance from the centroid, then by their
+    coordinates in the principal frame of the vertices (axes by decreasing
+    variance, each pointing to the side of positive third moment, the last
+    one completing a right-handed frame, so that a mirror pair of a
+    symmetric shape is told apart), all rounded to about 1e-8 of ``scale``
+    so that round-off in a rotated copy changes no comparison.  The same
+    vertices of a rotated, renumbered copy get the same rank; only exact
+    ties of all keys fall back to a fixed random order.
+    """
+    n = len(V)
+    used = np.zeros(n, dtype=bool)
+    used[F.ravel()] = True
+    if scale is None:
+        e0 = V[F[:, 1]] - V[F[:, 0]]
+        scale = float(np.sqrt(np.einsum("ij,ij->i", e0, e0)).mean()) or 1.0
+    P = (V - V[used].mean(axis=0)) / scale
+    P[~used] = 0.0
+    _, vecs = np.linalg.eigh(P[used].T @ P[used])
+    axes = vecs[:, ::-1].T  # decreasing variance
+    for k in range(2):
+        if np.sum((P[used] @ axes[k]) ** 3) < 0:
+            axes[k] = -axes[k]
+    axes[2] = np.cross(axes[0], axes[1])
+    Z = P @ axes.T
+    q = _QUANTUM / 64.0  # coarser for the frame, whose axes carry round-off too
+    keys = [np.random.default_rng(0).permutation(n)]
+    keys += [np.rint(Z[:, k] * q).astype(np.int64) for k in (0, 1, 2)]
+    keys.append(np.rint(np.linalg.norm(P, axis=1) * _QUANTUM).astype(np.int64))
+    rank = np.empty(n, dtype=np.int64)
+    rank[np.lexsort(keys)] = np.arange(n)
+    return rank
 
 
 def adjacency(Fa, n):
@@ -164,8 +217,20 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
     MethodError
         A level cannot be coarsened further or stops being a closed
         2-manifold (not expected on valid input; the message says which).
+
+    Notes
+    -----
+    The choices depend on the geometry only, not on the vertex numbering or
+    on a rotation of the mesh: collapse costs are compared after rounding to
+    about 1e-8 of the mean edge length (so that round-off in the lengths of
+    a rotated copy changes no comparison), and equal costs are ordered by
+    each vertex's distance from the centroid, rounded likewise; only exact
+    geometric ties (a symmetric mesh) fall back to a fixed random order of
+    the vertices.
     """
     n, m = len(V), len(F)
+    e0 = V[F[:, 1]] - V[F[:, 0]]
+    scale = float(np.sqrt(np.einsum("ij,ij->i", e0, e0)).mean()) or 1.0
     Fc = F.copy()
     alive = np.ones(m, dtype=bool)
     active = np.zeros(n, dtype=bool)
@@ -173,8 +238,7 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
     n_act = int(active.sum())
     levels = []
     dmax, tmax = max_degree, max_target_degree
-    rng = np.random.default_rng(0)
-    tie = rng.permutation(n)
+    order = geometric_order(V, F, scale)  # rank of each vertex
     while n_act > 4:
         fa = np.flatnonzero(alive)
         Fa = Fc[fa]
@@ -185,7 +249,7 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
         loc[act] = np.arange(nl)
         Fl = loc[Fa]
         Vl = V[act]
-        tl = tie[act]
+        ol = order[act]
         E, A = adjacency(Fl, nl)
         deg = np.diff(A.indptr).astype(np.int64)
         # common neighbours of every directed edge (row v, column u)
@@ -214,8 +278,11 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
             )
         length = np.linalg.norm(Vl[rv] - Vl[cu], axis=1)
         cost = length * (1.0 + 0.05 * np.maximum(deg[cu] + deg[rv] - 10, 0))
+        # costs rounded, then ordered by the target's geometric rank: an
+        # integer per edge, distinct within a row
+        qcost = np.rint(cost / scale * _QUANTUM).astype(np.int64) * n + ol[cu]
         # cheapest valid collapse of each vertex (rows of A are sorted by v)
-        cmask = np.where(ok, cost, np.inf)
+        cmask = np.where(ok, qcost, np.iinfo(np.int64).max)
         rowmin = np.minimum.reduceat(cmask, A.indptr[:-1])
         hidx = np.flatnonzero(ok & (cmask == rowmin[rv]))
         hv = rv[hidx]
@@ -224,10 +291,10 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
         best = hidx[firstmask]
         vv = rv[best]
         bu = cu[best]
-        bcost = cost[best]
-        # priority: cheapest collapse first, ties by a fixed random order
+        bcost = qcost[best]
+        # priority: cheapest collapse first, ties by the vertices' geometric rank
         rank = np.full(nl, np.iinfo(np.int64).max, dtype=np.int64)
-        o = np.lexsort((tl[vv], bcost))
+        o = np.lexsort((ol[vv], bcost))
         rank[vv[o]] = np.arange(len(vv))
         cand = np.zeros(nl, dtype=bool)
         cand[vv] = True

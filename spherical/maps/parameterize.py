@@ -13,10 +13,11 @@ import inspect
 import time
 
 from ..mesh.validate import prepare
-from .registry import AUTO, available_methods, get_method
+from .registry import AUTO, available_methods, get_method, job_map
 from .result import SphericalMap
 
-__all__ = ["SphericalMap", "parameterize", "available_methods", "REFINEMENTS"]
+__all__ = ["SphericalMap", "parameterize", "map_for_job", "available_methods",
+           "REFINEMENTS"]
 
 #: The refinements :func:`parameterize` can apply after the method.
 REFINEMENTS = {
@@ -127,4 +128,53 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
     result.validation_seconds = t_valid
     result.seconds = time.perf_counter() - t0
     result._report = None  # the fields changed: report anew
+    return result
+
+
+def map_for_job(mesh, job, F=None, *, method=None, refine=None, progress=False,
+                **options):
+    """The map a job uses: the job's default (:data:`spherical.maps.registry.JOBS`)
+    unless ``method`` (and ``refine``) name another.
+
+    Parameters
+    ----------
+    mesh, F
+        As :func:`parameterize`.
+    job : str
+        ``"map"``, ``"batch"``, ``"remesh"``, ``"uv"``, ``"correspond"`` or
+        ``"morph"``.
+    method : str, optional
+        Override the job's method (then ``refine`` is taken as given, None
+        meaning none).
+    refine : {None, "area", "isometric"}, optional
+        Override the job's refinement.
+    progress : bool, default: False
+    **options
+        Passed to the method.
+
+    Returns
+    -------
+    SphericalMap
+        Its ``reason`` starts with why the job uses that map.
+
+    Examples
+    --------
+    >>> from spherical import icosphere
+    >>> from spherical.maps.parameterize import map_for_job
+    >>> r = map_for_job(icosphere(2), "remesh")
+    >>> r.method, r.reason.split(":")[0]
+    ('balanced', 'remesh uses the balanced map by default')
+    """
+    spec = job_map(job)
+    if method is None:
+        method = spec.method
+        if refine is None:
+            refine = spec.refine
+        why = f"{job} uses the {method} map by default: {spec.why}"
+    else:
+        why = f"{job} uses the {method} map, as asked"
+    result = parameterize(mesh, F, method=method, refine=refine, progress=progress,
+                          **options)
+    result.reason = f"{why}; {result.reason}" if result.reason else why
+    result._report = None
     return result

@@ -110,6 +110,9 @@ POLICY = {
                   _PROGRESSIVE),
     "progressive": (Step("progressive", "the coarse-to-fine progressive map",
                          user_options=True, gives_way_on=()),),
+    "balanced": (Step("balanced", "the balanced map", user_options=True,
+                      kept="{label} is bijective by construction"),
+                 _PROGRESSIVE),
     "relax": (Step("relax", "the relaxed map", user_options=True, gives_way_on=(),
                    kept="{label} (no guarantee; flips are counted)"),),
 }

@@ -29,7 +29,7 @@ from ..mesh.validate import prepare
 from .hierarchy import adjacency, build_hierarchy
 from .result import Details, finish
 
-__all__ = ["progressive_map", "ProgressiveDetails"]
+__all__ = ["progressive_map", "ProgressiveDetails", "LevelState", "coarse_to_fine"]
 
 
 @dataclass
@@ -595,9 +595,84 @@ def _verify(S, F, step):
     return facts
 
 
-def _refine(V, F, H, Fc, alive, smooth, params, bar):
-    """Undo the levels of ``H`` on the sphere; returns positions and fallbacks."""
-    n, m = len(V), len(F)
+@dataclass
+class LevelState:
+    """One level of :func:`coarse_to_fine`, just after its vertices went back.
+
+    Attributes
+    ----------
+    index : int
+        0 for the coarsest level put back, ``count - 1`` for the full mesh.
+    count : int
+        Number of levels.
+    faces : (k, 3) numpy int64 array
+        The faces of this level (indices into the full vertex array, wound
+        outward).
+    shares : (n,) numpy float64 array
+        Each vertex's share of the fine-mesh area: at this level a vertex
+        stands for the area of the vertices collapsed into it, shared
+        equally among its faces.
+    targets : (k,) numpy float64 array
+        The 3D area each face stands for: the sum of its vertices' shares.
+    removed : (r,) numpy int64 array
+        The vertices this level put back.
+    original : (k,) numpy bool array
+        Which faces are faces of the full mesh (no corner redirected).
+    X : (n, 3) numpy float64 array
+        The map so far (rows of vertices not yet put back are meaningless);
+        a caller may move the vertices of ``faces``, in place, as long as
+        every face of ``faces`` keeps ``det[a, b, c] > 0``.
+    fallbacks : int
+        Vertices of this level placed by the fall-back rule.
+    """
+
+    index: int
+    count: int
+    faces: np.ndarray
+    shares: np.ndarray
+    targets: np.ndarray
+    removed: np.ndarray
+    original: np.ndarray
+    X: np.ndarray
+    fallbacks: int = 0
+
+    @property
+    def final(self):
+        """Whether this is the full mesh."""
+        return self.index == self.count - 1
+
+
+def coarse_to_fine(V, F, H, Fc, alive):
+    """Undo the levels of a collapse hierarchy on the sphere, yielding each.
+
+    The base tetrahedron is placed on the sphere with positive orientation;
+    then, level by level, the removed vertices are put back strictly inside
+    the spherical kernel of their one-ring (the normalised ring mean when it
+    lies there, else just inside the wedge at the collapse target, then the
+    kernel's analytic centre), so every face keeps ``det[a, b, c] > 0``.
+
+    Parameters
+    ----------
+    V : (n, 3) numpy float64 array
+        The mesh's vertices.
+    F : (m, 3) numpy int64 array
+        Its faces, wound outward.
+    H, Fc, alive
+        What :func:`spherical.maps.hierarchy.build_hierarchy` returned for
+        ``(V, F)``; ``Fc`` and ``alive`` are modified (pass copies).
+
+    Yields
+    ------
+    LevelState
+        After each level's insertion; the caller's moves of ``state.X`` are
+        kept for the next level.
+
+    Raises
+    ------
+    MethodError
+        An insertion left a face not positively oriented.
+    """
+    n = len(V)
     X = np.zeros((n, 3))
     tet = np.array([[1.0, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]]) / np.sqrt(3.0)
     cv = H.coarse_vertices
@@ -606,27 +681,51 @@ def _refine(V, F, H, Fc, alive, smooth, params, bar):
         X[cv[[0, 1]]] = X[cv[[1, 0]]]
     if not (_det(X, H.F_coarse) > 0).all():
         raise MethodError("progressive map, base tetrahedron: inconsistent orientation")
-
     a3 = np.maximum(_face_areas(V, F), 1e-300)
     mass = np.bincount(F.ravel(), weights=np.repeat(a3 / 3.0, 3), minlength=n)
     for lev in H.levels:
         mass[lev.target] += mass[lev.removed]
-
-    n_fallback = 0
     nlev = len(H.levels)
+    if nlev == 0:  # the mesh is its own base tetrahedron
+        deg = np.bincount(F.ravel(), minlength=n)
+        share = mass / np.maximum(deg, 1)
+        yield LevelState(index=0, count=1, faces=Fc[alive], shares=share,
+                         targets=share[Fc[alive]].sum(axis=1),
+                         removed=np.zeros(0, dtype=np.int64),
+                         original=np.ones(int(alive.sum()), dtype=bool), X=X)
     for li, lev in enumerate(reversed(H.levels)):
         mass[lev.target] -= mass[lev.removed]
         Fc[lev.slots, lev.corners] = lev.owner
         alive[lev.dead] = True
         Fa = Fc[alive]
-        m_cur = len(Fa)
-        thr = 2.0 * _VALID * 4.0 * np.pi / m_cur
-        n_fallback += _insert(X, lev, Fc, thr, nlev - li)
+        thr = 2.0 * _VALID * 4.0 * np.pi / len(Fa)
+        fallbacks = _insert(X, lev, Fc, thr, nlev - li)
         deg = np.bincount(Fa.ravel(), minlength=n)
-        # target area of a face: the fine-mesh area its vertices stand for
         share = mass / np.maximum(deg, 1)
-        T = share[Fa].sum(axis=1)
-        if li == nlev - 1:
+        state = LevelState(index=li, count=nlev, faces=Fa, shares=share,
+                           targets=share[Fa].sum(axis=1), removed=lev.removed,
+                           original=(Fa == F[alive]).all(axis=1), X=X,
+                           fallbacks=fallbacks)
+        yield state
+        X = state.X
+    if not (Fc == F).all() or not alive.all():
+        raise MethodError("progressive map, refinement: the faces were not restored")
+
+
+def _refine(V, F, H, Fc, alive, smooth, params, bar):
+    """Undo the levels of ``H`` on the sphere with the area-balancing sweeps;
+    returns positions and fallbacks."""
+    n, m = len(V), len(F)
+    n_fallback = 0
+    X = None
+    for st in coarse_to_fine(V, F, H, Fc, alive):
+        n_fallback += st.fallbacks
+        X, Fa, T = st.X, st.faces, st.targets
+        m_cur = len(Fa)
+        if not len(H.levels):
+            continue
+        lev = H.levels[st.count - 1 - st.index]
+        if st.final:
             sweeps = _FINAL_FACTOR * smooth
         else:
             sweeps = max(
@@ -638,15 +737,15 @@ def _refine(V, F, H, Fc, alive, smooth, params, bar):
             pos[lev.removed] = np.arange(len(lev.removed))
             SF = Fc[np.concatenate([lev.slots, lev.dead])]
             grp = pos[np.concatenate([lev.owner, lev.dead_owner])]
-            Ls = _Level(SF, n, share[SF].sum(axis=1), params, m_ref=m_cur, group=grp)
-            X = _relax(X, Ls, params["pre"], only=lev.removed)
+            Ls = _Level(SF, n, st.shares[SF].sum(axis=1), params, m_ref=m_cur,
+                        group=grp)
+            st.X = _relax(X, Ls, params["pre"], only=lev.removed)
+            X = st.X
         if smooth:
-            X = _relax(X, _Level(Fa, n, T, params), sweeps)
+            st.X = _relax(X, _Level(Fa, n, T, params), sweeps)
         if bar is not None:
             bar.update(len(lev.removed))
-    if not (Fc == F).all() or not alive.all():
-        raise MethodError("progressive map, refinement: the faces were not restored")
-    return _unit(X), n_fallback
+    return _unit(st.X), n_fallback
 
 
 def progressive_map(V, F=None, *, smooth=3, progress=False):

@@ -94,6 +94,7 @@ import scipy.sparse as sp
 from ..mesh import errors
 from ..mesh.geometry import cross, double_areas
 from ..mesh.sparse import SPDSequence
+from ..mesh.topology import vertex_colouring
 from ..sphere.metrics import collapsed_mask, distortion_summary, triple_products
 from ..sphere.mobius import mobius_normalize
 from ..sphere.tangent import tangent_basis
@@ -251,7 +252,7 @@ class _System:
         rem = (entry - 4 * vptr[v]) % (2 * length[v])
         s = vptr[v] + rem // 2
         self.indices = (2 * (vkeys[s] % n) + rem % 2).astype(np.int32)
-        self.classes = _colour_classes(F, n, self.ei, self.ej) if sweeps else []
+        self.classes = vertex_colouring(F, n, self.ei, self.ej) if sweeps else []
         self.factors = None
 
     def laplacian(self, t1, t2):
@@ -273,54 +274,6 @@ class _System:
             self.factors = SPDSequence(step="area refinement")
         H = sp.csr_matrix((data, self.indices, self.indptr), shape=(nd, nd))
         return self.factors.factor(H, slot)
-
-
-def _colour_classes(F, n, ei, ej):
-    """Independent sets of vertices (no two in one face) covering all vertices.
-
-    Jones-Plassmann colouring: in each round the uncoloured vertices whose
-    random priority beats all their uncoloured neighbours' take the smallest
-    colour none of their neighbours has (a bit mask per vertex), so a colour
-    is reused across rounds and there are few classes (about 7 on
-    typical meshes).  Each class comes with its corners: the incident faces ``f``,
-    the class-local vertex of each corner and the two other vertices.
-    """
-    prio = np.random.default_rng(0).random(n)
-    colour = np.full(n, -1, dtype=np.int64)
-    used = np.zeros(n, dtype=np.int64)  # bit c: a neighbour has colour c
-    bits = 62  # colours kept in the mask; a vertex that finds them all taken
-    full = (1 << bits) - 1  # (degree > 62) gets a colour of its own round
-    left = np.ones(n, dtype=bool)
-    rounds = 0
-    while left.any():
-        nb = np.full(n, -1.0)
-        live = left[ej]
-        np.maximum.at(nb, ei[live], prio[ej[live]])
-        pick = np.flatnonzero(left & (prio > nb))
-        u = used[pick] & full
-        free = ~u & (u + 1)  # lowest zero bit
-        c = np.log2(np.maximum(free, 1).astype(np.float64)).astype(np.int64)
-        colour[pick] = np.where(u == full, bits + rounds, c)
-        left[pick] = False
-        new = np.zeros(n, dtype=bool)
-        new[pick[colour[pick] < bits]] = True
-        sel = new[ej]
-        np.bitwise_or.at(used, ei[sel], np.left_shift(1, colour[ej[sel]]))
-        rounds += 1
-    fv = F.ravel()
-    order = np.argsort(fv, kind="stable")
-    f_of, k_of = order // 3, order % 3
-    start = np.searchsorted(fv[order], np.arange(n + 1))
-    classes = []
-    for c in np.unique(colour):
-        C = np.flatnonzero(colour == c)
-        cnt = start[C + 1] - start[C]
-        first = np.repeat(start[C] - np.concatenate([[0], np.cumsum(cnt)[:-1]]), cnt)
-        idx = first + np.arange(cnt.sum())
-        f, k = f_of[idx], k_of[idx]
-        classes.append((C, f, np.repeat(np.arange(len(C)), cnt),
-                        F[f, (k + 1) % 3], F[f, (k + 2) % 3]))
-    return classes
 
 
 def _face_terms(system, st, w, t1, t2, mult, gradient_only=False):

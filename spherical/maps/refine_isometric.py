@@ -81,10 +81,10 @@ import scipy.sparse as sp
 from ..mesh import errors
 from ..mesh.geometry import cross
 from ..mesh.sparse import SPDSequence
-from ..mesh.weights import halfedge_cotangents
 from ..sphere.metrics import collapsed_mask, triple_products
 from ..sphere.mobius import mobius_normalize
 from ..sphere.tangent import tangent_basis
+from .dirichlet import SymmetricDirichlet
 from .refine_area import refine_area
 from .refinement import check_iteration_options, check_start, start_map
 from .result import Details, finish
@@ -140,67 +140,6 @@ class IsometricDetails(Details):
     stopped: str = "iterations"
     seconds: float = 0.0
     history: dict = field(default_factory=dict, metadata={"report": False})
-
-
-class _Energy:
-    """The symmetric Dirichlet energy of maps of one mesh (outward faces)."""
-
-    def __init__(self, V, F, double_areas=None):
-        self.F = F
-        # half the cotangent of the corner opposite each half-edge (corners
-        # 2, 0, 1 of each face) and twice each face's area
-        half, dbl = halfedge_cotangents(V, F, double_areas)
-        scale = 4.0 * np.pi / (0.5 * dbl.sum())  # area scale: the sphere's
-        self.A = 0.5 * dbl * scale
-        self.weight = 1.0 / (4.0 * self.A.sum())
-        # cotangent of the corner opposite edge k (k = vertex index)
-        self.C = 2.0 * half.reshape(-1, 3)[:, [1, 2, 0]]
-        # the rest triangle in its own frame: edges b - a and c - a as columns
-        a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-        ab = np.linalg.norm(b - a, axis=1)
-        s = np.sqrt(scale)
-        Dr = np.zeros((len(F), 2, 2))
-        Dr[:, 0, 0] = ab * s
-        Dr[:, 0, 1] = np.einsum("ij,ij->i", c - a, b - a) / ab * s
-        Dr[:, 1, 1] = dbl / ab * s  # the height over b - a
-        inv = np.zeros_like(Dr)  # inverse of an upper triangular 2 x 2
-        inv[:, 0, 0] = 1.0 / Dr[:, 0, 0]
-        inv[:, 1, 1] = 1.0 / Dr[:, 1, 1]
-        inv[:, 0, 1] = -Dr[:, 0, 1] / (Dr[:, 0, 0] * Dr[:, 1, 1])
-        self.Binv = inv
-
-    def __call__(self, X, grad=False):
-        """``(energy, det)``, or ``(energy, det, gradient)`` with ``grad``;
-        the energy is infinite when a face is flipped or degenerate."""
-        F, A, C = self.F, self.A, self.C
-        a, b, c = X[F[:, 0]], X[F[:, 1]], X[F[:, 2]]
-        e0, e1, e2 = c - b, a - c, b - a  # opposite vertices 0, 1, 2
-        q0, q1, q2 = (np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2))
-        D = (C[:, 0] * q0 + C[:, 1] * q1 + C[:, 2] * q2) / (2.0 * A)
-        bc = cross(b, c)
-        det = 0.5 * np.einsum("ij,ij->i", a, bc)  # oriented area, as J's
-        if not np.all(det > 0):
-            return (np.inf, det) if not grad else (np.inf, det, None)
-        r = A / det
-        E = float(self.weight * np.sum(A * D * (1.0 + r * r)))
-        if not grad:
-            return E, det
-        # d(A D (1 + r^2)) / dx: the Dirichlet part with factor (1 + r^2) ...
-        k = (self.weight * (1.0 + r * r))[:, None]
-        gA = k * (C[:, 1, None] * e1 - C[:, 2, None] * e2)
-        gB = k * (C[:, 2, None] * e2 - C[:, 0, None] * e0)
-        gC = k * (C[:, 0, None] * e0 - C[:, 1, None] * e1)
-        # ... and the area part, through det (d det / da = (b x c) / 2 ...)
-        s = (-self.weight * A * A * A * D / (det * det * det))[:, None]
-        gA += s * bc
-        gB += s * cross(c, a)
-        gC += s * cross(a, b)
-        n = len(X)
-        G = np.zeros_like(X)
-        for j in range(3):
-            G[:, j] = (np.bincount(F[:, 0], gA[:, j], n) + np.bincount(F[:, 1], gB[:, j], n)
-                       + np.bincount(F[:, 2], gC[:, j], n))
-        return E, det, G
 
 
 def _svd2(J):
@@ -494,7 +433,7 @@ def refine_isometric(V, F=None, S=None, *, iters=100, tol=1e-3, progress=False):
     check_start(check, S, "isometric refinement")
     X = S
     F = check.F_outward
-    en = _Energy(check.V, F, check.double_areas)
+    en = SymmetricDirichlet(check.V, F, check.double_areas)
     E0, det0 = en(X)
     # check_start rejects flipped faces; faces too small for float64 remain: a
     # collapsed one (as collapsed_faces counts them) would make every step

@@ -1,6 +1,7 @@
-"""The spherical methods by name: what each is, where it lives, what it promises.
+"""The spherical methods by name: what each is, where it lives, what it promises,
+and the map each job uses when the user names none.
 
-The table is plain data (no numerical import), so that the command line can
+The tables are plain data (no numerical import), so that the command line can
 list and check method names without loading any method; a method's module is
 imported the first time it runs.  What a method tries when it cannot deliver,
 and in which order, is :mod:`spherical.maps.policy`.
@@ -11,8 +12,8 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 
-__all__ = ["Method", "METHODS", "AUTO", "available_methods", "method_names",
-           "get_method"]
+__all__ = ["Method", "METHODS", "AUTO", "Job", "JOBS", "available_methods",
+           "method_names", "get_method", "job_map"]
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,12 @@ METHODS = {m.name: m for m in (
            "coarse to fine: collapse to a tetrahedron, re-insert vertices inside "
            "their one-ring kernels with flip-safe smoothing (bijective by "
            "construction, verified)"),
+    Method("balanced", "spherical.maps.balanced:balanced_map",
+           "coarse to fine over a hierarchy of half-edge collapses, lowering the "
+           "symmetric Dirichlet energy (angles and areas together) at every "
+           "level with flip-safe local sweeps: bounded distortion for "
+           "remeshing, atlases and correspondence (bijective by construction, "
+           "verified)"),
     Method("relax", "spherical.maps.relax:relax_map",
            "centroid projection, then implicit Laplacian relaxation steps (one "
            "factorisation, one solve per step; or Jacobi sweeps) with Moebius "
@@ -109,3 +116,49 @@ def get_method(name):
         raise ValueError(
             f"unknown method {name!r}; choose one of {', '.join(method_names())}"
         ) from None
+
+
+@dataclass(frozen=True)
+class Job:
+    """The map a job uses when the user names none.
+
+    Attributes
+    ----------
+    method : str
+        The method (a name of :data:`spherical.maps.registry.METHODS` or
+        ``"auto"``).
+    refine : str or None
+        The refinement applied after it (``"area"``, ``"isometric"``).
+    why : str
+        One line: what the job needs of the map.
+    """
+
+    method: str
+    refine: str | None = None
+    why: str = ""
+
+
+#: For each job, the map it uses by default (every job takes ``method=`` /
+#: ``--method`` and ``refine=`` / ``--refine`` to override it).
+JOBS = {
+    "map": Job(AUTO, None, "the map itself: the kernel map of a star-shaped mesh, "
+               "else the nearly conformal map, fastest; balanced on request"),
+    "batch": Job(AUTO, None, "as map"),
+    "remesh": Job("balanced", None, "pull-back remeshing samples the sphere "
+                  "evenly: with crushed areas whole limbs get no sample"),
+    "uv": Job("balanced", None, "a longitude/latitude atlas is as even as its "
+              "sphere map: crushed areas become texture too small to see"),
+    "correspond": Job("balanced", None, "points located through two maps: "
+                      "bounded areas keep thin parts in correspondence, and the "
+                      "map depends on the geometry only"),
+    "morph": Job("balanced", None, "as correspond"),
+}
+
+
+def job_map(job):
+    """The :class:`Job` of ``job`` (ValueError naming the known jobs)."""
+    try:
+        return JOBS[job]
+    except KeyError:
+        raise ValueError(
+            f"unknown job {job!r}; choose one of {', '.join(JOBS)}") from None

@@ -19,6 +19,7 @@ __all__ = [
     "vertex_fans",
     "boundary_edges",
     "edge_loops",
+    "vertex_colouring",
 ]
 
 
@@ -251,3 +252,86 @@ def edge_loops(B, n_vertices):
     groups = [used[lab == g] for g in np.unique(lab)]
     groups.sort(key=len, reverse=True)
     return groups
+
+
+def vertex_colouring(F, n, ei=None, ej=None, *, priority=None):
+    """Independent sets of vertices (no two in one face) covering all vertices.
+
+    A building block on checked arrays (no input checks): the classes of a
+    coloured Gauss-Seidel sweep, in which the vertices of one class can move
+    at once because no face holds two of them.
+
+    Parameters
+    ----------
+    F : (m, 3) numpy int64 array
+    n : int
+        Number of vertices.
+    ei, ej : (2 e,) numpy int64 arrays, optional
+        Both directions of every edge (default: from ``F``).
+    priority : (n,) array_like of float, optional
+        The order in which vertices take colours (higher first; ties by
+        index).  Default: a fixed random order.  A priority computed from the
+        geometry makes the classes, and so a sweep's result, independent of
+        the vertex numbering.
+
+    Returns
+    -------
+    classes : list of tuples
+        One ``(C, f, local, b, c)`` per colour: the vertices ``C``, their
+        incident faces ``f`` (one entry per corner), the index into ``C`` of
+        each corner's vertex, and the face's next two vertices ``b``, ``c``
+        (so ``(C[local], b, c)`` is the face in its own cyclic order).
+
+    Notes
+    -----
+    Jones-Plassmann colouring: in each round the uncoloured vertices whose
+    random priority beats all their uncoloured neighbours' take the smallest
+    colour none of their neighbours has (a bit mask per vertex), so a colour
+    is reused across rounds and there are few classes (about 7 on
+    typical meshes).  Each class comes with its corners: the incident faces ``f``,
+    the class-local vertex of each corner and the two other vertices.
+    """
+    if ei is None:
+        E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+        ei, ej = np.concatenate([E[:, 0], E[:, 1]]), np.concatenate([E[:, 1], E[:, 0]])
+    if priority is None:
+        prio = np.random.default_rng(0).random(n)
+    else:  # distinct values: the rank, ties broken by index
+        prio = np.empty(n)
+        prio[np.lexsort((np.arange(n), np.asarray(priority, dtype=np.float64)))] = (
+            np.arange(n) / max(n, 1))
+    colour = np.full(n, -1, dtype=np.int64)
+    used = np.zeros(n, dtype=np.int64)  # bit c: a neighbour has colour c
+    bits = 62  # colours kept in the mask; a vertex that finds them all taken
+    full = (1 << bits) - 1  # (degree > 62) gets a colour of its own round
+    left = np.ones(n, dtype=bool)
+    rounds = 0
+    while left.any():
+        nb = np.full(n, -1.0)
+        live = left[ej]
+        np.maximum.at(nb, ei[live], prio[ej[live]])
+        pick = np.flatnonzero(left & (prio > nb))
+        u = used[pick] & full
+        free = ~u & (u + 1)  # lowest zero bit
+        c = np.log2(np.maximum(free, 1).astype(np.float64)).astype(np.int64)
+        colour[pick] = np.where(u == full, bits + rounds, c)
+        left[pick] = False
+        new = np.zeros(n, dtype=bool)
+        new[pick[colour[pick] < bits]] = True
+        sel = new[ej]
+        np.bitwise_or.at(used, ei[sel], np.left_shift(1, colour[ej[sel]]))
+        rounds += 1
+    fv = F.ravel()
+    order = np.argsort(fv, kind="stable")
+    f_of, k_of = order // 3, order % 3
+    start = np.searchsorted(fv[order], np.arange(n + 1))
+    classes = []
+    for c in np.unique(colour):
+        C = np.flatnonzero(colour == c)
+        cnt = start[C + 1] - start[C]
+        first = np.repeat(start[C] - np.concatenate([[0], np.cumsum(cnt)[:-1]]), cnt)
+        idx = first + np.arange(cnt.sum())
+        f, k = f_of[idx], k_of[idx]
+        classes.append((C, f, np.repeat(np.arange(len(C)), cnt),
+                        F[f, (k + 1) % 3], F[f, (k + 2) % 3]))
+    return classes

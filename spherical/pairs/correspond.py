@@ -19,9 +19,10 @@ from ..mesh import errors
 __all__ = ["Correspondence", "correspond", "read_landmarks"]
 
 
-def _as_map(mesh, name, method="conformal"):
-    """A SphericalMap for ``mesh`` (mapped with parameterize if needed)."""
-    from ..maps.parameterize import parameterize
+def _as_map(mesh, name, method=None):
+    """A SphericalMap for ``mesh`` (mapped with the correspond job's map, or
+    ``method``, if it has none)."""
+    from ..maps.parameterize import map_for_job
     from ..maps.result import SphericalMap, finish
     from ..mesh.validate import validate_mesh
 
@@ -41,7 +42,7 @@ def _as_map(mesh, name, method="conformal"):
                 f"mesh {name}: S has non-finite or zero rows; give unit vectors"
             )
         return finish(check, S / r[:, None], method="given")
-    return parameterize(mesh, method=method)
+    return map_for_job(mesh, "correspond", method=method)
 
 
 @dataclass
@@ -104,7 +105,7 @@ class Correspondence:
         return path
 
 
-def correspond(A, B, *, landmarks=None, align="rotation", method="conformal",
+def correspond(A, B, *, landmarks=None, align="rotation", method=None,
                **options):
     """Correspondence between two genus-0 meshes through their spherical maps.
 
@@ -112,22 +113,22 @@ def correspond(A, B, *, landmarks=None, align="rotation", method="conformal",
     ----------
     A, B : SphericalMap, (V, F) pair, (V, F, S) triple, path or trimesh.Trimesh
         The two meshes.  Anything but a :class:`spherical.SphericalMap` or a
-        triple with a map ``S`` is mapped with
-        ``spherical.parameterize(mesh, method=method)``.
+        triple with a map ``S`` is mapped with the correspond job's map
+        (:func:`spherical.maps.parameterize.map_for_job`), or ``method``.
     landmarks : pair of (k,) array_like of int, optional
         ``(la, lb)``: vertex ``la[i]`` of A corresponds to vertex ``lb[i]``
         of B.  Without landmarks the maps are overlaid as they are
         (``align`` must then be ``"none"`` or left at its default).
     align : {"rotation", "mobius", "warp", "none"}, default: "rotation"
         How A's map is aligned to B's (:func:`spherical.pairs.align.align_maps`).
-    method : str, default: "conformal"
-        The sphere map for meshes given without one.  Conformal maps of two
-        triangulations of one surface differ only by a Möbius map, which the
-        landmark alignment takes out (a smooth animal model and a subdivided,
-        renumbered copy with 6 landmarks: mean error 0.1% of the bounding-box
-        diagonal; with
-        ``tutte`` maps, which depend on the triangulation, 6 to 16%).
-        ``conformal`` falls back to a bijective map where it must.
+    method : str, optional
+        The sphere map for meshes given without one.  Default: the balanced
+        map (``spherical.maps.registry.JOBS["correspond"]``): bounded areas
+        keep thin parts in correspondence, and it depends on the geometry
+        only, so a renumbered, rotated copy gets the same map up to a
+        rotation.  ``"conformal"``: conformal maps of two triangulations of
+        one surface differ only by a Möbius map, which ``align="mobius"``
+        takes out (``tutte`` maps depend on the triangulation).
     **options
         Passed to the alignment function (e.g. ``init`` or ``sigma`` for
         the warp, ``weights`` for the rotation).

@@ -1,0 +1,273 @@
+"""The balanced map: bounded angle and area distortion, coarse to fine.
+
+Conformal maps of a shape with long thin limbs crush the limbs' areas
+exponentially (area ratios of 10^8 and more), and a refinement that starts
+from such a map stays trapped near it.  :func:`balanced_map` never builds
+one: it coarsens the mesh to a tetrahedron by levels of half-edge collapses
+(:mod:`spherical.maps.hierarchy`), puts the vertices back level by level
+strictly inside the spherical kernel of their one-ring
+(:func:`spherical.maps.progressive.coarse_to_fine`, bijective at every
+level), and after each level lowers the symmetric Dirichlet energy of that
+level's mesh (:mod:`spherical.maps.dirichlet`: angles and areas together)
+with flip-safe coloured Gauss-Seidel sweeps.  Every choice depends on the
+geometry only (:func:`spherical.maps.hierarchy.geometric_order`), so a
+rotated, renumbered copy of a mesh gets the same map.
+
+A coarse level's triangles do not have the surface's shape: a coarse face on
+a thin limb spans a long stretch of it.  Each coarse face therefore stands for
+the fine-mesh area its vertices represent, and keeps its 3D shape only where
+that is a fair picture of the surface (its own area within a factor of two
+of the area it stands for, or a well-shaped triangle); elsewhere its rest
+shape is the equilateral triangle of that area.  The full mesh uses its own
+triangles.  The limbs are thus unrolled at the coarse levels, where it is
+cheap, and the fine levels only settle the details.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mesh import errors
+from ..mesh.validate import prepare
+from .dirichlet import LocalSweeps, SymmetricDirichlet
+from .hierarchy import build_hierarchy, geometric_order
+from .progressive import coarse_to_fine
+from .result import Details, finish
+
+__all__ = ["balanced_map", "BalancedDetails", "rest_triangles"]
+
+_SQRT3 = np.sqrt(3.0)
+_WINDOW = 5  # the final level stops when these many sweeps gain less than tol
+
+
+@dataclass
+class BalancedDetails(Details):
+    """What :func:`balanced_map` did (``SphericalMap.details``).
+
+    Attributes
+    ----------
+    levels : int
+        Levels of the hierarchy.
+    sweeps : int
+        Gauss-Seidel sweeps over all levels.
+    final_sweeps : int
+        Sweeps on the full mesh.
+    energy_start, energy : float
+        Symmetric Dirichlet energy (1 for an isometry) of the full mesh when
+        its last vertices went back, and at the end.
+    stopped : str
+        Why the final sweeps stopped: ``"tolerance"`` (the energy gained
+        less than ``tol`` per sweep over the last five), ``"stationary"`` (no
+        vertex could move) or ``"sweeps"`` (``max_sweeps`` was reached).
+    seconds_hierarchy : float
+        Time of the coarsening.
+    history : list of float
+        The energy of the full mesh after each final sweep (not in the report).
+    """
+
+    levels: int
+    sweeps: int = 0
+    final_sweeps: int = 0
+    energy_start: float = 0.0
+    energy: float = 0.0
+    stopped: str = "tolerance"
+    seconds_hierarchy: float = 0.0
+    history: list = field(default_factory=list, metadata={"report": False})
+
+
+def rest_triangles(V, F, targets, *, original=None, fair=2.0, quality=0.5):
+    """Rest triangles for a coarse level: 3D where fair, equilateral elsewhere.
+
+    Parameters
+    ----------
+    V : (n, 3) numpy float64 array
+        The mesh's vertices.
+    F : (k, 3) numpy int64 array
+        The level's faces.
+    targets : (k,) numpy float64 array
+        The 3D area each face stands for (positive).
+    original : (k,) array_like of bool, optional
+        Faces of the full mesh: they keep their own triangle, area included.
+    fair : float, default: 2.0
+        A face keeps its 3D shape when its own area is within this factor of
+        its target ...
+    quality : float, default: 0.5
+        ... or when its quality ``4 sqrt(3) area / sum of squared edges``
+        (1 for an equilateral triangle) is above this.
+
+    Returns
+    -------
+    (a, b, c) : three (k, 3) numpy float64 arrays
+        The rest corners, each triangle of area ``targets`` (an original face:
+        its own).
+    kept : float
+        The share of faces that kept their 3D shape.
+    """
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    sq = (np.einsum("ij,ij->i", b - a, b - a) + np.einsum("ij,ij->i", c - b, c - b)
+          + np.einsum("ij,ij->i", a - c, a - c))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = 4.0 * _SQRT3 * area / sq
+        ratio = area / targets
+        s = np.sqrt(targets / area)
+    keep = (((ratio > 1.0 / fair) & (ratio < fair)) | (q > quality)) & (area > 0)
+    if original is not None:
+        own = np.asarray(original, dtype=bool) & (area > 0)
+        keep |= own
+        s = np.where(own, 1.0, s)
+    s = np.where(keep, s, 1.0)
+    side = np.sqrt(4.0 * targets / _SQRT3)  # the equilateral triangle's edge
+    zero = np.zeros_like(side)
+    eq = (np.zeros((len(F), 3)), np.stack([side, zero, zero], axis=1),
+          np.stack([0.5 * side, 0.5 * _SQRT3 * side, zero], axis=1))
+    k = keep[:, None]
+    rest = (np.where(k, a, eq[0]), np.where(k, a + (b - a) * s[:, None], eq[1]),
+            np.where(k, a + (c - a) * s[:, None], eq[2]))
+    return rest, float(keep.mean())
+
+
+_FINE = 0.125  # a level with more than this share of the faces is "fine"
+
+
+def _level_sweeps(n_sweeps, share):
+    """Sweeps for a level holding ``share`` of the faces: more where cheap."""
+    return int(n_sweeps if share <= _FINE else max(2, n_sweeps // 3))
+
+
+def balanced_map(V, F=None, *, sweeps=10, tol=1e-3, max_sweeps=400, progress=False):
+    """Map a closed genus-0 mesh to the sphere with balanced distortion.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float, or MeshCheck
+        Vertex positions, or a validated mesh (then ``F`` is None).
+    F : (m, 3) array_like of int
+        Faces of a closed, manifold, genus-0 mesh (outward or inward wound).
+    sweeps : int, default: 10
+        Gauss-Seidel sweeps after each coarse level (levels holding more than
+        an eighth of the faces get a third of them, at least 2).
+    tol : float, default: 1e-3
+        The full mesh's sweeps stop when the energy gained less than this
+        fraction per sweep over the last five.
+    max_sweeps : int, default: 400
+        At most this many sweeps on the full mesh.
+    progress : bool, default: False
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    SphericalMap
+        ``method == "balanced"``: bijective by construction (every level is
+        an embedding and no step flips a face) and checked; its
+        :class:`BalancedDetails`.
+
+    Raises
+    ------
+    MeshError
+        The mesh is not a valid closed genus-0 mesh, or an option is out of
+        range.
+    MethodError
+        A numerical step failed.
+
+    Notes
+    -----
+    Coarse to fine after Praun and Hoppe ("Spherical parametrization and
+    remeshing", SIGGRAPH 2003), with the symmetric Dirichlet energy of Smith
+    and Schaefer ("Bijective parameterization with free boundaries",
+    SIGGRAPH 2015) in place of their stretch: see the module docstring.
+
+    Examples
+    --------
+    >>> from spherical import icosphere
+    >>> V, F = icosphere(2)
+    >>> r = balanced_map(V * [1.6, 1.0, 0.7], F)
+    >>> r.method, r.flipped, r.collapsed
+    ('balanced', 0, 0)
+    """
+    t0 = time.perf_counter()
+    check = prepare(V, F)
+    for name, value, low in (("sweeps", sweeps, 0), ("max_sweeps", max_sweeps, 1)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+            raise errors.MeshError(f"{name} must be an integer >= {low}, found {value!r}")
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol >= 0:
+        raise errors.MeshError(f"tol must be a non-negative number, found {tol!r}")
+    V, F = check.V, check.F_outward
+    n, m = len(V), len(F)
+    H, Fc, alive = build_hierarchy(V, F)
+    rank = geometric_order(V, F)  # the sweeps' order: geometry, not numbering
+    t_h = time.perf_counter() - t0
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=n - 4 + max_sweeps, desc="balanced map", unit="step")
+    total = 0
+    details = BalancedDetails(levels=len(H.levels), seconds_hierarchy=t_h)
+    try:
+        for st in coarse_to_fine(V, F, H, Fc.copy(), alive.copy()):
+            Fa = st.faces
+            if bar is not None:
+                bar.update(len(st.removed))
+            if len(Fa) < 16 and not st.final:
+                continue
+            verts = np.unique(Fa)
+            idx = np.full(n, -1, dtype=np.int64)
+            idx[verts] = np.arange(len(verts))
+            Fl = idx[Fa]
+            if st.final:
+                energy = SymmetricDirichlet(V[verts], Fl)
+            else:
+                rest, _ = rest_triangles(V, Fa, st.targets, original=st.original)
+                energy = SymmetricDirichlet(None, Fl, rest=rest)
+            movable = None
+            if not st.final and len(Fa) > _FINE * m:
+                # a fine level: only the vertices put back and their neighbours
+                near = np.zeros(n, dtype=bool)
+                near[st.removed] = True
+                near[Fa[near[Fa].any(axis=1)].ravel()] = True
+                movable = near[verts]
+            local = LocalSweeps(energy, len(verts), movable, priority=rank[verts])
+            Xl = st.X[verts]
+            Xl /= np.linalg.norm(Xl, axis=1)[:, None]
+            if not st.final:
+                for _ in range(_level_sweeps(sweeps, len(Fa) / m)):
+                    local.sweep(Xl)
+                    total += 1
+                st.X[verts] = Xl
+                continue
+            E = energy(Xl)[0]
+            details.energy_start = E
+            hist = [E]
+            stopped = "sweeps"
+            for k in range(max_sweeps):
+                moved = local.sweep(Xl)
+                total += 1
+                E = energy(Xl)[0]
+                hist.append(E)
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix(energy=f"{E:.4g}")
+                if moved == 0:
+                    stopped = "stationary"
+                    break
+                if len(hist) > _WINDOW and hist[-1 - _WINDOW] - hist[-1] < (
+                        tol * _WINDOW * hist[-1]):
+                    stopped = "tolerance"
+                    break
+            details.final_sweeps = len(hist) - 1
+            details.energy, details.stopped, details.history = E, stopped, hist
+            st.X[verts] = Xl
+            S = st.X
+    finally:
+        if bar is not None:
+            bar.total = bar.n  # the sweeps stopped by tolerance
+            bar.refresh()
+            bar.close()
+    details.sweeps = total
+    return finish(check, S / np.linalg.norm(S, axis=1)[:, None], method="balanced",
+                  details=details, started=t0,
+                  options=dict(sweeps=sweeps, tol=tol, max_sweeps=max_sweeps))

@@ -1,0 +1,265 @@
+"""The symmetric Dirichlet energy of a spherical map, and flip-safe local sweeps.
+
+Per face, with ``J`` the Jacobian of the linear map from the rest triangle
+(the 3D face, the surface scaled to the sphere's area ``4 pi``) to the
+chordal triangle,
+
+    e_f = |J|^2 + |J^-1|^2 = |J|^2 (1 + A^2 / det^2),
+
+with ``|J|^2 = sum_k cot_k |e_k|^2 / (2 A)`` (the rest triangle's area ``A``
+and cotangents, the chordal edges ``e_k``) and ``det = det[a, b, c] / 2``,
+the oriented volume that :func:`spherical.sphere.metrics.flipped_faces`
+tests, so the energy is an exact barrier: infinite on any flipped or
+degenerate face.  The energy of a map is the area-weighted mean of
+``e_f / 4`` (1 for an isometry).  :class:`SymmetricDirichlet` evaluates it
+and its gradient; :class:`LocalSweeps` lowers it by coloured Gauss-Seidel
+sweeps of per-vertex Newton steps, each checked to keep every face of the
+vertex's star positively oriented (Praun and Hoppe's local optimisation of
+spherical parametrisations, SIGGRAPH 2003, with this energy).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..mesh.geometry import cross
+from ..mesh.topology import vertex_colouring
+from ..mesh.weights import halfedge_cotangents
+from ..sphere.tangent import tangent_basis
+
+__all__ = ["SymmetricDirichlet", "LocalSweeps"]
+
+# a vertex moves only if its star's energy drops by more than this share:
+# a step that gains less is round-off, and accepting it would make the result
+# depend on the order of summation (a renumbered copy would drift apart)
+_GAIN = 1e-9
+
+
+def _dot(u, v):
+    return np.einsum("ij,ij->i", u, v)
+
+
+class SymmetricDirichlet:
+    """The symmetric Dirichlet energy of maps of one mesh (outward faces).
+
+    Parameters
+    ----------
+    V : (n, 3) numpy float64 array
+        The rest positions (the surface).
+    F : (m, 3) numpy int64 array
+        Faces, wound outward.
+    double_areas : (m,) numpy float64 array, optional
+        Twice the face areas, when known.
+    rest : tuple of three (m, 3) arrays, optional
+        Rest triangles per face (corners ``a, b, c``), used instead of
+        ``V[F]``: a coarse level may stand for more surface than its own
+        triangles have (see :func:`spherical.maps.balanced.balanced_map`).
+
+    Attributes
+    ----------
+    F : (m, 3) numpy int64 array
+    A : (m,) numpy float64 array
+        Rest areas, scaled so that they sum to ``4 pi``.
+    C : (m, 3) numpy float64 array
+        Cotangent of the rest corner opposite each vertex's edge (column k:
+        the corner of vertex k is opposite edge ``(k+1, k+2)``... precisely,
+        ``C[:, k]`` weighs the chordal edge opposite vertex ``k``).
+    weight : float
+        ``1 / (4 sum A)``: the energy is ``weight * sum A D (1 + r^2)``.
+    Binv : (m, 2, 2) numpy float64 array
+        Inverse of the rest triangle's edge matrix in its own frame.
+    """
+
+    def __init__(self, V, F, double_areas=None, *, rest=None):
+        self.F = F
+        if rest is None:
+            RV, RF = V, F
+        else:
+            m = len(F)
+            RV = np.stack(rest, axis=1).reshape(-1, 3)
+            RF = np.arange(3 * m, dtype=np.int64).reshape(m, 3)
+            double_areas = None
+        # half the cotangent of the corner opposite each half-edge (corners
+        # 2, 0, 1 of each face) and twice each face's area
+        half, dbl = halfedge_cotangents(RV, RF, double_areas)
+        scale = 4.0 * np.pi / (0.5 * dbl.sum())  # area scale: the sphere's
+        self.A = 0.5 * dbl * scale
+        self.weight = 1.0 / (4.0 * self.A.sum())
+        # cotangent of the corner opposite edge k (k = vertex index)
+        self.C = 2.0 * half.reshape(-1, 3)[:, [1, 2, 0]]
+        # the rest triangle in its own frame: edges b - a and c - a as columns
+        a, b, c = RV[RF[:, 0]], RV[RF[:, 1]], RV[RF[:, 2]]
+        ab = np.linalg.norm(b - a, axis=1)
+        s = np.sqrt(scale)
+        Dr = np.zeros((len(F), 2, 2))
+        Dr[:, 0, 0] = ab * s
+        Dr[:, 0, 1] = np.einsum("ij,ij->i", c - a, b - a) / ab * s
+        Dr[:, 1, 1] = dbl / ab * s  # the height over b - a
+        inv = np.zeros_like(Dr)  # inverse of an upper triangular 2 x 2
+        inv[:, 0, 0] = 1.0 / Dr[:, 0, 0]
+        inv[:, 1, 1] = 1.0 / Dr[:, 1, 1]
+        inv[:, 0, 1] = -Dr[:, 0, 1] / (Dr[:, 0, 0] * Dr[:, 1, 1])
+        self.Binv = inv
+
+    def __call__(self, X, grad=False):
+        """``(energy, det)``, or ``(energy, det, gradient)`` with ``grad``;
+        the energy is infinite when a face is flipped or degenerate."""
+        F, A, C = self.F, self.A, self.C
+        a, b, c = X[F[:, 0]], X[F[:, 1]], X[F[:, 2]]
+        e0, e1, e2 = c - b, a - c, b - a  # opposite vertices 0, 1, 2
+        q0, q1, q2 = (np.einsum("ij,ij->i", e, e) for e in (e0, e1, e2))
+        D = (C[:, 0] * q0 + C[:, 1] * q1 + C[:, 2] * q2) / (2.0 * A)
+        bc = cross(b, c)
+        det = 0.5 * np.einsum("ij,ij->i", a, bc)  # oriented area, as J's
+        if not np.all(det > 0):
+            return (np.inf, det) if not grad else (np.inf, det, None)
+        r = A / det
+        E = float(self.weight * np.sum(A * D * (1.0 + r * r)))
+        if not grad:
+            return E, det
+        # d(A D (1 + r^2)) / dx: the Dirichlet part with factor (1 + r^2) ...
+        k = (self.weight * (1.0 + r * r))[:, None]
+        gA = k * (C[:, 1, None] * e1 - C[:, 2, None] * e2)
+        gB = k * (C[:, 2, None] * e2 - C[:, 0, None] * e0)
+        gC = k * (C[:, 0, None] * e0 - C[:, 1, None] * e1)
+        # ... and the area part, through det (d det / da = (b x c) / 2 ...)
+        s = (-self.weight * A * A * A * D / (det * det * det))[:, None]
+        gA += s * bc
+        gB += s * cross(c, a)
+        gC += s * cross(a, b)
+        n = len(X)
+        G = np.zeros_like(X)
+        for j in range(3):
+            G[:, j] = (np.bincount(F[:, 0], gA[:, j], n) + np.bincount(F[:, 1], gB[:, j], n)
+                       + np.bincount(F[:, 2], gC[:, j], n))
+        return E, det, G
+
+
+class LocalSweeps:
+    """Coloured Gauss-Seidel sweeps of flip-safe per-vertex Newton steps.
+
+    Parameters
+    ----------
+    energy : SymmetricDirichlet
+        The energy to lower.
+    n : int
+        Number of vertices of the map.
+    movable : (n,) array_like of bool, optional
+        The vertices that may move (default: all).
+    priority : (n,) array_like of float, optional
+        The order of the colouring (:func:`spherical.mesh.topology.
+        vertex_colouring`); default: each vertex's rest area, so that the
+        sweeps depend on the geometry, not on the vertex numbering (pass
+        :func:`spherical.maps.hierarchy.geometric_order` to break its ties
+        by position too).
+
+    Notes
+    -----
+    The vertices are split into independent sets (:func:`spherical.mesh.
+    topology.vertex_colouring`: no face holds two vertices of a set), so the
+    vertices of one set move at once, each changing only the faces of its
+    own star.  A vertex's step is the Newton step of its star's energy in
+    its tangent plane: the exact gradient and Hessian of ``A D (1 + A^2 /
+    det^2)`` in the one moving corner (``D`` is quadratic and ``det`` linear
+    in it), with the sphere's curvature term ``-(g . x) I``, made positive
+    definite by raising its smaller eigenvalue.  The step is halved, vertex
+    by vertex, until the star's energy decreases with every face positively
+    oriented; a vertex that finds no such step stays where it is.  So the
+    energy never increases and no face ever flips.
+    """
+
+    def __init__(self, energy, n, movable=None, priority=None):
+        self.energy = energy
+        F, C = energy.F, energy.C
+        self.classes = []
+        if priority is None:
+            priority = np.bincount(F.ravel(), np.repeat(energy.A, 3), n)
+        for vs, f, loc, b, c in vertex_colouring(F, n, priority=priority):
+            if movable is not None:
+                keep = np.asarray(movable, dtype=bool)[vs]
+                if not keep.any():
+                    continue
+                pos = np.cumsum(keep) - 1
+                corner = keep[loc]
+                vs, f, loc, b, c = vs[keep], f[corner], pos[loc[corner]], b[corner], c[corner]
+            k = np.argmax(F[f] == vs[loc][:, None], axis=1)
+            # cotangents of the corners opposite the edges (a, b), (a, c), (b, c)
+            self.classes.append((vs, f, loc, b, c, C[f, (k + 2) % 3],
+                                 C[f, (k + 1) % 3], C[f, k]))
+
+    def _terms(self, a, B, Cc, f, cab, cac, cbc, bc, grad=True):
+        en = self.energy
+        A = en.A[f]
+        eab, eac, ebc = a - B, a - Cc, Cc - B
+        D = (cab * _dot(eab, eab) + cac * _dot(eac, eac) + cbc * _dot(ebc, ebc)) / (2 * A)
+        det = 0.5 * _dot(a, bc)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            r = A / det
+            e = np.where(det > 0, en.weight * A * D * (1.0 + r * r), np.inf)
+        if not grad:
+            return e
+        w = en.weight
+        gD = (cab[:, None] * eab + cac[:, None] * eac) / A[:, None]
+        gdet = 0.5 * bc
+        A3 = A * A * A
+        fD = w * A * (1.0 + r * r)
+        fdet = -2.0 * w * A3 * D / det**3
+        fDdet = -2.0 * w * A3 / det**3
+        fdd = 6.0 * w * A3 * D / det**4
+        return e, fD[:, None] * gD + fdet[:, None] * gdet, fD * (cab + cac) / A, \
+            fDdet, fdd, gD, gdet
+
+    def sweep(self, X, *, halvings=12):
+        """One sweep over every colour class; moves ``X`` in place and
+        returns the number of vertices that moved."""
+        moved = 0
+        for vs, f, loc, b, c, cab, cac, cbc in self.classes:
+            k = len(vs)
+            a0 = X[vs]
+            B, Cc = X[b], X[c]
+            bc = cross(B, Cc)
+            e, g, h, fDdet, fdd, gD, gdet = self._terms(a0[loc], B, Cc, f, cab, cac,
+                                                        cbc, bc)
+            T1, T2 = tangent_basis(a0)
+            t1, t2 = T1[loc], T2[loc]
+            g1, g2 = _dot(g, t1), _dot(g, t2)
+            gD1, gD2 = _dot(gD, t1), _dot(gD, t2)
+            gd1, gd2 = _dot(gdet, t1), _dot(gdet, t2)
+            curv = -_dot(g, a0[loc])  # moving along the sphere bends by -(g . x)
+            H11 = h + 2.0 * fDdet * gD1 * gd1 + fdd * gd1 * gd1 + curv
+            H22 = h + 2.0 * fDdet * gD2 * gd2 + fdd * gd2 * gd2 + curv
+            H12 = fDdet * (gD1 * gd2 + gD2 * gd1) + fdd * gd1 * gd2
+            G1, G2 = np.bincount(loc, g1, k), np.bincount(loc, g2, k)
+            S11, S22 = np.bincount(loc, H11, k), np.bincount(loc, H22, k)
+            S12 = np.bincount(loc, H12, k)
+            # positive definite: raise the smaller eigenvalue of each 2 x 2
+            mid = 0.5 * (S11 + S22)
+            rad = np.sqrt(0.25 * (S11 - S22) ** 2 + S12 * S12)
+            low = np.maximum(1e-8 * np.abs(mid + rad), 1e-300)
+            shift = np.maximum(low - (mid - rad), 0.0)
+            S11, S22 = S11 + shift, S22 + shift
+            dH = S11 * S22 - S12 * S12
+            step = (-(S22 * G1 - S12 * G2) / dH)[:, None] * T1 + \
+                (-(S11 * G2 - S12 * G1) / dH)[:, None] * T2
+            E0 = np.bincount(loc, e, k)
+            t = np.ones(k)
+            todo = np.isfinite(step).all(axis=1)
+            new = a0.copy()
+            sel = np.flatnonzero(todo[loc])
+            for _ in range(halvings):
+                cand = a0 + t[:, None] * step
+                cand /= np.linalg.norm(cand, axis=1)[:, None]
+                ls = loc[sel]
+                e2 = self._terms(cand[ls], B[sel], Cc[sel], f[sel], cab[sel], cac[sel],
+                                 cbc[sel], bc[sel], grad=False)
+                E2 = np.bincount(ls, e2, k)  # infinite where a face flipped
+                ok = todo & (E2 < E0 * (1.0 - _GAIN))
+                new[ok] = cand[ok]
+                todo &= ~ok
+                if not todo.any():
+                    break
+                t[todo] *= 0.5
+                sel = sel[todo[loc[sel]]]
+            X[vs] = new
+            moved += int(k - todo.sum())
+        return moved

@@ -1,0 +1,127 @@
+"""The balanced map: coarse to fine with the symmetric Dirichlet energy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import spherical
+from conftest import independent_flips
+from spherical.maps.balanced import balanced_map, rest_triangles
+from spherical.maps.dirichlet import LocalSweeps, SymmetricDirichlet
+from spherical.mesh.shapes import creature
+from spherical.sphere.mobius import mobius_transform
+
+
+@pytest.fixture(scope="module")
+def small_creature():
+    # a ball with bent thin limbs, coarse enough for the suite (about 9k faces)
+    return creature(1, edge=0.3)
+
+
+@pytest.fixture(scope="module")
+def creature_map(small_creature):
+    return balanced_map(*small_creature)
+
+
+def test_bijective_and_balanced_on_a_bent_limbed_creature(small_creature, creature_map):
+    V, F = small_creature
+    r = creature_map
+    assert r.method == "balanced" and r.bijective
+    assert independent_flips(r.S, F) == 0
+    assert len(spherical.collapsed_faces(r.S, F)) == 0
+    assert np.allclose(np.linalg.norm(r.S, axis=1), 1.0)
+    d = r.report()["distortion"]
+    # the conformal map crushes the limbs (area ratios of 10^7 and more); the
+    # balanced map bounds angles and areas together
+    assert d["conformal"]["mean"] <= 5.0
+    assert d["mean_abs_log_area_ratio"] <= 1.0
+    assert d["max_area_ratio"] <= 500.0
+    conformal = spherical.parameterize(V, F).report()["distortion"]
+    assert conformal["max_area_ratio"] > 100 * d["max_area_ratio"]
+
+
+def test_stops_by_tolerance_and_never_raises_the_energy(creature_map):
+    det = creature_map.details
+    assert det.stopped == "tolerance"
+    assert det.final_sweeps < 400
+    h = np.asarray(det.history)
+    assert np.all(np.diff(h) <= 1e-12 * h[:-1])
+    assert det.energy == pytest.approx(h[-1]) and det.energy < det.energy_start
+
+
+def test_the_map_depends_on_the_geometry_only(small_creature):
+    # a rotated copy with renumbered vertices gets the same map up to a
+    # rotation of the sphere: every choice (the collapses, the order of the
+    # sweeps) is made from the geometry.  Round-off from the order of
+    # summation is amplified level by level (1e-14 at the coarse levels) as
+    # the sweeps stop short of convergence, so the maps agree to 1e-2 here
+    # (exactly on a smoother mesh: tests/test_correspond.py, where the
+    # numbering's order made them differ by 2% of the diagonal).
+    V, F = small_creature
+    perm = np.random.default_rng(4).permutation(len(V))
+    inv = np.argsort(perm)
+    Q = Rotation.from_euler("zyx", [1.1, 0.3, -0.7]).as_matrix()
+    S1 = balanced_map(V, F).S
+    S2 = balanced_map((V @ Q.T)[perm], inv[F]).S[inv]
+    R, _ = Rotation.align_vectors(S2, S1)
+    assert np.abs(R.apply(S1) - S2).max() < 0.05
+
+
+def test_inward_winding_and_inputs_untouched():
+    V, F = spherical.icosphere(2)
+    V = V * np.array([1.8, 1.0, 0.6])
+    Fi = F[:, ::-1].copy()
+    V0, F0 = V.copy(), Fi.copy()
+    r = balanced_map(V, Fi)
+    assert np.array_equal(V, V0) and np.array_equal(Fi, F0)
+    assert r.orientation == -1 and r.bijective
+    assert independent_flips(r.S, Fi, orientation=-1) == 0
+
+
+def test_a_tetrahedron_is_mapped():
+    V = np.array([[1.0, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]])
+    F = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])
+    r = balanced_map(V, F)
+    assert r.bijective and independent_flips(r.S, F) == 0
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"sweeps": -1}, "sweeps"), ({"max_sweeps": 0}, "max_sweeps"),
+    ({"tol": -1.0}, "tol"), ({"sweeps": True}, "sweeps"),
+])
+def test_bad_options(kw, match):
+    V, F = spherical.icosphere(1)
+    with pytest.raises(spherical.MeshError, match=match):
+        balanced_map(V, F, **kw)
+
+
+def test_local_sweeps_lower_the_energy_and_flip_nothing():
+    # an icosphere mapped by a strong Moebius map: conformal, badly
+    # area-distorted; the sweeps move it towards the identity
+    V, F = spherical.icosphere(3)
+    X = mobius_transform(V, [0.0, 0.0, 0.8])
+    en = SymmetricDirichlet(V, F)
+    sweeps = LocalSweeps(en, len(V))
+    E = [en(X)[0]]
+    for _ in range(15):
+        assert sweeps.sweep(X) > 0
+        E.append(en(X)[0])
+        assert independent_flips(X, F) == 0
+    assert np.all(np.diff(E) < 0) and E[-1] < 0.7 * E[0]
+
+
+def test_rest_triangles_keep_fair_faces_and_the_target_areas():
+    V, F = spherical.icosphere(1)
+    a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    targets = area.copy()
+    targets[:5] *= 10.0  # faces that stand for far more than their own area
+    (ra, rb, rc), kept = rest_triangles(V, F, targets, quality=2.0)
+    rest_area = 0.5 * np.linalg.norm(np.cross(rb - ra, rc - ra), axis=1)
+    np.testing.assert_allclose(rest_area, targets, rtol=1e-12)
+    assert kept == pytest.approx(1 - 5 / len(F))
+    # an unfair face becomes equilateral
+    e = np.linalg.norm(np.stack([rb - ra, rc - rb, ra - rc], axis=1), axis=2)
+    np.testing.assert_allclose(e[:5], e[:5, :1] * np.ones(3), rtol=1e-12)
