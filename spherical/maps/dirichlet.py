@@ -20,14 +20,23 @@ spherical parametrisations, SIGGRAPH 2003, with this energy).
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from ..mesh.geometry import cross
-from ..mesh.topology import vertex_colouring
+from ..mesh.topology import colour_classes, vertex_colouring
 from ..mesh.weights import halfedge_cotangents
 from ..sphere.tangent import tangent_basis
 
 __all__ = ["SymmetricDirichlet", "LocalSweeps"]
+
+try:  # the compiled sweep (numba, a dependency); the numpy sweep otherwise
+    os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(
+        os.path.expanduser("~"), ".cache", "spherical", "numba"))
+    import numba as _numba
+except ImportError:  # pragma: no cover - numba is a dependency
+    _numba = None
 
 # a vertex moves only if its star's energy drops by more than this share:
 # a step that gains less is round-off, and accepting it would make the result
@@ -155,8 +164,8 @@ class LocalSweeps:
 
     Notes
     -----
-    The vertices are split into independent sets (:func:`spherical.mesh.
-    topology.vertex_colouring`: no face holds two vertices of a set), so the
+    The vertices are split into independent sets (a greedy colouring in the
+    priority's order; no face holds two vertices of a set), so the
     vertices of one set move at once, each changing only the faces of its
     own star.  A vertex's step is the Newton step of its star's energy in
     its tangent plane: the exact gradient and Hessian of ``A D (1 + A^2 /
@@ -174,7 +183,17 @@ class LocalSweeps:
         self.classes = []
         if priority is None:
             priority = np.bincount(F.ravel(), np.repeat(energy.A, 3), n)
-        for vs, f, loc, b, c in vertex_colouring(F, n, priority=priority):
+        if _greedy is not None:
+            # greedy colouring in the priority's order (compiled, one pass)
+            E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+            E = np.concatenate([E, E[:, ::-1]])
+            E = E[np.argsort(E[:, 0], kind="stable")]
+            indptr = np.searchsorted(E[:, 0], np.arange(n + 1))
+            order = np.lexsort((np.arange(n), np.asarray(priority, dtype=np.float64)))
+            groups = colour_classes(F, n, _greedy(indptr, E[:, 1].copy(), order[::-1].copy()))
+        else:
+            groups = vertex_colouring(F, n, priority=priority)
+        for vs, f, loc, b, c in groups:
             if movable is not None:
                 keep = np.asarray(movable, dtype=bool)[vs]
                 if not keep.any():
@@ -209,9 +228,18 @@ class LocalSweeps:
         return e, fD[:, None] * gD + fdet[:, None] * gdet, fD * (cab + cac) / A, \
             fDdet, fdd, gD, gdet
 
-    def sweep(self, X, *, halvings=12):
+    def sweep(self, X, *, halvings=12, compiled=None):
         """One sweep over every colour class; moves ``X`` in place and
-        returns the number of vertices that moved."""
+        returns the number of vertices that moved.  ``compiled``: use the
+        compiled sweep (default: when numba is available) or the numpy one
+        (the same steps, for checking)."""
+        if compiled is None:
+            compiled = _kernel is not None
+        if compiled:
+            A, w = self.energy.A, float(self.energy.weight)
+            return sum(int(_kernel(X, vs, np.searchsorted(loc, np.arange(len(vs) + 1)),
+                                   f, b, c, cab, cac, cbc, A, w, halvings, _GAIN))
+                       for vs, f, loc, b, c, cab, cac, cbc in self.classes)
         moved = 0
         for vs, f, loc, b, c, cab, cac, cbc in self.classes:
             k = len(vs)
@@ -263,3 +291,129 @@ class LocalSweeps:
             X[vs] = new
             moved += int(k - todo.sum())
         return moved
+
+
+def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, halvings, gain):
+    """The per-vertex Newton steps of one colour class, compiled: the same
+    arithmetic as the numpy path of :meth:`LocalSweeps.sweep`, vertex by
+    vertex (the vertices of a class share no face, so each may move at
+    once).  Returns the number of vertices that moved."""
+    moved = 0
+    for i in range(len(vs)):
+        v = vs[i]
+        a0, a1, a2 = X[v, 0], X[v, 1], X[v, 2]
+        # the tangent basis of spherical.sphere.tangent.tangent_basis
+        if abs(a0) < 0.9:
+            h0, h1, h2 = 1.0, 0.0, 0.0
+        else:
+            h0, h1, h2 = 0.0, 1.0, 0.0
+        u0, u1, u2 = a1 * h2 - a2 * h1, a2 * h0 - a0 * h2, a0 * h1 - a1 * h0
+        un = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+        u0, u1, u2 = u0 / un, u1 / un, u2 / un
+        s0, s1, s2 = a1 * u2 - a2 * u1, a2 * u0 - a0 * u2, a0 * u1 - a1 * u0
+        G1 = G2 = S11 = S22 = S12 = E0 = 0.0
+        for j in range(start[i], start[i + 1]):
+            fj = f[j]
+            Ar = A[fj]
+            B0, B1, B2 = X[b[j], 0], X[b[j], 1], X[b[j], 2]
+            C0, C1, C2 = X[c[j], 0], X[c[j], 1], X[c[j], 2]
+            x0, x1, x2 = a0 - B0, a1 - B1, a2 - B2
+            y0, y1, y2 = a0 - C0, a1 - C1, a2 - C2
+            z0, z1, z2 = C0 - B0, C1 - B1, C2 - B2
+            D = (cab[j] * (x0 * x0 + x1 * x1 + x2 * x2)
+                 + cac[j] * (y0 * y0 + y1 * y1 + y2 * y2)
+                 + cbc[j] * (z0 * z0 + z1 * z1 + z2 * z2)) / (2.0 * Ar)
+            q0, q1, q2 = B1 * C2 - B2 * C1, B2 * C0 - B0 * C2, B0 * C1 - B1 * C0
+            det = 0.5 * (a0 * q0 + a1 * q1 + a2 * q2)
+            r = Ar / det
+            E0 += w * Ar * D * (1.0 + r * r)
+            gD0 = (cab[j] * x0 + cac[j] * y0) / Ar
+            gD1 = (cab[j] * x1 + cac[j] * y1) / Ar
+            gD2 = (cab[j] * x2 + cac[j] * y2) / Ar
+            gd0, gd1, gd2 = 0.5 * q0, 0.5 * q1, 0.5 * q2
+            A3 = Ar * Ar * Ar
+            fD = w * Ar * (1.0 + r * r)
+            fdet = -2.0 * w * A3 * D / (det * det * det)
+            fDdet = -2.0 * w * A3 / (det * det * det)
+            fdd = 6.0 * w * A3 * D / (det * det * det * det)
+            g0, g1, g2 = fD * gD0 + fdet * gd0, fD * gD1 + fdet * gd1, fD * gD2 + fdet * gd2
+            h = fD * (cab[j] + cac[j]) / Ar
+            gt1 = g0 * u0 + g1 * u1 + g2 * u2
+            gt2 = g0 * s0 + g1 * s1 + g2 * s2
+            gDt1 = gD0 * u0 + gD1 * u1 + gD2 * u2
+            gDt2 = gD0 * s0 + gD1 * s1 + gD2 * s2
+            gdt1 = gd0 * u0 + gd1 * u1 + gd2 * u2
+            gdt2 = gd0 * s0 + gd1 * s1 + gd2 * s2
+            curv = -(g0 * a0 + g1 * a1 + g2 * a2)
+            G1 += gt1
+            G2 += gt2
+            S11 += h + 2.0 * fDdet * gDt1 * gdt1 + fdd * gdt1 * gdt1 + curv
+            S22 += h + 2.0 * fDdet * gDt2 * gdt2 + fdd * gdt2 * gdt2 + curv
+            S12 += fDdet * (gDt1 * gdt2 + gDt2 * gdt1) + fdd * gdt1 * gdt2
+        mid = 0.5 * (S11 + S22)
+        rad = np.sqrt(0.25 * (S11 - S22) ** 2 + S12 * S12)
+        low = max(1e-8 * abs(mid + rad), 1e-300)
+        shift = max(low - (mid - rad), 0.0)
+        S11 += shift
+        S22 += shift
+        dH = S11 * S22 - S12 * S12
+        d1 = -(S22 * G1 - S12 * G2) / dH
+        d2 = -(S11 * G2 - S12 * G1) / dH
+        st0, st1, st2 = d1 * u0 + d2 * s0, d1 * u1 + d2 * s1, d1 * u2 + d2 * s2
+        if not (np.isfinite(st0) and np.isfinite(st1) and np.isfinite(st2)):
+            continue
+        t = 1.0
+        for _ in range(halvings):
+            p0, p1, p2 = a0 + t * st0, a1 + t * st1, a2 + t * st2
+            pn = np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+            p0, p1, p2 = p0 / pn, p1 / pn, p2 / pn
+            E2 = 0.0
+            for j in range(start[i], start[i + 1]):
+                fj = f[j]
+                Ar = A[fj]
+                B0, B1, B2 = X[b[j], 0], X[b[j], 1], X[b[j], 2]
+                C0, C1, C2 = X[c[j], 0], X[c[j], 1], X[c[j], 2]
+                x0, x1, x2 = p0 - B0, p1 - B1, p2 - B2
+                y0, y1, y2 = p0 - C0, p1 - C1, p2 - C2
+                z0, z1, z2 = C0 - B0, C1 - B1, C2 - B2
+                D = (cab[j] * (x0 * x0 + x1 * x1 + x2 * x2)
+                     + cac[j] * (y0 * y0 + y1 * y1 + y2 * y2)
+                     + cbc[j] * (z0 * z0 + z1 * z1 + z2 * z2)) / (2.0 * Ar)
+                q0, q1, q2 = B1 * C2 - B2 * C1, B2 * C0 - B0 * C2, B0 * C1 - B1 * C0
+                det = 0.5 * (p0 * q0 + p1 * q1 + p2 * q2)
+                if not det > 0.0:
+                    E2 = np.inf
+                    break
+                r = Ar / det
+                E2 += w * Ar * D * (1.0 + r * r)
+            if E2 < E0 * (1.0 - gain):
+                X[v, 0], X[v, 1], X[v, 2] = p0, p1, p2
+                moved += 1
+                break
+            t *= 0.5
+    return moved
+
+
+def _greedy_colouring(indptr, indices, order):
+    """Greedy colouring: each vertex, in ``order``, takes the smallest colour
+    none of its neighbours (CSR ``indptr``, ``indices``) has."""
+    n = len(indptr) - 1
+    colour = np.full(n, -1, dtype=np.int64)
+    seen = np.full(n + 1, -1, dtype=np.int64)  # seen[c] == v: a neighbour of v has c
+    for v in order:
+        for j in range(indptr[v], indptr[v + 1]):
+            c = colour[indices[j]]
+            if c >= 0:
+                seen[c] = v
+        c = 0
+        while seen[c] == v:
+            c += 1
+        colour[v] = c
+    return colour
+
+
+if _numba is None:  # pragma: no cover - numba is a dependency
+    _kernel = _greedy = None
+else:
+    _kernel = _numba.njit(cache=True, nogil=True, error_model="numpy")(_sweep_class)
+    _greedy = _numba.njit(cache=True, nogil=True)(_greedy_colouring)

@@ -20,6 +20,7 @@ __all__ = [
     "boundary_edges",
     "edge_loops",
     "vertex_colouring",
+    "colour_classes",
 ]
 
 
@@ -269,10 +270,13 @@ def vertex_colouring(F, n, ei=None, ej=None, *, priority=None):
     ei, ej : (2 e,) numpy int64 arrays, optional
         Both directions of every edge (default: from ``F``).
     priority : (n,) array_like of float, optional
-        The order in which vertices take colours (higher first; ties by
-        index).  Default: a fixed random order.  A priority computed from the
-        geometry makes the classes, and so a sweep's result, independent of
-        the vertex numbering.
+        A key per vertex (ties by index) that fixes the colouring: the
+        vertices' ranks by this key are scrambled by a fixed random
+        permutation, so that priorities are spread like random ones (a
+        smoothly varying key would make Jones-Plassmann need as many rounds as
+        vertices).  Default: a fixed random order of the indices.  A key
+        computed from the geometry makes the classes, and so a sweep's
+        result, independent of the vertex numbering.
 
     Returns
     -------
@@ -296,10 +300,11 @@ def vertex_colouring(F, n, ei=None, ej=None, *, priority=None):
         ei, ej = np.concatenate([E[:, 0], E[:, 1]]), np.concatenate([E[:, 1], E[:, 0]])
     if priority is None:
         prio = np.random.default_rng(0).random(n)
-    else:  # distinct values: the rank, ties broken by index
-        prio = np.empty(n)
-        prio[np.lexsort((np.arange(n), np.asarray(priority, dtype=np.float64)))] = (
-            np.arange(n) / max(n, 1))
+    else:  # the key's rank (ties by index), scrambled
+        rank = np.empty(n, dtype=np.int64)
+        rank[np.lexsort((np.arange(n), np.asarray(priority, dtype=np.float64)))] = (
+            np.arange(n))
+        prio = np.random.default_rng(0).permutation(n)[rank] / max(n, 1)
     colour = np.full(n, -1, dtype=np.int64)
     used = np.zeros(n, dtype=np.int64)  # bit c: a neighbour has colour c
     bits = 62  # colours kept in the mask; a vertex that finds them all taken
@@ -321,6 +326,25 @@ def vertex_colouring(F, n, ei=None, ej=None, *, priority=None):
         sel = new[ej]
         np.bitwise_or.at(used, ei[sel], np.left_shift(1, colour[ej[sel]]))
         rounds += 1
+    return colour_classes(F, n, colour)
+
+
+def colour_classes(F, n, colour):
+    """The classes of a vertex colouring, with their corners.
+
+    Parameters
+    ----------
+    F : (m, 3) numpy int64 array
+    n : int
+    colour : (n,) numpy int64 array
+        A colour per vertex; no face may hold two vertices of one colour.
+
+    Returns
+    -------
+    classes : list of tuples
+        As :func:`vertex_colouring` returns them, one per colour, in
+        increasing colour order.
+    """
     fv = F.ravel()
     order = np.argsort(fv, kind="stable")
     f_of, k_of = order // 3, order % 3
