@@ -1,6 +1,7 @@
 """Check both (u, v) layouts on every good corpus mesh and print the table.
 
-    python benchmarks/atlas_corpus.py [--meshes DIR] [--out table.md] [NAME ...]
+    python benchmarks/atlas_corpus.py [--meshes DIR] [--no-progressive] [--no-doc]
+        [NAME ...]
 
 For each mesh: :func:`cutting.cut_to_disk` (boundary loops, Euler
 characteristic, seam length relative to the edge-length sum), the ``disk``
@@ -11,7 +12,9 @@ formulas: (u, v) in [0, 1]^2, flipped (u, v) triangles (signed area <= 0), no
 face spanning the seam (the chart's boundary does not cross itself, so with no
 flipped face the chart covers its image once), welding the cut mesh gives
 back the original vertices and faces exactly, and the OBJ written reads back
-with the same (u, v) per corner.  Exits 1 if any check fails.
+with the same (u, v) per corner.  Exits 1 if any check fails.  The table goes
+to ``docs/benchmarks/atlas_corpus.md`` (see ``doc_table``); named meshes or
+``--no-progressive`` make the run partial.
 """
 
 from __future__ import annotations
@@ -24,14 +27,14 @@ from pathlib import Path
 
 import numpy as np
 
-import spherical
+from corpus import CORPUS, good_meshes
 from cutting import (boundary_crossings, cut_to_disk, disk_atlas, latlong_atlas,
                      read_obj_with_uv, weld, write_obj_with_uv)
+from doc_table import Doc, add_arguments
+from spherical.maps.parameterize import parameterize
+from spherical.maps.progressive import progressive_map
 from spherical.mesh.io import read_mesh
 from spherical.mesh.topology import boundary_edges, edge_loops, unique_edges
-
-HERE = Path(__file__).resolve().parent
-DEFAULT = HERE.parent.parent / "shared" / "meshes" / "good"
 
 
 def _checks(V, F, at, tmp):
@@ -66,22 +69,33 @@ def _ok(c):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("names", nargs="*", help="mesh file names (default: all)")
-    ap.add_argument("--meshes", default=str(DEFAULT))
-    ap.add_argument("--out", default=None, help="also write the table as markdown")
+    ap.add_argument("names", nargs="*",
+                    help="names (or parts of names) of meshes (default: all)")
+    ap.add_argument("--meshes", default=str(CORPUS / "good"))
     ap.add_argument("--no-progressive", action="store_true",
                     help="skip the latlong atlas of the progressive map")
+    add_arguments(ap)
     args = ap.parse_args(argv)
-    root = Path(args.meshes)
-    paths = sorted(p for p in root.iterdir()
-                   if p.suffix.lower() in spherical.mesh.io.MESH_SUFFIXES)
-    if args.names:
-        paths = [p for p in paths if p.name in args.names]
-    rows = ["| mesh | cut: loops, euler, seam | atlas | flipped | in [0,1] | max du | "
-            "no seam-spanning face | weld | OBJ | conformal | seconds | how |",
-            "|---|---|---|---:|---|---:|---|---|---|---:|---:|---|"]
-    print("\n".join(rows), flush=True)
-    failed = 0
+    doc = Doc(__file__, "(u, v) atlases on the corpus: disk and latlong", args,
+              argv=argv)
+    paths, note = good_meshes(args.names, folder=args.meshes)
+    if note:
+        doc.partial(note)
+    if args.no_progressive:
+        doc.partial("no latlong atlas of the progressive map (--no-progressive)")
+    doc.text("For each mesh: `cut_to_disk` (boundary loops, Euler characteristic, "
+             "seam length relative to the edge-length sum), the `disk` atlas, "
+             "and the `latlong` atlas of the `auto` map (and of the progressive "
+             "map).  Checked here: flipped (u, v) triangles, (u, v) in [0, 1]^2, "
+             "the largest u extent of a face, no face spanning the seam, an exact "
+             "weld back to the input and an exact OBJ round trip; conformal is "
+             "the atlas's own distortion report; seconds: the atlas and these "
+             "checks; \"how\": the latlong atlas's untangling or the disk "
+             "atlas's method.")
+    table = doc.table(["mesh", "cut: loops, euler, seam", "atlas", "flipped",
+                       "in [0,1]", "max du", "no seam-spanning face", "weld", "OBJ",
+                       "conformal", "seconds", "how"], "lllrlrlllrrl")
+    failed = []
     with tempfile.TemporaryDirectory() as tmp:
         for path in paths:
             V, F = read_mesh(path)
@@ -91,31 +105,29 @@ def main(argv=None):
             cut_txt = (f"{len(loops)}, {euler}, "
                        f"{cm.info['relative_seam_length']:.4f}")
             if len(loops) != 1 or euler != 1:
-                failed += 1
+                failed.append(f"{path.name} cut")
             atlases = [("disk", lambda: disk_atlas(V, F))]
-            res = spherical.parameterize(path)
+            res = parameterize(path)
             atlases.append((f"latlong ({res.method} map)",
                             lambda S=res.S: latlong_atlas(V, F, S)))
             if not args.no_progressive and res.method != "progressive":
-                from spherical.maps.progressive import progressive_map
-
                 atlases.append(("latlong (progressive map)",
-                                lambda: latlong_atlas(V, F, progressive_map(V, F))))
+                                lambda: latlong_atlas(V, F, progressive_map(V, F).S)))
             for tag, make in atlases:
                 t0 = time.perf_counter()
                 c = _checks(V, F, make(), tmp)
                 ok = _ok(c)
-                failed += not ok
-                row = (f"| {path.name} | {cut_txt} | {tag} | {c['flipped']} | "
-                       f"{c['in01']} | {c['max_du']:.3f} | {c['tiled']} | {c['weld']} | "
-                       f"{c['obj']} | "
-                       f"{c['conformal']:.3f} | {time.perf_counter() - t0:.2f} | "
-                       f"{c['how']}{'' if ok else ' FAILED'} |")
-                rows.append(row)
-                print(row, flush=True)
-    if args.out:
-        Path(args.out).write_text("\n".join(rows) + "\n")
-    return 1 if failed else 0
+                if not ok:
+                    failed.append(f"{path.name} {tag}")
+                table.row(path.name, cut_txt, tag, c["flipped"], c["in01"],
+                          f"{c['max_du']:.3f}", c["tiled"], c["weld"], c["obj"],
+                          f"{c['conformal']:.3f}",
+                          f"{time.perf_counter() - t0:.2f}",
+                          f"{c['how']}{'' if ok else ' FAILED'}")
+    if failed:
+        return doc.finish(1, f"{len(failed)} checks failed: " + ", ".join(failed))
+    return doc.finish(0, f"every check passed on {len(table.rows)} atlases of "
+                      f"{len(paths)} meshes")
 
 
 if __name__ == "__main__":

@@ -10,13 +10,16 @@ folder; with ``--repeat`` the two are run alternately and each keeps its best.
 
 Run::
 
-    /tmp/venv/bin/python benchmarks/bench_batch.py               # exit 1 if < 1.7
-    /tmp/venv/bin/python benchmarks/bench_batch.py --min-speedup 1.5 --repeat 2
+    python benchmarks/bench_batch.py               # exit 1 if < 1.7
+    python benchmarks/bench_batch.py --min-speedup 1.5 --repeat 2
 
 The machine's load average is printed before and after: on a shared machine
-the second core is not really free and the speed-up is depressed.  The CPU
+the second core is not really free and the speed-up is depressed, so the
+figure means something only on an idle machine (load well below 1).  The CPU
 time of the workers is printed too: when it is about the same with 2 workers
 as with 1, the pool adds no work and only the free cores limit the speed-up.
+The tables go to ``docs/benchmarks/bench_batch.md`` (see ``doc_table``);
+another ``--count`` than 40 makes the run partial.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from doc_table import Doc, add_arguments, load_average
 from spherical.cli.batch import batch
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import write_mesh
@@ -49,7 +53,10 @@ def perturbed(V, seed):
     return u * r[:, None]
 
 
-def make_meshes(folder, count=40, lo=5000, hi=30000):
+COUNT = 40
+
+
+def make_meshes(folder, count=COUNT, lo=5000, hi=30000):
     """``count`` meshes with face counts spread evenly over [lo, hi]."""
     sizes = []
     for i, target in enumerate(np.linspace(lo, hi, count)):
@@ -71,10 +78,7 @@ def _autogroup():
 
 
 def load():
-    try:
-        return "load average %.2f %.2f %.2f" % os.getloadavg()
-    except OSError:
-        return "load average unknown"
+    return f"load average {load_average()}"
 
 
 def _children_cpu():
@@ -95,23 +99,39 @@ def timed(folder, out, workers):
     return wall, sum(r["seconds"] for r in rows), cpu
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--count", type=int, default=40, help="meshes (default: 40)")
+    ap.add_argument("--count", type=int, default=COUNT,
+                    help=f"meshes (default: {COUNT})")
     ap.add_argument("--repeat", type=int, default=1,
                     help="alternate runs, best of N for each (default: 1)")
     ap.add_argument("--min-speedup", type=float, default=1.7,
                     help="exit 1 below this speed-up (default: 1.7)")
-    args = ap.parse_args()
+    add_arguments(ap)
+    args = ap.parse_args(argv)
+    doc = Doc(__file__, "spherical batch: 1 worker against 2", args, argv=argv)
+    if args.count != COUNT:
+        doc.partial(f"{args.count} meshes instead of {COUNT}")
+    try:
+        idle = os.getloadavg()[0] < 1.0
+    except OSError:
+        idle = False
 
-    print(f"cpus: {os.cpu_count()}, {load()}")
     with tempfile.TemporaryDirectory(prefix="bench_batch_") as tmp:
         tmp = Path(tmp)
         folder = tmp / "meshes"
         folder.mkdir()
         sizes = make_meshes(folder, args.count)
-        print(f"{len(sizes)} meshes, {min(sizes)} to {max(sizes)} faces "
-              f"({sum(sizes)} in all)")
+        doc.text(f"`spherical.cli.batch.batch` over {len(sizes)} star-shaped "
+                 f"meshes ({min(sizes)} to {max(sizes)} faces, {sum(sizes)} in "
+                 "all; smoothly perturbed UV spheres and icospheres, so `auto` "
+                 "maps them with the kernel map), with 1 worker and with 2, run "
+                 f"alternately {args.repeat} time(s), pool start-up included.  "
+                 f"Target: speed-up (best 1-worker wall / best 2-worker wall) >= "
+                 f"{args.min_speedup}, which needs two free cores.")
+        table = doc.table(["run", "workers", "wall s", "inside parameterize s",
+                           "CPU s in the workers", "load average after"],
+                          "rrrrrl")
         best = {1: np.inf, 2: np.inf}
         work = {}
         cpu_best = {1: np.inf, 2: np.inf}
@@ -121,28 +141,37 @@ def main():
                 best[w] = min(best[w], wall)
                 cpu_best[w] = min(cpu_best[w], cpu)
                 work[w] = inside
-                print(f"  run {rep + 1}, {w} worker{'s' if w > 1 else ''}: "
-                      f"{wall:.2f} s wall, {inside:.2f} s inside parameterize, "
-                      f"{cpu:.2f} s CPU in the workers ({load()})")
+                table.row(rep + 1, w, f"{wall:.2f}", f"{inside:.2f}", f"{cpu:.2f}",
+                          load_average())
     speedup = best[1] / best[2]
-    print(f"1 worker:  {best[1]:.2f} s")
-    print(f"2 workers: {best[2]:.2f} s")
-    print(f"speed-up:  {speedup:.2f} (target >= {args.min_speedup})")
-    print(f"per-mesh overhead with 1 worker: "
-          f"{(best[1] - work[1]) / len(sizes) * 1e3:.0f} ms (wall minus time "
-          "inside parameterize, pool start-up included)")
-    print(f"CPU-bound estimate (not a measurement): 2 x CPU(1 worker) / "
-          f"CPU(2 workers) = {2 * cpu_best[1] / cpu_best[2]:.2f}, the speed-up "
-          "two free cores would give if the work divides evenly")
+    table = doc.table(["measure", "value"], "lr")
+    table.row("1 worker, best wall s", f"{best[1]:.2f}")
+    table.row("2 workers, best wall s", f"{best[2]:.2f}")
+    table.row(f"speed-up (target >= {args.min_speedup})", f"{speedup:.2f}")
+    table.row("per-mesh overhead with 1 worker, ms (wall minus time inside "
+              "parameterize, pool start-up included)",
+              f"{(best[1] - work[1]) / len(sizes) * 1e3:.0f}")
+    table.row("CPU-bound estimate, not a measurement: 2 x CPU(1 worker) / "
+              "CPU(2 workers), the speed-up two free cores would give",
+              f"{2 * cpu_best[1] / cpu_best[2]:.2f}")
+    notes = []
+    if not idle:
+        notes.append("The machine was not idle at the start (1-minute load "
+                     f"average {doc.load_start.split()[0]} >= 1): the second "
+                     "worker did not have a free core, so the speed-up is "
+                     "depressed and says little about the batch itself.")
     if _autogroup():
-        print("note: the kernel's autogroup scheduler shares the CPUs between "
-              "login sessions, so on a busy shared machine a second worker "
-              "gets no extra CPU time")
-    print(load())
+        notes.append("The kernel's autogroup scheduler shares the CPUs between "
+                     "login sessions, so on a busy shared machine a second worker "
+                     "gets no extra CPU time.")
+    for note in notes:
+        doc.text(note)
     if speedup < args.min_speedup:
         print("FAILED: speed-up below the target", file=sys.stderr)
-        return 1
-    return 0
+        return doc.finish(1, f"target missed: speed-up {speedup:.2f} < "
+                          f"{args.min_speedup}"
+                          + ("" if idle else " (machine not idle)"))
+    return doc.finish(0, f"target met: speed-up {speedup:.2f} >= {args.min_speedup}")
 
 
 if __name__ == "__main__":

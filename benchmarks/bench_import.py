@@ -13,8 +13,11 @@ the plug-ins of the entry-point group ``spherical.commands`` included.
 
 Run::
 
-    /tmp/venv/bin/python benchmarks/bench_import.py             # exit 1 if a target is missed
-    /tmp/venv/bin/python benchmarks/bench_import.py --repeat 9
+    python benchmarks/bench_import.py             # exit 1 if a target is missed
+    python benchmarks/bench_import.py --repeat 9
+
+The table goes to ``docs/benchmarks/bench_import.md`` (see ``doc_table``);
+every run is a full one.
 
 For what a slow start imports, see
 ``python -X importtime -m spherical.cli --help 2>&1 | sort -t'|' -k2 -n | tail``.
@@ -28,6 +31,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+from doc_table import Doc, add_arguments
 
 #: Target ratios to the baseline.
 TARGETS = {"import spherical": 1.5, "spherical --help": 2.0}
@@ -73,28 +78,36 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5,
                         help="runs of each command; the best counts (default: 5)")
+    add_arguments(parser)
     args = parser.parse_args(argv)
+    doc = Doc(__file__, "Start-up: import spherical and spherical --help", args,
+              argv=argv)
     cmds = commands()
     for cmd in cmds.values():  # warm the file cache, check that each runs
         wall_time(cmd)
-    best = best_times(cmds, max(1, args.repeat))
+    repeat = max(1, args.repeat)
+    best = best_times(cmds, repeat)
     base_name = "import numpy, scipy.sparse"
     base = best[base_name]
-    print(f"whole processes, best of {max(1, args.repeat)} each "
-          f"(load average {os.getloadavg()[0]:.2f})")
-    print(f"  {base_name:<28} {base:6.3f} s  (baseline)")
+    doc.text(f"Wall time of a whole new process, best of {repeat} runs of each, "
+             "the commands run in turn; the ratio is to the baseline "
+             f"`python -c \"{base_name}\"`.  `spherical --help` runs "
+             f"`{' '.join(Path(c).name for c in cmds['spherical --help'])}`.")
+    table = doc.table(["command", "seconds", "ratio to baseline", "target",
+                       "verdict"], "lrrrl")
+    table.row(base_name, f"{base:.3f}", "1.00", "", "baseline")
     missed = []
     for name, target in TARGETS.items():
         ratio = best[name] / base
         ok = ratio <= target
         if not ok:
             missed.append(name)
-        print(f"  {name:<28} {best[name]:6.3f} s  {ratio:4.2f} x baseline "
-              f"(target <= {target}) {'ok' if ok else 'MISSED'}")
+        table.row(name, f"{best[name]:.3f}", f"{ratio:.2f}", f"<= {target}",
+                  "met" if ok else "MISSED")
     if missed:
         print("missed: " + ", ".join(missed), file=sys.stderr)
-        return 1
-    return 0
+        return doc.finish(1, "target missed: " + ", ".join(missed))
+    return doc.finish(0, "both targets met")
 
 
 if __name__ == "__main__":

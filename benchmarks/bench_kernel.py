@@ -10,11 +10,13 @@ is judged.
 
 Run::
 
-    /tmp/venv/bin/python benchmarks/bench_kernel.py            # exit 1 if ratio > 0.5
-    /tmp/venv/bin/python benchmarks/bench_kernel.py --max-ratio 0.7 --repeat 5
+    python benchmarks/bench_kernel.py            # exit 1 if ratio > 0.5
+    python benchmarks/bench_kernel.py --max-ratio 0.7 --repeat 5
 
 It also times ``kernel_map`` on the star-shaped corpus meshes good/bumpy.off
-and good/boat.obj when they are present (no target there).
+and good/boat.obj when they are present (no target there).  The tables go to
+``docs/benchmarks/bench_kernel.md`` (see ``doc_table``); a run with another
+``--subdivisions`` than 7 or without the corpus is marked partial.
 """
 
 from __future__ import annotations
@@ -22,7 +24,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import igl
 import numpy as np
@@ -30,11 +31,14 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 import trimesh
 
-from spherical.mesh.io import read_mesh
+from corpus import CORPUS
+from doc_table import Doc, add_arguments
 from spherical.maps.kernel import kernel, kernel_map
-from spherical.mesh.validate import validate_mesh
+from spherical.mesh.io import read_mesh
+from spherical.mesh.validate import prepare, validate_mesh
+from spherical.sphere.metrics import flipped_faces
 
-CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "meshes"
+SUBDIVISIONS = 7
 
 
 def bumpy_sphere(subdivisions=7, *, seed=0):
@@ -71,64 +75,75 @@ def best_time(fn, repeat):
 
 
 def flips(V, F, S):
-    check = validate_mesh(V, F)
-    a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
-    det = np.einsum("ij,ij->i", a, np.cross(b, c))
-    return int(np.sum(det * check.orientation <= 0))
+    """Flipped faces of ``S``, recounted here from the mesh's winding."""
+    check = prepare(V, F)
+    return int(flipped_faces(S, F, orientation=check.orientation).sum())
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--subdivisions", type=int, default=7,
+    ap.add_argument("--subdivisions", type=int, default=SUBDIVISIONS,
                     help="icosphere subdivisions (7 = 327,680 faces)")
     ap.add_argument("--repeat", type=int, default=3, help="best of N runs")
     ap.add_argument("--max-ratio", type=float, default=0.5,
                     help="fail (exit 1) when kernel_map / splu exceeds this")
+    add_arguments(ap)
     args = ap.parse_args(argv)
+    doc = Doc(__file__, "Star-shaped kernel map against one sparse LU "
+              "factorisation", args, argv=argv)
+    if args.subdivisions != SUBDIVISIONS:
+        doc.partial(f"icosphere({args.subdivisions}) instead of the target's "
+                    f"icosphere({SUBDIVISIONS})")
 
     V, F = bumpy_sphere(args.subdivisions)
-    print(f"bumpy icosphere: {len(V)} vertices, {len(F)} faces")
-
     L = igl.cotmatrix(V, F)
     A = (-L + 1e-8 * sp.identity(L.shape[0], format="csc")).tocsc()
     # interleave the two so that both see the same load on a shared machine
     t_map = t_lu = t_val = np.inf
     for _ in range(args.repeat):
-        t, S = best_time(lambda: kernel_map(V, F), 1)
+        t, r = best_time(lambda: kernel_map(V, F), 1)
         t_map = min(t_map, t)
         t_lu = min(t_lu, best_time(lambda: spla.splu(A), 1)[0])
         t_val = min(t_val, best_time(lambda: validate_mesh(V, F), 1)[0])
     K = kernel(V, F)
-    print(f"  kernel: {len(K.vertices)} vertices, {K.n_planes} bounding planes, "
-          f"relative inradius {K.relative_inradius:.4f}")
-    n_flips = flips(V, F, S)
-    print(f"  flipped faces: {n_flips}, "
-          f"max | |S| - 1 |: {np.abs(np.linalg.norm(S, axis=1) - 1).max():.1e}")
-
+    n_flips = flips(V, F, r.S)
     ratio = t_map / t_lu
-    print(f"  kernel_map (with validation): {t_map:.3f} s "
-          f"(validation alone {t_val:.3f} s)")
-    print(f"  splu of -L + 1e-8 I:          {t_lu:.3f} s")
-    print(f"  ratio kernel_map / splu:      {ratio:.3f} (target <= {args.max_ratio})")
+    doc.text("## The target mesh", "",
+             f"A bumpy star-shaped icosphere({args.subdivisions}) (radii perturbed "
+             "by smooth bumps, fixed seed): the whole `kernel_map(V, F)`, "
+             "validation included, against one `scipy.sparse.linalg.splu` of its "
+             "cotangent Laplacian (`-L + 1e-8 I`), run alternately, best of "
+             f"{args.repeat} each.  Target: ratio <= {args.max_ratio}, no flipped "
+             "face (recounted here).")
+    table = doc.table(
+        ["vertices", "faces", "kernel vertices", "bounding planes",
+         "relative inradius", "flipped", "max abs(norm - 1)", "kernel_map s",
+         "validation alone s", "splu s", "ratio"], "rrrrrrrrrrr")
+    table.row(len(V), len(F), len(K.vertices), K.n_planes,
+              f"{K.relative_inradius:.4f}", n_flips,
+              f"{np.abs(np.linalg.norm(r.S, axis=1) - 1).max():.1e}",
+              f"{t_map:.3f}", f"{t_val:.3f}", f"{t_lu:.3f}", f"{ratio:.3f}")
 
+    doc.text("## Star-shaped corpus meshes (no target)", "",
+             f"`kernel_map(V, F)`, best of {args.repeat}.")
+    table = doc.table(["mesh", "faces", "kernel_map s", "flipped"], "lrrr")
     for name in ["good/bumpy.off", "good/boat.obj"]:
         path = CORPUS / name
         if not path.exists():
-            print(f"{name}: not present, skipped")
+            doc.partial(f"{name} not present")
             continue
         Vc, Fc = read_mesh(path)
-        t, Sc = best_time(lambda: kernel_map(Vc, Fc), args.repeat)
-        print(f"{name}: {len(Fc)} faces, kernel_map {t:.3f} s, "
-              f"flipped faces {flips(Vc, Fc, Sc)}")
+        t, rc = best_time(lambda: kernel_map(Vc, Fc), args.repeat)
+        table.row(name, len(Fc), f"{t:.3f}", flips(Vc, Fc, rc.S))
 
     if n_flips:
         print(f"FAIL: {n_flips} flipped faces")
-        return 1
+        return doc.finish(1, f"target missed: {n_flips} flipped faces")
     if ratio > args.max_ratio:
         print(f"FAIL: ratio {ratio:.3f} > {args.max_ratio}")
-        return 1
+        return doc.finish(1, f"target missed: ratio {ratio:.3f} > {args.max_ratio}")
     print("OK")
-    return 0
+    return doc.finish(0, f"target met: ratio {ratio:.3f} <= {args.max_ratio}")
 
 
 if __name__ == "__main__":

@@ -11,13 +11,14 @@ draws the queries like the faces (the correspondence workload).
 
 Exits with status 1 when one of the three uniform cases runs below
 ``--min-rate`` queries per second (wall clock, or CPU time with
-``--clock cpu``).
+``--clock cpu``).  The table goes to ``docs/benchmarks/bench_locate.md`` (see
+``doc_table``); ``--no-baseline`` makes the run partial.
 
 Usage::
 
-    /tmp/venv/bin/python benchmarks/bench_locate.py [--queries 1000000]
+    python benchmarks/bench_locate.py [--queries 1000000]
         [--repeat 3] [--min-rate 1e6] [--clock wall|cpu] [--no-baseline]
-        [--resolution R] [--k K]
+        [--resolution R] [--k K] [--no-doc]
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import trimesh
 from scipy.spatial import ConvexHull, cKDTree
 from scipy.spatial.transform import Rotation
 
+from doc_table import Doc, add_arguments
 from spherical.sphere.locate import SphereLocator
 
 
@@ -123,7 +125,12 @@ def main(argv=None):
                     help="grid cells per cube-face edge (default: automatic)")
     ap.add_argument("--no-baseline", action="store_true")
     ap.add_argument("--k", type=int, default=4, help="baseline candidates per query")
+    add_arguments(ap)
     args = ap.parse_args(argv)
+    doc = Doc(__file__, "Point location on a spherical triangulation", args,
+              argv=argv)
+    if args.no_baseline:
+        doc.partial("no baseline (--no-baseline)")
 
     rng = np.random.default_rng(0)
     uniform = rng.normal(size=(args.queries, 3))
@@ -136,10 +143,22 @@ def main(argv=None):
         ("icosphere(6) crowded by a Moebius warp (x30), queries spread like "
          "the faces", crowded_icosphere, per_face_queries, False),
     ]
-    failed = False
-    print(f"{args.queries:,} queries, best of {args.repeat}; threshold "
-          f"{args.min_rate:.3g} queries/s ({args.clock} clock) on the first "
-          f"three cases")
+    failed = []
+    doc.text(f"`SphereLocator.locate` on {args.queries:,} queries (uniform "
+             "directions, or spread like the faces in the last case), best of "
+             f"{args.repeat} runs; the locator's build is timed apart.  Target: at "
+             f"least {args.min_rate:.3g} queries/s ({args.clock} clock) on the "
+             "first three cases.  Baseline: the nearest face centroids of a "
+             f"`scipy.spatial.cKDTree` (k = {args.k} candidates per query, so it "
+             "misses some queries), timed in the same run; speed-up = baseline "
+             "locate time / ours.  The grid column: cells per cube-face edge, "
+             "base cells, nodes after splitting crowded cells, cell entries per "
+             "face.")
+    table = doc.table(
+        ["case", "faces", "flipped", "grid", "build s", "locate s (wall)",
+         "CPU s", "M queries/s", "target", "outside", "max direction error",
+         "baseline build s", "baseline locate s", "baseline M queries/s",
+         "baseline misses", "speed-up"], "lrrlrrrrlrrrrrrr")
     for name, make, sample, gated in cases:
         S, F = make()
         Q = uniform if sample is None else sample(S, F, args.queries)
@@ -159,28 +178,26 @@ def main(argv=None):
         P /= np.linalg.norm(P, axis=1)[:, None]
         err = float(np.abs(P - Q).max())
         ok = rate >= args.min_rate
-        if gated:
-            failed |= not ok
-        verdict = ("OK" if ok else "BELOW THRESHOLD") if gated else "(not gated)"
-        print(f"\n{name}: {len(F):,} faces, {n_flipped} flipped; grid "
-              f"R={locator.resolution} ({locator.n_cells:,} base cells, "
-              f"{locator.n_nodes:,} nodes after splitting crowded cells, "
-              f"{locator.n_entries / len(F):.1f} cell entries per face)")
-        print(f"  build {build:.3f} s; locate {best:.3f} s wall "
-              f"(runs: {', '.join(f'{t:.3f}' for t in times)}; best CPU "
-              f"{min(cpu):.3f} s) -> {rate / 1e6:.2f} M queries/s "
-              f"({args.clock}) {verdict}")
-        print(f"  check: {int((~inside).sum())} queries outside every face, "
-              f"min barycentric {bary.min():.3g}, max direction error {err:.2e}")
-        if not args.no_baseline:
+        if gated and not ok:
+            failed.append(name)
+        verdict = ("met" if ok else "MISSED") if gated else "not gated"
+        grid = (f"R={locator.resolution}, {locator.n_cells:,}, "
+                f"{locator.n_nodes:,}, {locator.n_entries / len(F):.1f}")
+        cells = [name, len(F), n_flipped, grid, f"{build:.3f}", f"{best:.3f}",
+                 f"{min(cpu):.3f}", f"{rate / 1e6:.2f}", verdict,
+                 int((~inside).sum()), f"{err:.1e}"]
+        if args.no_baseline:
+            cells += [""] * 5
+        else:
             tq, tb, bface, found = kdtree_baseline(S, F, Q, args.k)
             agree = float(np.mean(bface[found] == face[found]))
-            print(f"  baseline cKDTree k={args.k}: build {tb:.3f} s; locate "
-                  f"{tq:.3f} s -> {args.queries / tq / 1e6:.2f} M queries/s, "
-                  f"misses {int((~found).sum()):,} queries "
-                  f"(agrees on {agree:.4%} of the rest); "
-                  f"speed-up {tq / best:.1f}x")
-    return 1 if failed else 0
+            cells += [f"{tb:.3f}", f"{tq:.3f}", f"{args.queries / tq / 1e6:.2f}",
+                      f"{int((~found).sum()):,} (same face as ours on "
+                      f"{agree:.2%} of the rest)", f"{tq / best:.1f}x"]
+        table.row(*cells)
+    if failed:
+        return doc.finish(1, "target missed on " + ", ".join(failed))
+    return doc.finish(0, "target met on the three gated cases")
 
 
 if __name__ == "__main__":

@@ -11,27 +11,32 @@ recounted here, independently of the module's own check.
 Usage::
 
     python benchmarks/bench_progressive.py [--corpus ../shared/meshes] [--only NAME ...]
-        [--smooth 3] [--no-generated] [--baseline] [--scale] [--out table.md]
+        [--smooth 3] [--no-generated] [--baseline] [--scale] [--no-doc]
 
 ``--scale`` adds the corpus bunny subdivided twice (about 480k vertices) and
-prints the peak resident memory at the end.
+prints the peak resident memory at the end.  The table goes to
+``docs/benchmarks/bench_progressive.md`` (see ``doc_table``); ``--only`` and
+``--no-generated`` make the run partial.  Exit status 0: the table is the
+result (its outcome line counts the meshes mapped without a flipped or
+collapsed face).
 """
 
 from __future__ import annotations
 
 import argparse
+import resource
+import sys
 import time
 from pathlib import Path
 
 import manifold3d as m3d
 import numpy as np
 
-from spherical.mesh.io import read_mesh
-from spherical.maps.progressive import _progressive_map_checked
-from spherical.mesh.validate import validate_mesh
-
-HERE = Path(__file__).resolve().parent
-DEFAULT_CORPUS = HERE.parent.parent / "shared" / "meshes"
+from corpus import CORPUS, bunny_x2, select
+from doc_table import Doc, add_arguments
+from spherical.maps.progressive import progressive_map
+from spherical.mesh.io import MESH_SUFFIXES, read_mesh
+from spherical.mesh.validate import prepare
 
 
 def _capsule(p, q, r, seg, start_cap=True):
@@ -187,77 +192,81 @@ def measure(V, F, check, S):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--corpus", type=Path, default=DEFAULT_CORPUS)
-    ap.add_argument("--only", nargs="*", default=None)
+    ap.add_argument("--corpus", type=Path, default=CORPUS)
+    ap.add_argument("--only", nargs="*", default=None,
+                    help="names (or parts of names) of the meshes to run")
     ap.add_argument("--smooth", type=int, default=3)
     ap.add_argument("--no-generated", action="store_true")
-    ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--scale", action="store_true",
                     help="also map the corpus bunny subdivided twice (~480k vertices)")
     ap.add_argument("--baseline", action="store_true",
                     help="also count flips of a uniform Tutte + stereographic map")
+    add_arguments(ap)
     args = ap.parse_args(argv)
+    doc = Doc(__file__, "Coarse-to-fine bijective sphere map (progressive_map)",
+              args, argv=argv)
 
-    cases = []
-    for path in sorted((args.corpus / "good").glob("*")):
-        cases.append((path.name, lambda p=path: read_mesh(p)))
-    if not args.no_generated:
+    cases = [(path.name, lambda p=path: read_mesh(p))
+             for path in sorted((args.corpus / "good").iterdir())
+             if path.suffix.lower() in MESH_SUFFIXES]
+    if args.no_generated:
+        doc.partial("no generated shapes (--no-generated)")
+    else:
         cases += [(k, f) for k, f in GENERATED.items()]
-    if args.only:
-        cases = [c for c in cases if any(o in c[0] for o in args.only)]
     if args.scale:
-        def bunny_x2(p=args.corpus / "good" / "bunny_closed.obj"):
-            import trimesh
+        cases.append(("bunny_closed x2 subdivided",
+                      lambda: bunny_x2(args.corpus)))
+    cases, note = select(cases, args.only, key=lambda c: c[0])
+    if note:
+        doc.partial(note)
 
-            V, F = read_mesh(p)
-            for _ in range(2):
-                V, F = trimesh.remesh.subdivide(V, F)
-            return np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int64)
-
-        cases.append(("bunny_closed x2 subdivided", bunny_x2))
-
-    head = ("| mesh | vertices | faces | levels | setting | seconds | cpu seconds | "
-            "flipped | collapsed | min area / (4pi/m) | mean abs log area ratio | "
-            "conformal (area-weighted) |")
-    sep = "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    doc.text(f"`progressive_map(check, smooth={args.smooth})` on every good corpus "
+             "mesh and on generated CSG shapes with long thin protrusions (gen/), "
+             "validation not timed.  Flipped and collapsed faces are recounted "
+             "here; \"min area\" is the smallest chordal area relative to "
+             "4 pi / m; conformal is 0.5 (s1/s2 + s2/s1) of the 3D -> chordal "
+             "triangle maps, area-weighted.  The Tutte columns (with "
+             "`--baseline`) count the faces of the textbook map (uniform "
+             "weights, inverse stereographic projection) that flip or collapse "
+             "in float64.")
+    header = ["mesh", "vertices", "faces", "levels", "setting", "seconds",
+              "cpu seconds", "flipped", "collapsed", "min area / (4pi/m)",
+              "mean abs log area ratio", "conformal (area-weighted)"]
+    align = "lrrrrrrrrrrr"
     if args.baseline:
-        head += " Tutte flipped | Tutte collapsed |"
-        sep += "---:|---:|"
-    lines = [head, sep]
-    print(head, flush=True)
-    print(lines[1], flush=True)
+        header += ["Tutte flipped", "Tutte collapsed"]
+        align += "rr"
+    table = doc.table(header, align)
+    good = 0
     for name, load in cases:
         V, F = load()
-        check = validate_mesh(V, F)
+        check = prepare(V, F)
         t0 = time.perf_counter()
         c0 = time.process_time()
         try:
-            S, info = _progressive_map_checked(check, smooth=args.smooth,
-                                               return_info=True)
+            r = progressive_map(check, smooth=args.smooth)
         except Exception as exc:  # report the failure in the table
-            row = (f"| {name} | {len(V)} | {len(F)} | | | "
-                   f"{time.perf_counter() - t0:.2f} | | FAILED: {exc} | | | | |")
+            cells = [name, len(V), len(F), "", "",
+                     f"{time.perf_counter() - t0:.2f}", "", f"FAILED: {exc}",
+                     "", "", "", ""]
         else:
             sec = time.perf_counter() - t0
             cpu = time.process_time() - c0
-            m = measure(check.V, F, check, S)
-            row = (f"| {name} | {len(V)} | {len(F)} | {info['levels']} | "
-                   f"{info['attempt']} | {sec:.2f} | {cpu:.2f} | "
-                   f"{m['flipped']} | {m['collapsed']} | {m['min_area']:.2e} | "
-                   f"{m['mean_abs_log_area']:.3f} | {m['conformal']:.3f} |")
+            m = measure(check.V, F, check, r.S)
+            good += m["flipped"] == 0 and m["collapsed"] == 0
+            cells = [name, len(V), len(F), r.details.levels, r.details.attempt,
+                     f"{sec:.2f}", f"{cpu:.2f}", m["flipped"], m["collapsed"],
+                     f"{m['min_area']:.2e}", f"{m['mean_abs_log_area']:.3f}",
+                     f"{m['conformal']:.3f}"]
         if args.baseline:
-            tf, tc = tutte_baseline(check.V, check.F_outward)
-            row += f" {tf} | {tc} |"
-        lines.append(row)
-        print(row, flush=True)
+            cells += list(tutte_baseline(check.V, check.F_outward))
+        table.row(*cells)
     if args.scale:
-        import resource
-
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-        print(f"peak resident memory of the run: {peak:.0f} MB")
-    if args.out:
-        args.out.write_text("\n".join(lines) + "\n")
+        doc.text(f"Peak resident memory of the run: {peak:.0f} MB.")
+    return doc.finish(0, f"{good} of {len(cases)} meshes mapped with no flipped "
+                      "and no collapsed face")
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

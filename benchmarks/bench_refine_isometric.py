@@ -7,12 +7,14 @@ defaults.  Every map is measured with
 :func:`spherical.sphere.metrics.distortion_summary`: flipped and collapsed faces,
 area-weighted mean conformal distortion, mean |log area ratio| and the
 largest area ratio; the refinements' seconds are their own (the map's not
-included).  Prints a markdown table (and writes it with ``--out``).
+included).  Prints a markdown table and writes it to
+``docs/benchmarks/bench_refine_isometric.md`` (see ``doc_table``; named meshes
+make the run partial).
 
 Run::
 
-    /tmp/venv/bin/python benchmarks/bench_refine_isometric.py            # all good meshes
-    /tmp/venv/bin/python benchmarks/bench_refine_isometric.py bunny_closed.obj spot.obj
+    python benchmarks/bench_refine_isometric.py            # all good meshes
+    python benchmarks/bench_refine_isometric.py bunny_closed.obj spot.obj
 
 Exit status 1 when a refined map has a flipped or collapsed face.
 """
@@ -24,18 +26,17 @@ import sys
 import time
 from pathlib import Path
 
-import spherical
+from corpus import CORPUS, good_meshes
+from doc_table import Doc, add_arguments
+from spherical.maps.parameterize import parameterize
+from spherical.maps.refine_area import refine_area
+from spherical.maps.refine_isometric import refine_isometric
 from spherical.mesh.io import read_mesh
 from spherical.sphere.metrics import distortion_summary
-from spherical.maps.refine_area import _refine_area_checked
-from spherical.maps.refine_isometric import _refine_isometric_checked
-from spherical.mesh.validate import validate_mesh
-
-CORPUS = Path(__file__).resolve().parent.parent.parent / "shared" / "meshes"
 
 
 def _cell(check, S, seconds=None):
-    s = distortion_summary(check.V, check.F, S, orientation=check.orientation)
+    s = distortion_summary(check, S=S)
     text = (f"{s['flipped']}/{s['collapsed']}, {s['conformal']['mean']:.3f}, "
             f"{s['mean_abs_log_area_ratio']:.3f}, {s['max_area_ratio']:.3g}")
     if seconds is not None:
@@ -46,44 +47,45 @@ def _cell(check, S, seconds=None):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--corpus", default=str(CORPUS))
-    ap.add_argument("--out", default=None, help="also write the table as markdown")
-    ap.add_argument("names", nargs="*", help="mesh file names (default: all good ones)")
+    ap.add_argument("names", nargs="*",
+                    help="names (or parts of names) of good meshes (default: all)")
+    add_arguments(ap)
     args = ap.parse_args(argv)
-    good = Path(args.corpus) / "good"
-    paths = sorted(p for p in good.iterdir() if p.suffix.lower() in spherical.mesh.io.MESH_SUFFIXES)
-    if args.names:
-        paths = [p for p in paths if p.name in args.names]
-    if not paths:
-        print(f"no meshes in {good}", file=sys.stderr)
-        return 2
-    rows = ["| mesh | faces | auto map | area refined | isometric refined | isometric steps |",
-            "|---|---:|---|---|---|---|",
-            "| | | flipped/collapsed, conformal, mean abs log area, max area ratio | "
-            "same, seconds | same, seconds | |"]
-    ok = True
+    doc = Doc(__file__, "The two flip-safe refinements side by side", args,
+              argv=argv)
+    paths, note = good_meshes(args.names, folder=Path(args.corpus) / "good")
+    if note:
+        doc.partial(note)
+    doc.text("Each mesh's `auto` map (`parameterize`), then `refine_area(result)` "
+             "and `refine_isometric(result)` with their defaults.  Each cell: "
+             "flipped/collapsed faces, conformal distortion (area-weighted mean), "
+             "mean abs log area ratio, max area ratio (`distortion_summary`), "
+             "and the refinement's own seconds.  Target: no flipped or collapsed "
+             "face after either refinement.")
+    table = doc.table(["mesh", "faces", "auto map", "area refined",
+                       "isometric refined", "isometric steps"], "lrllll")
+    bad = []
     for path in paths:
         V, F = read_mesh(path)
-        check = validate_mesh(V, F)
-        m = spherical.parameterize((V, F))
+        m = parameterize((V, F))
+        check = m.mesh
         start, _ = _cell(check, m.S)
         t = time.perf_counter()
-        ra = _refine_area_checked(check, m.S)
+        ra = refine_area(m)
         area, ok_a = _cell(check, ra.S, time.perf_counter() - t)
         t = time.perf_counter()
-        ri = _refine_isometric_checked(check, m.S)
+        ri = refine_isometric(m)
         iso, ok_i = _cell(check, ri.S, time.perf_counter() - t)
-        ok &= ok_a and ok_i
-        steps = f"{ri.iterations} ({ri.stopped}{', areas first' if ri.area_first else ''})"
-        line = (f"| {path.name} | {len(F)} | {m.method}: {start} | {area} | {iso} | "
-                f"{steps} |")
-        rows.append(line)
-        print(line, flush=True)
-    table = "\n".join(rows)
-    if args.out:
-        Path(args.out).write_text(table + "\n")
-    print()
-    print(table)
-    return 0 if ok else 1
+        if not (ok_a and ok_i):
+            bad.append(path.name)
+        d = ri.details
+        steps = f"{d.iterations} ({d.stopped}{', areas first' if d.area_first else ''})"
+        table.row(path.name, len(F), f"{m.method}: {start}", area, iso, steps)
+    if bad:
+        return doc.finish(1, "target missed: a refined map has flipped or "
+                          "collapsed faces on " + ", ".join(bad))
+    return doc.finish(0, f"target met: both refined maps bijective on all "
+                      f"{len(paths)} meshes")
 
 
 if __name__ == "__main__":

@@ -13,26 +13,32 @@ conformal distortion (3D-area-weighted mean and max), mean |log area ratio|
 and max area ratio.  Errors (e.g. LaPy's "triangle double area contains zero
 entries") are caught and written in the table.
 
-Prints a markdown table (and writes it with ``--out``), with wall-clock and
-CPU seconds: the machine may be shared, so the load average is printed too.
-Meshes of at most 20,000 faces are timed three times, ours and the peer's
-alike, and the best time is kept.
+Prints a markdown table with wall-clock and CPU seconds: the machine may be
+shared, so the load average is recorded too.  Meshes of at most 20,000 faces
+are timed three times, ours and the peer's alike, and the best time is kept.
 
-``--scale`` maps the corpus bunny subdivided twice with
-``trimesh.remesh.subdivide`` (about 480k vertices) with ``auto`` and times one
-factorisation and solve of its cotangent Laplacian (three vertices pinned, two
-right-hand sides, as in the single-triangle map) by ``pypardiso`` (MKL
-PARDISO, multithreaded; when installed: the ``fast`` extra), ``cholespy``
-(sparse Cholesky, CHOLMOD) and ``scipy.sparse.linalg.splu``; the ratio is
-taken against the fastest.  Each measurement runs in its own subprocess,
-which reports its peak resident memory; the solvers and ``auto`` alternate
-three times and the best of each is kept (splu runs once).
+Then the scale measurement: the corpus bunny subdivided twice with
+``trimesh.remesh.subdivide`` (about 480k vertices) mapped with ``auto``, and
+one factorisation and solve of its cotangent Laplacian (three vertices
+pinned, two right-hand sides, as in the single-triangle map) by ``pypardiso``
+(MKL PARDISO, multithreaded; when installed: the ``fast`` extra),
+``cholespy`` (sparse Cholesky, CHOLMOD) and ``scipy.sparse.linalg.splu``; the
+ratio is taken against the fastest.  Each measurement runs in its own
+subprocess, which reports its peak resident memory; the solvers and ``auto``
+alternate three times and the best of each is kept (splu runs once).
+``--scale`` runs only this part, ``--no-scale`` leaves it out.
+
+The tables go to ``docs/benchmarks/bench_sphere_maps.md`` (see ``doc_table``);
+``--meshes``, ``--methods``, ``--no-generated``, ``--no-peer`` (or LaPy not
+installed), ``--quick``, ``--scale`` and ``--no-scale`` make the run partial.
+There is no target: the exit status is 0 (the outcome line counts the
+bijective maps and any report that disagrees with the recount).
 
 Usage::
 
     python benchmarks/bench_sphere_maps.py [--corpus ../shared/meshes]
         [--meshes NAME ...] [--methods auto conformal ...] [--no-generated]
-        [--no-peer] [--quick] [--scale] [--out table.md]
+        [--no-peer] [--quick] [--scale | --no-scale] [--no-doc]
 """
 
 from __future__ import annotations
@@ -48,8 +54,9 @@ from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-DEFAULT_CORPUS = HERE.parent.parent / "shared" / "meshes"
+from corpus import CORPUS, bunny_x2, select
+from doc_table import Doc, Table, add_arguments
+
 METHODS = ("kernel", "tutte", "hemispheres", "conformal", "progressive", "auto", "lapy")
 #: --quick skips meshes with more faces than this, and the progressive method
 QUICK_MAX_FACES = 60000
@@ -180,34 +187,30 @@ def _error_row(name, method, n, m, sec, cpu, exc):
 
 
 def run_ours(name, V, F, method):
-    from spherical import errors
-    from spherical.sphere.metrics import distortion_summary
     from spherical.maps.parameterize import parameterize
+    from spherical.mesh.errors import NotStarShaped
+    from spherical.sphere.metrics import distortion_summary
 
     sec = cpu = np.inf
     for _ in range(_repeats(F)):
         t0, c0 = time.perf_counter(), time.process_time()
         try:
             r = parameterize((V, F), method=method)
-        except errors.NotStarShaped:
+        except NotStarShaped:
             return None  # kernel does not apply
         except Exception as exc:  # record every failure in the table
             return _error_row(name, method, len(V), len(F), time.perf_counter() - t0,
                               time.process_time() - c0, exc)
         sec = min(sec, time.perf_counter() - t0)
         cpu = min(cpu, time.process_time() - c0)
-    # recount independently of the report
-    ori = 1 if r.report["orientation"] == "outward" else -1
-    s = distortion_summary(r.V, r.F, r.S, orientation=ori)
-    if s["flipped"] != r.report["flips"] or s["collapsed"] != r.report["collapsed"]:
-        note = (f"REPORT MISMATCH: report says {r.report['flips']} flipped, "
-                f"{r.report['collapsed']} collapsed")
+    # recount independently of the result's own counts
+    s = distortion_summary(r.V, r.F, r.S, orientation=r.orientation)
+    if s["flipped"] != r.flipped or s["collapsed"] != r.collapsed:
+        note = (f"REPORT MISMATCH: result says {r.flipped} flipped, "
+                f"{r.collapsed} collapsed")
     else:
         note = ""
-    used = r.method
-    if method == "conformal":
-        used = r.report.get("conformal", {}).get("used", used)
-    return _row(name, method, used, len(V), len(F), sec, cpu, s, note)
+    return _row(name, method, r.method, len(V), len(F), sec, cpu, s, note)
 
 
 def run_peer(name, V, F):
@@ -248,10 +251,10 @@ def _fmt(x, spec):
     return "" if x is None else format(x, spec)
 
 
-HEAD = ("| mesh | vertices | faces | method | used | seconds | cpu s | flipped | "
-        "collapsed | conformal mean | conformal max | mean abs log area | "
-        "max area ratio | note |")
-SEP = "|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"
+HEAD = ["mesh", "vertices", "faces", "method", "used", "seconds", "cpu s", "flipped",
+        "collapsed", "conformal mean", "conformal max", "mean abs log area",
+        "max area ratio", "note"]
+ALIGN = "lrrllrrrrrrrrl"
 
 
 def _secs(x):
@@ -260,27 +263,25 @@ def _secs(x):
     return f"{x:.3g}" if x < 1 else f"{x:.2f}"
 
 
-def format_row(r):
-    return (f"| {r['mesh']} | {r['vertices']} | {r['faces']} | {r['method']} | "
-            f"{r['used']} | {_secs(r['seconds'])} | {_secs(r['cpu'])} | "
-            f"{_fmt(r['flipped'], 'd')} | {_fmt(r['collapsed'], 'd')} | "
-            f"{_fmt(r['conf_mean'], '.5f')} | {_fmt(r['conf_max'], '.3g')} | "
-            f"{_fmt(r['log_area'], '.3f')} | {_fmt(r['max_area'], '.3g')} | "
-            f"{r['note']} |")
+def row_cells(r):
+    """The cells of one row of the long table."""
+    return [r["mesh"], r["vertices"], r["faces"], r["method"], r["used"],
+            _secs(r["seconds"]), _secs(r["cpu"]), _fmt(r["flipped"], "d"),
+            _fmt(r["collapsed"], "d"), _fmt(r["conf_mean"], ".5f"),
+            _fmt(r["conf_max"], ".3g"), _fmt(r["log_area"], ".3f"),
+            _fmt(r["max_area"], ".3g"), r["note"]]
 
 
 def compact_table(rows, methods):
-    """The rows as one line per mesh and one column per method; each cell:
-    flipped/collapsed, conformal mean, mean abs log area ratio, seconds (and
-    the map returned when it differs from the method asked); "n/a" where a
-    method does not apply (the kernel map on a mesh that is not star-shaped)."""
+    """The rows as one line per mesh and one column per method (a
+    :class:`doc_table.Table`, not echoed); each cell: flipped/collapsed,
+    conformal mean, mean abs log area ratio, seconds (and the map returned
+    when it differs from the method asked); "n/a" where a method does not
+    apply (the kernel map on a mesh that is not star-shaped)."""
     meshes = list(dict.fromkeys(r["mesh"] for r in rows))
     faces = {r["mesh"]: r["faces"] for r in rows}
     cell = {(r["mesh"], r["method"]): r for r in rows}
-    out = ["Each cell: flipped/collapsed, conformal (area-weighted mean), mean abs "
-           "log area ratio, wall seconds (map returned, if different)", "",
-           "| mesh | faces | " + " | ".join(methods) + " |",
-           "|---|---:|" + "---|" * len(methods)]
+    table = Table(["mesh", "faces", *methods], "lr" + "l" * len(methods), echo=False)
     for name in meshes:
         cells = []
         for meth in methods:
@@ -295,33 +296,28 @@ def compact_table(rows, methods):
                 used = "" if r["used"] in (meth, "lapy") else f" ({r['used']})"
                 cells.append(f"{r['flipped']}/{r['collapsed']}, {r['conf_mean']:.5f}, "
                              f"{r['log_area']:.3f}, {_secs(r['seconds'])} s{used}")
-        out.append(f"| {name} | {faces[name]} | " + " | ".join(cells) + " |")
-    return out
+        table.row(name, faces[name], *cells)
+    return table
 
 
 # --- scale ------------------------------------------------------------------------
 
 
-def _bunny_x2(corpus):
-    import trimesh
-
-    from spherical.mesh.io import read_mesh
-
-    cache = Path("/tmp") / f"bunny_x2_{os.getuid()}.npz"
-    if cache.exists():
-        d = np.load(cache)
-        return d["V"], d["F"]
-    V, F = read_mesh(corpus / "good" / "bunny_closed.obj")
-    for _ in range(2):
-        V, F = trimesh.remesh.subdivide(V, F)
-    V, F = np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int64)
-    np.savez(cache, V=V, F=F)
-    return V, F
+def _mkl_runtime():
+    """Point pypardiso at the MKL runtime installed beside this Python
+    (``PYPARDISO_MKL_RT``, pypardiso's documented setting), so that the
+    baseline does not pay pypardiso's search of the whole prefix for it, as
+    the library's own PARDISO path does not."""
+    if os.environ.get("PYPARDISO_MKL_RT"):
+        return
+    found = sorted(Path(sys.prefix, "lib").glob("libmkl_rt.so*"), key=lambda p: len(p.name))
+    if found:
+        os.environ["PYPARDISO_MKL_RT"] = str(found[0])
 
 
 def _measure(kind, corpus):
     """One scale measurement in this process: prints a JSON line."""
-    V, F = _bunny_x2(corpus)
+    V, F = bunny_x2(corpus)
     out = {"kind": kind, "vertices": len(V), "faces": len(F)}
     if kind == "auto":
         from spherical.maps.parameterize import parameterize
@@ -329,8 +325,7 @@ def _measure(kind, corpus):
         t0, c0 = time.perf_counter(), time.process_time()
         r = parameterize((V, F), method="auto")
         out.update(seconds=time.perf_counter() - t0, cpu=time.process_time() - c0,
-                   used=r.method, flipped=r.report["flips"],
-                   collapsed=r.report["collapsed"])
+                   used=r.method, flipped=r.flipped, collapsed=r.collapsed)
     else:
         import scipy.sparse as sp
         import scipy.sparse.linalg as spla
@@ -359,9 +354,7 @@ def _measure(kind, corpus):
             x = np.zeros_like(rhs)
             solver.solve(rhs, x)
         elif kind == "pardiso":
-            from spherical.mesh.sparse import _point_pypardiso_to_mkl
-
-            _point_pypardiso_to_mkl()  # spares the baseline pypardiso's library search
+            _mkl_runtime()
             from pypardiso.pardiso_wrapper import PyPardisoSolver
 
             U = sp.triu(A).tocsr()  # PARDISO's SPD mode reads the upper triangle
@@ -382,11 +375,12 @@ def _measure(kind, corpus):
     print("RESULT " + json.dumps(out), flush=True)
 
 
-def run_scale(corpus, repeat=3):
-    """The scale rows: each measurement in a fresh process; cholespy and auto
-    alternate ``repeat`` times (the best of each is kept, so that a burst of
-    load on a shared machine does not decide the ratio), splu runs once."""
-    _bunny_x2(corpus)  # build the cached mesh once, outside the measurements
+def run_scale(corpus, doc, repeat=3):
+    """The scale table in ``doc``: each measurement in a fresh process;
+    cholespy and auto alternate ``repeat`` times (the best of each is kept, so
+    that a burst of load on a shared machine does not decide the ratio), splu
+    runs once."""
+    bunny_x2(corpus)  # build the cached mesh once, outside the measurements
     best = {}
     kinds = ["cholespy", "auto"]
     try:
@@ -395,7 +389,7 @@ def run_scale(corpus, repeat=3):
         PyPardisoSolver(mtype=2)
         kinds.insert(1, "pardiso")
     except (ImportError, OSError):
-        print("pypardiso is not installed: no PARDISO row", flush=True)
+        doc.partial("pypardiso is not installed: no PARDISO row")
     plan = ["splu"] + kinds * max(1, int(repeat))
     for kind in plan:
         proc = subprocess.run(
@@ -413,25 +407,30 @@ def run_scale(corpus, repeat=3):
             best[kind] = r
     rows = [best[k] for k in ("pardiso", "cholespy", "splu", "auto") if k in best]
     ok = {r["kind"]: r for r in rows if "error" not in r}
-    lines = ["| measurement | vertices | seconds | cpu s | peak RSS MB | note |",
-             "|---|---:|---:|---:|---:|---|"]
+    doc.text("## Scale: the bunny subdivided twice", "",
+             "`auto` against one factorisation and solve of the mesh's cotangent "
+             "Laplacian (three vertices pinned, two right-hand sides) by each "
+             "solver; each measurement in its own process; the solvers and "
+             f"`auto` alternate {max(1, int(repeat))} times, best of each kept; "
+             "splu runs once.")
+    table = doc.table(["measurement", "vertices", "seconds", "cpu s", "peak RSS MB",
+                       "note"], "lrrrrl")
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r['kind']} | | | | | ERROR {r['error'][-100:]} |")
+            table.row(r["kind"], "", "", "", "", f"ERROR {r['error'][-100:]}")
             continue
         note = (f"method {r['used']}, {r['flipped']} flipped, {r['collapsed']} "
                 "collapsed" if r["kind"] == "auto" else
                 f"factor + solve, residual {r['residual']:.1e}")
-        lines.append(f"| {r['kind']} | {r['vertices']} | {r['seconds']:.2f} | "
-                     f"{r['cpu']:.2f} | {r['peak_rss_mb']:.0f} | {note} |")
+        table.row(r["kind"], r["vertices"], f"{r['seconds']:.2f}", f"{r['cpu']:.2f}",
+                  f"{r['peak_rss_mb']:.0f}", note)
     solvers = [ok[k] for k in ("pardiso", "cholespy", "splu") if k in ok]
     if "auto" in ok and solvers:
         best = min(solvers, key=lambda r: r["seconds"])
-        lines.append("")
-        lines.append(f"auto / fastest factorisation ({best['kind']}): "
-                     f"{ok['auto']['seconds'] / best['seconds']:.2f} (wall), "
-                     f"{ok['auto']['cpu'] / max(best['cpu'], 1e-9):.2f} (cpu)")
-    return lines
+        doc.text(f"auto / fastest factorisation ({best['kind']}): "
+                 f"{ok['auto']['seconds'] / best['seconds']:.2f} (wall), "
+                 f"{ok['auto']['cpu'] / max(best['cpu'], 1e-9):.2f} (cpu).")
+    return len(rows) - len(ok)
 
 
 # --- main -------------------------------------------------------------------------
@@ -439,60 +438,76 @@ def run_scale(corpus, repeat=3):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--corpus", type=Path, default=DEFAULT_CORPUS)
+    ap.add_argument("--corpus", type=Path, default=CORPUS)
     ap.add_argument("--meshes", nargs="*", default=None,
-                    help="substrings of mesh names to run (default: all)")
+                    help="names (or parts of names) of meshes to run (default: all)")
     ap.add_argument("--methods", nargs="*", default=None, choices=METHODS,
                     help="methods to run (default: all; 'lapy' is the peer)")
     ap.add_argument("--no-generated", action="store_true")
     ap.add_argument("--no-peer", action="store_true", help="skip LaPy")
     ap.add_argument("--quick", action="store_true",
-                    help=f"skip meshes over {QUICK_MAX_FACES} faces and the "
-                    "progressive method")
-    ap.add_argument("--scale", action="store_true",
-                    help="only the scale measurement (bunny subdivided twice)")
-    ap.add_argument("--out", type=Path, default=None, help="write the markdown here")
+                    help=f"skip meshes over {QUICK_MAX_FACES} faces, the "
+                    "progressive method and the scale measurement")
+    scale = ap.add_mutually_exclusive_group()
+    scale.add_argument("--scale", action="store_true",
+                       help="only the scale measurement (bunny subdivided twice)")
+    scale.add_argument("--no-scale", action="store_true",
+                       help="no scale measurement")
     ap.add_argument("--_measure", default=None, help=argparse.SUPPRESS)
+    add_arguments(ap)
     args = ap.parse_args(argv)
 
     if args._measure:
         _measure(args._measure, args.corpus)
-        return
-    load = os.getloadavg()
-    header = [f"load average at start: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} "
-              f"on {os.cpu_count()} CPUs", ""]
-    print(header[0], flush=True)
+        return 0
+    doc = Doc(__file__, "Every sphere-map method on the corpus, and LaPy", args,
+              argv=argv)
     if args.scale:
-        lines = header + run_scale(args.corpus)
-        load = os.getloadavg()
-        lines += ["", f"load average at end: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"]
-        print("\n".join(lines))
-        if args.out:
-            args.out.write_text("\n".join(lines) + "\n")
-        return
+        doc.partial("only the scale measurement (--scale)")
+        errors = run_scale(args.corpus, doc)
+        return doc.finish(0, f"no target; {errors} scale measurements failed"
+                          if errors else "no target; every scale measurement ran")
 
-    from spherical.mesh.io import read_mesh
+    from spherical.mesh.io import MESH_SUFFIXES, read_mesh
 
     methods = list(args.methods or METHODS)
+    if args.methods:
+        doc.partial(f"only the methods {', '.join(methods)}")
     if args.no_peer and "lapy" in methods:
         methods.remove("lapy")
+        doc.partial("no peer (--no-peer)")
     if "lapy" in methods:
         try:
             import lapy  # noqa: F401
         except ImportError:
-            print("lapy is not installed: the peer is skipped", flush=True)
+            doc.partial("lapy is not installed: no peer")
             methods.remove("lapy")
-    if args.quick and "progressive" in methods:
-        methods.remove("progressive")
+    if args.quick:
+        doc.partial(f"--quick: no mesh over {QUICK_MAX_FACES} faces, no "
+                    "progressive method, no scale measurement")
+        if "progressive" in methods:
+            methods.remove("progressive")
     cases = [(p.name, lambda p=p: read_mesh(p))
-             for p in sorted((args.corpus / "good").glob("*"))]
-    if not args.no_generated:
+             for p in sorted((args.corpus / "good").iterdir())
+             if p.suffix.lower() in MESH_SUFFIXES]
+    if args.no_generated:
+        doc.partial("no generated shapes (--no-generated)")
+    else:
         cases += list(GENERATED.items())
-    if args.meshes:
-        cases = [c for c in cases if any(s in c[0] for s in args.meshes)]
-    lines = header + [HEAD, SEP]
-    print(HEAD, flush=True)
-    print(SEP, flush=True)
+    cases, note = select(cases, args.meshes, key=lambda c: c[0])
+    if note:
+        doc.partial(note)
+    peer = ("LaPy's `spherical_conformal_map` (normalised to unit vectors) as the "
+            "peer; " if "lapy" in methods else "")
+    doc.text("## Every method on every mesh", "",
+             "`parameterize(mesh, method=...)` on the good corpus meshes and on "
+             f"generated CSG shapes (gen/); {peer}every map measured with "
+             "`distortion_summary`; flipped and collapsed faces of our results "
+             "recounted (a note says when the result's own counts disagree); "
+             f"meshes up to {REPEAT_MAX_FACES} faces timed {REPEATS} times, best "
+             "kept.  \"used\": the map returned (after a fallback, the method "
+             "that produced it).")
+    table = doc.table(HEAD, ALIGN)
     rows = []
     for name, get in cases:
         V, F = get()
@@ -505,19 +520,27 @@ def main(argv=None):
                 r = run_ours(name, V, F, method)
             if r is None:
                 continue
-            line = format_row(r)
-            lines.append(line)
+            table.row(*row_cells(r))
             rows.append(r)
-            print(line, flush=True)
     compact = compact_table(rows, methods)
-    lines += [""] + compact
-    print("\n" + "\n".join(compact))
-    load = os.getloadavg()
-    lines += ["", f"load average at end: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"]
-    print(lines[-1])
-    if args.out:
-        args.out.write_text("\n".join(lines) + "\n")
+    doc.text("## One line per mesh", "",
+             "Each cell: flipped/collapsed, conformal (area-weighted mean), mean "
+             "abs log area ratio, wall seconds (map returned, if different); "
+             "n/a: the kernel map on a mesh that is not star-shaped.")
+    doc.add(compact)
+    ours = [r for r in rows if r["method"] != "lapy"]
+    bijective = sum(r["flipped"] == 0 and r["collapsed"] == 0 for r in ours)
+    mismatches = sum(r["note"].startswith("REPORT MISMATCH") for r in ours)
+    errors = 0
+    if args.no_scale or args.quick:
+        if args.no_scale:
+            doc.partial("no scale measurement (--no-scale)")
+    else:
+        errors = run_scale(args.corpus, doc)
+    return doc.finish(0, f"no target; {bijective} of {len(ours)} maps of ours "
+                      f"bijective, {mismatches} report mismatches, {errors} failed "
+                      "scale measurements")
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
