@@ -74,7 +74,8 @@ def main(argv=None):
     ap.add_argument("--meshes", default=str(CORPUS / "good"))
     ap.add_argument("--no-progressive", action="store_true",
                     help="skip the latlong atlas of the progressive map")
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="named meshes or --no-progressive")
     args = ap.parse_args(argv)
     doc = Doc(__file__, "(u, v) atlases on the corpus: disk and latlong", args,
               argv=argv)

@@ -107,7 +107,8 @@ def main(argv=None):
                     help="alternate runs, best of N for each (default: 1)")
     ap.add_argument("--min-speedup", type=float, default=1.7,
                     help="exit 1 below this speed-up (default: 1.7)")
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="another --count than 40")
     args = ap.parse_args(argv)
     doc = Doc(__file__, "spherical batch: 1 worker against 2", args, argv=argv)
     if args.count != COUNT:

@@ -87,7 +87,8 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=3, help="best of N runs")
     ap.add_argument("--max-ratio", type=float, default=0.5,
                     help="fail (exit 1) when kernel_map / splu exceeds this")
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="another --subdivisions than 7, or without the corpus meshes")
     args = ap.parse_args(argv)
     doc = Doc(__file__, "Star-shaped kernel map against one sparse LU "
               "factorisation", args, argv=argv)

@@ -125,7 +125,8 @@ def main(argv=None):
                     help="grid cells per cube-face edge (default: automatic)")
     ap.add_argument("--no-baseline", action="store_true")
     ap.add_argument("--k", type=int, default=4, help="baseline candidates per query")
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="--no-baseline")
     args = ap.parse_args(argv)
     doc = Doc(__file__, "Point location on a spherical triangulation", args,
               argv=argv)

@@ -32,10 +32,9 @@ from pathlib import Path
 import manifold3d as m3d
 import numpy as np
 
-from corpus import CORPUS, bunny_x2, select
+from corpus import CORPUS, bunny_x2, mesh_cases, select
 from doc_table import Doc, add_arguments
 from spherical.maps.progressive import progressive_map
-from spherical.mesh.io import MESH_SUFFIXES, read_mesh
 from spherical.mesh.validate import prepare
 
 
@@ -201,18 +200,16 @@ def main(argv=None):
                     help="also map the corpus bunny subdivided twice (~480k vertices)")
     ap.add_argument("--baseline", action="store_true",
                     help="also count flips of a uniform Tutte + stereographic map")
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="--only or --no-generated (--scale and --baseline "
+                  "add to a full run)")
     args = ap.parse_args(argv)
     doc = Doc(__file__, "Coarse-to-fine bijective sphere map (progressive_map)",
               args, argv=argv)
 
-    cases = [(path.name, lambda p=path: read_mesh(p))
-             for path in sorted((args.corpus / "good").iterdir())
-             if path.suffix.lower() in MESH_SUFFIXES]
+    cases = mesh_cases(args.corpus, None if args.no_generated else GENERATED)
     if args.no_generated:
         doc.partial("no generated shapes (--no-generated)")
-    else:
-        cases += [(k, f) for k, f in GENERATED.items()]
     if args.scale:
         cases.append(("bunny_closed x2 subdivided",
                       lambda: bunny_x2(args.corpus)))

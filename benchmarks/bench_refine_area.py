@@ -92,7 +92,8 @@ def run(path, starts, iters):
         return dict(mesh=path.name, faces=len(F), start=label, t_start=t_start,
                     before=s0["mean_abs_log_area_ratio"],
                     after=s1["mean_abs_log_area_ratio"], t_refine=t_ref,
-                    flipped=s1["flipped"], collapsed=s1["collapsed"], iters=d.iterations,
+                    flipped=s1["flipped"], collapsed=s1["collapsed"],
+                    iters=d.iterations,
                     stopped=d.stopped, half=half, t_half=t_half)
     return None
 
@@ -107,7 +108,8 @@ def main(argv=None):
     ap.add_argument("--progressive", default="horse.ply,scorpion.obj",
                     help="comma-separated meshes that the default run (no mesh "
                          "named) also refines from the progressive map ('' for none)")
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="named meshes or an empty --progressive")
     args = ap.parse_args(argv)
     doc = Doc(__file__, "Flip-safe area refinement (refine_area) from a bijective "
               "start", args, argv=argv)
@@ -123,7 +125,8 @@ def main(argv=None):
     last = (f" (the last {len(extra)} rows: from the progressive map)" if extra
             else "")
     doc.text(f"`refine_area(check, S=S0, iters={args.iters})` from the first "
-             f"bijective map of {', '.join(starts)}{last}.  Targets per mesh: mean abs log area ratio "
+             f"bijective map of {', '.join(starts)}{last}.  Targets per mesh: "
+             "mean abs log area ratio "
              "(`distortion_summary`) at most half the start's (\"ratio\" <= 0.5), "
              "no flipped or collapsed face, refinement time at most 30 times "
              "the start map's (\"time ratio\"; the start's time includes "

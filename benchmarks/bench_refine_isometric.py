@@ -49,7 +49,8 @@ def main(argv=None):
     ap.add_argument("--corpus", default=str(CORPUS))
     ap.add_argument("names", nargs="*",
                     help="names (or parts of names) of good meshes (default: all)")
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="named meshes")
     args = ap.parse_args(argv)
     doc = Doc(__file__, "The two flip-safe refinements side by side", args,
               argv=argv)

@@ -42,6 +42,10 @@ from spherical.mesh.io import read_mesh
 from spherical.mesh.validate import prepare
 from spherical.sphere.metrics import distortion_summary
 
+COLUMNS = ["mesh", "faces", "schedule", "weights", "flips first", "first zero sweep",
+           "seconds to zero", "sweeps run", "fewest flips", "flips last", "seconds",
+           "independent flips"]
+
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -55,7 +59,8 @@ def main(argv=None):
                     "default: all three, compared in the same run)")
     ap.add_argument("--tau", type=float, default=1000.0,
                     help="time step of the implicit schedule")
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="named meshes or fewer schedules than the default three")
     args = ap.parse_args(argv)
     doc = Doc(__file__, "Laplacian relaxation (relax_map): sweeps to zero "
               "flipped faces", args, argv=argv)
@@ -72,10 +77,7 @@ def main(argv=None):
              "`multires`); \"fewest flips\": the smallest count seen at a check "
              "or returned; \"independent flips\": recounted here by "
              "`distortion_summary`; seconds include validation and the start.")
-    table = doc.table(
-        ["mesh", "faces", "schedule", "weights", "flips first", "first zero sweep",
-         "seconds to zero", "sweeps run", "fewest flips", "flips last", "seconds",
-         "independent flips"], "lrllrrrrrrrr")
+    table = doc.table(COLUMNS, "lrllrrrrrrrr")
     never = 0
     for p in paths:
         V, F = read_mesh(p)

@@ -108,7 +108,8 @@ def main(argv=None):
     ap.add_argument("--corpus", type=Path, default=CORPUS)
     ap.add_argument("--no-large", action="store_true",
                     help="skip icosphere(7) and the bunny subdivided twice")
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="--no-large, or without one of the corpus meshes")
     args = ap.parse_args(argv)
     doc = Doc(__file__, "Sparse SPD backends of spd_solver", args, argv=argv)
     if args.no_large:

@@ -54,7 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
-from corpus import CORPUS, bunny_x2, select
+from corpus import CORPUS, bunny_x2, mesh_cases, select
 from doc_table import Doc, Table, add_arguments
 
 METHODS = ("kernel", "tutte", "hemispheres", "conformal", "progressive", "auto", "lapy")
@@ -310,7 +310,8 @@ def _mkl_runtime():
     the library's own PARDISO path does not."""
     if os.environ.get("PYPARDISO_MKL_RT"):
         return
-    found = sorted(Path(sys.prefix, "lib").glob("libmkl_rt.so*"), key=lambda p: len(p.name))
+    found = sorted(Path(sys.prefix, "lib").glob("libmkl_rt.so*"),
+                   key=lambda p: len(p.name))
     if found:
         os.environ["PYPARDISO_MKL_RT"] = str(found[0])
 
@@ -454,7 +455,9 @@ def main(argv=None):
     scale.add_argument("--no-scale", action="store_true",
                        help="no scale measurement")
     ap.add_argument("--_measure", default=None, help=argparse.SUPPRESS)
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="--meshes, --methods, --no-generated, --no-peer (or "
+                  "LaPy not installed), --quick, --scale or --no-scale")
     args = ap.parse_args(argv)
 
     if args._measure:
@@ -467,8 +470,6 @@ def main(argv=None):
         errors = run_scale(args.corpus, doc)
         return doc.finish(0, f"no target; {errors} scale measurements failed"
                           if errors else "no target; every scale measurement ran")
-
-    from spherical.mesh.io import MESH_SUFFIXES, read_mesh
 
     methods = list(args.methods or METHODS)
     if args.methods:
@@ -487,13 +488,9 @@ def main(argv=None):
                     "progressive method, no scale measurement")
         if "progressive" in methods:
             methods.remove("progressive")
-    cases = [(p.name, lambda p=p: read_mesh(p))
-             for p in sorted((args.corpus / "good").iterdir())
-             if p.suffix.lower() in MESH_SUFFIXES]
+    cases = mesh_cases(args.corpus, None if args.no_generated else GENERATED)
     if args.no_generated:
         doc.partial("no generated shapes (--no-generated)")
-    else:
-        cases += list(GENERATED.items())
     cases, note = select(cases, args.meshes, key=lambda c: c[0])
     if note:
         doc.partial(note)

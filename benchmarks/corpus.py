@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parent.parent
 #: The corpus folder (with ``good/`` and ``bad/``).
 CORPUS = ROOT.parent / "shared" / "meshes"
 
-__all__ = ["CORPUS", "good_meshes", "select", "bunny_x2"]
+__all__ = ["CORPUS", "good_meshes", "select", "mesh_cases", "bunny_x2"]
 
 
 def _mesh_files(folder):
@@ -58,6 +58,17 @@ def good_meshes(wanted=(), *, folder=None, order="name"):
     else:
         paths.sort(key=lambda p: p.name)
     return select(paths, wanted, key=lambda p: p.name)
+
+
+def mesh_cases(corpus=CORPUS, generated=None):
+    """``(name, load)`` pairs: every good corpus mesh by file name (``load()``
+    reads it), then the ``generated`` ones (a dict name -> function making
+    ``(V, F)``)."""
+    from spherical.mesh.io import read_mesh
+
+    paths, _ = good_meshes(folder=Path(corpus) / "good")
+    cases = [(p.name, lambda p=p: read_mesh(p)) for p in paths]
+    return cases + list((generated or {}).items())
 
 
 def bunny_x2(corpus=CORPUS):

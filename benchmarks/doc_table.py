@@ -43,22 +43,26 @@ DOCS = ROOT / "docs" / "benchmarks"
 __all__ = ["Doc", "Table", "add_arguments", "markdown_row", "load_average"]
 
 
-def add_arguments(parser):
+def add_arguments(parser, partial=None):
     """Add ``--no-doc`` and ``--doc PATH`` to a script's parser.
 
-    The script's own file name gives the default path,
-    ``docs/benchmarks/<stem>.md``.
+    ``partial`` says, for the script's ``--help``, which options make a run
+    partial (None: every run is a full one).  The script's own file name
+    gives the default path, ``docs/benchmarks/<stem>.md``.
     """
+    name = f"docs/benchmarks/{Path(parser.prog).stem}.md"
+    scope = (f"A run with {partial} is partial: it still writes the file, marked "
+             "partial (or give --no-doc)." if partial
+             else "Every run is a full one.")
     group = parser.add_argument_group(
         "result file",
-        "The run writes its tables to docs/benchmarks/<script stem>.md "
-        "(replaced as a whole), with the command, date, commit, CPU count and "
-        "load average; a run on a subset (named meshes or other options that "
-        "leave out part of the default run) still writes it, marked partial.")
+        f"The run writes its tables to {name} (replaced as a whole), with the "
+        "command, date, git commit, CPU count, load average and outcome. "
+        + scope)
     group.add_argument("--no-doc", action="store_true",
                        help="write no result file (tables on standard output only)")
     group.add_argument("--doc", type=Path, default=None, metavar="PATH",
-                       help="write the result file here instead")
+                       help=f"write the result file here instead of {name}")
     return group
 
 

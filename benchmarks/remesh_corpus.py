@@ -36,7 +36,8 @@ def main(argv=None):
                     "--refine` does)")
     ap.add_argument("names", nargs="*",
                     help="names (or parts of names) of meshes (default: all)")
-    add_arguments(ap)
+    add_arguments(ap,
+                  partial="named meshes")
     args = ap.parse_args(argv)
     doc = Doc(__file__, "Pull-back remeshing on the corpus", args, argv=argv)
     paths, note = good_meshes(args.names, folder=args.meshes)
