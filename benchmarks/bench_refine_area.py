@@ -135,12 +135,12 @@ def main(argv=None):
     table = doc.table(
         ["mesh", "faces", "start", "start s", "start mean abs log area",
          "refined", "ratio", "refine s", "time ratio", "iterations", "flipped",
-         "steps to half", "time ratio to half"], "lrlrrrrrrlrrr")
+         "steps to half", "time ratio to half", "targets"], "lrlrrrrrrlrrrl")
     failed = []
     for p, starts in runs:
         row = run(p, starts, args.iters)
         if row is None:
-            table.row(p.name, "", "no usable start", *[""] * 10)
+            table.row(p.name, "", "no usable start", *[""] * 10, "MISSED")
             failed.append(p.name)
             continue
         ratio = row["after"] / row["before"]
@@ -148,15 +148,18 @@ def main(argv=None):
         half = "never" if row["half"] is None else str(row["half"])
         thalf = ("-" if row["t_half"] is None
                  else f"{row['t_half'] / row['t_start']:.1f}")
-        ok = (ratio <= 0.5 and row["flipped"] == 0 and row["collapsed"] == 0
-              and tratio <= 30)
-        if not ok:
-            failed.append(f"{row['mesh']} from {row['start']}")
+        missed = [what for what, bad in (
+            ("ratio > 0.5", ratio > 0.5),
+            ("flipped or collapsed faces", row["flipped"] or row["collapsed"]),
+            ("time ratio > 30", tratio > 30)) if bad]
+        if missed:
+            failed.append(f"{row['mesh']} from {row['start']} ({', '.join(missed)})")
         table.row(row["mesh"], row["faces"], row["start"], f"{row['t_start']:.2f}",
                   f"{row['before']:.3f}", f"{row['after']:.4f}", f"{ratio:.3f}",
                   f"{row['t_refine']:.2f}", f"{tratio:.1f}",
                   f"{row['iters']} ({row['stopped']})",
-                  f"{row['flipped']}{'' if ok else ' MISSED'}", half, thalf)
+                  row["flipped"], half, thalf,
+                  "MISSED: " + ", ".join(missed) if missed else "met")
     if failed:
         return doc.finish(1, f"target missed on {len(failed)} of {len(runs)}: "
                           + ", ".join(failed))
