@@ -125,3 +125,14 @@ def test_rest_triangles_keep_fair_faces_and_the_target_areas():
     # an unfair face becomes equilateral
     e = np.linalg.norm(np.stack([rb - ra, rc - rb, ra - rc], axis=1), axis=2)
     np.testing.assert_allclose(e[:5], e[:5, :1] * np.ones(3), rtol=1e-12)
+
+
+def test_the_compiled_sweep_makes_the_numpy_sweeps_steps():
+    V, F = spherical.icosphere(3)
+    X = mobius_transform(V, [0.3, 0.0, 0.6])
+    en = SymmetricDirichlet(V, F)
+    sweeps = LocalSweeps(en, len(V))
+    Xa, Xb = X.copy(), X.copy()
+    for _ in range(5):
+        assert sweeps.sweep(Xa, compiled=True) == sweeps.sweep(Xb, compiled=False)
+    np.testing.assert_allclose(Xa, Xb, atol=1e-12)
