@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import independent_flips
 from scipy.spatial.transform import Rotation
 
 import spherical
-from conftest import independent_flips
-from spherical.maps.balanced import balanced_map, rest_triangles
+from spherical.maps.balanced import (
+    area_ratios,
+    balanced_map,
+    rest_triangles,
+    settle_extremes,
+)
 from spherical.maps.dirichlet import LocalSweeps, SymmetricDirichlet
 from spherical.mesh.shapes import creature
 from spherical.sphere.mobius import mobius_transform
@@ -90,6 +95,7 @@ def test_a_tetrahedron_is_mapped():
 @pytest.mark.parametrize("kw, match", [
     ({"sweeps": -1}, "sweeps"), ({"max_sweeps": 0}, "max_sweeps"),
     ({"tol": -1.0}, "tol"), ({"sweeps": True}, "sweeps"),
+    ({"area_weight": 0.0}, "area_weight"), ({"area_weight": float("inf")}, "area_weight"),
 ])
 def test_bad_options(kw, match):
     V, F = spherical.icosphere(1)
@@ -127,12 +133,60 @@ def test_rest_triangles_keep_fair_faces_and_the_target_areas():
     np.testing.assert_allclose(e[:5], e[:5, :1] * np.ones(3), rtol=1e-12)
 
 
-def test_the_compiled_sweep_makes_the_numpy_sweeps_steps():
+@pytest.mark.parametrize("area_weight", [1.0, 2.5])
+def test_the_compiled_sweep_makes_the_numpy_sweeps_steps(area_weight):
     V, F = spherical.icosphere(3)
     X = mobius_transform(V, [0.3, 0.0, 0.6])
-    en = SymmetricDirichlet(V, F)
+    en = SymmetricDirichlet(V, F, area_weight=area_weight)
     sweeps = LocalSweeps(en, len(V))
     Xa, Xb = X.copy(), X.copy()
     for _ in range(5):
         assert sweeps.sweep(Xa, compiled=True) == sweeps.sweep(Xb, compiled=False)
     np.testing.assert_allclose(Xa, Xb, atol=1e-12)
+
+
+def test_the_energy_gradient_with_an_area_weight():
+    # central differences of |J|^2 + alpha |J^-1|^2 against its gradient
+    V, F = spherical.icosphere(2)
+    X = mobius_transform(V, [0.0, 0.4, 0.3])
+    en = SymmetricDirichlet(V, F, area_weight=3.0)
+    _, _, g = en(X, grad=True)
+    rng = np.random.default_rng(0)
+    D = rng.normal(size=X.shape)
+    h = 1e-6
+    fd = (en(X + h * D)[0] - en(X - h * D)[0]) / (2 * h)
+    assert fd == pytest.approx(float(np.sum(g * D)), rel=1e-6)
+
+
+def test_a_larger_area_weight_trades_angles_for_areas():
+    # a flat ellipsoid, where the sweeps converge: the weight moves the
+    # balance (on a shape with thin limbs convergence matters more)
+    V, F = spherical.icosphere(3)
+    V = V * [2.5, 1.0, 0.4]
+    plain, heavy = balanced_map(V, F), balanced_map(V, F, area_weight=3.0)
+    assert heavy.bijective and heavy.options["area_weight"] == 3.0
+    d0, d1 = plain.report()["distortion"], heavy.report()["distortion"]
+    assert d1["mean_abs_log_area_ratio"] < d0["mean_abs_log_area_ratio"]
+    assert d1["conformal"]["mean"] > d0["conformal"]["mean"]
+
+
+def test_extreme_faces_are_settled(small_creature):
+    # the seams of a CSG union hold clusters of tiny faces next to slivers;
+    # the sweeps leave some of them blown up hundreds of times, the last
+    # pass brings them back within the bound
+    V, F = small_creature
+    check = spherical.prepare(V, F)
+    Fo = check.F_outward
+    r = balanced_map(V, F)
+    q = area_ratios(check.V, Fo, r.S)
+    assert r.details.extreme_left <= r.details.extreme_faces
+    assert np.count_nonzero((q > 100) | (q < 0.01)) == r.details.extreme_left
+    # on a map with blown-up faces, the pass lowers the worst one
+    S = r.S.copy()
+    worst = int(np.argmax(q))
+    X = S.copy()
+    found, left = settle_extremes(check.V, Fo, X, bound=0.5 * q[worst])
+    assert found >= 1 and left < found
+    assert area_ratios(check.V, Fo, X).max() < q[worst]
+    assert independent_flips(X, Fo) == 0
+    assert np.allclose(np.linalg.norm(X, axis=1), 1.0)

@@ -37,7 +37,7 @@ from .hierarchy import build_hierarchy, geometric_order
 from .progressive import coarse_to_fine
 from .result import Details, finish
 
-__all__ = ["balanced_map", "BalancedDetails", "rest_triangles"]
+__all__ = ["BalancedDetails", "balanced_map", "rest_triangles", "settle_extremes"]
 
 _SQRT3 = np.sqrt(3.0)
 _WINDOW = 5  # the final level stops when these many sweeps gain less than tol
@@ -64,6 +64,10 @@ class BalancedDetails(Details):
         vertex could move) or ``"sweeps"`` (``max_sweeps`` was reached).
     seconds_hierarchy : float
         Time of the coarsening.
+    extreme_faces, extreme_left : int
+        Faces whose area ratio was beyond 100 (or below 1/100) after the
+        sweeps, and after the last pass over them
+        (:func:`settle_extremes`).
     history : list of float
         The energy of the full mesh after each final sweep (not in the report).
     """
@@ -75,6 +79,8 @@ class BalancedDetails(Details):
     energy: float = 0.0
     stopped: str = "tolerance"
     seconds_hierarchy: float = 0.0
+    extreme_faces: int = 0
+    extreme_left: int = 0
     history: list = field(default_factory=list, metadata={"report": False})
 
 
@@ -133,12 +139,78 @@ def rest_triangles(V, F, targets, *, original=None, fair=2.0, quality=0.5):
 _FINE = 0.125  # a level with more than this share of the faces is "fine"
 
 
+def area_ratios(V, F, X):
+    """Per face, its share of the sphere over its share of the surface
+    (chordal triangles; as :func:`spherical.sphere.metrics.distortion`)."""
+    def double(P):
+        a, b, c = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
+        return np.linalg.norm(np.cross(b - a, c - a), axis=1)
+
+    a3, a2 = double(V), double(X)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (a2 / a2.sum()) / (a3 / a3.sum())
+
+
+def settle_extremes(V, F, X, *, bound=100.0, rings=3, rounds=3, sweeps=100,
+                    area_weight=1.0):
+    """A last local pass where faces have extreme area ratios.
+
+    The symmetric Dirichlet energy weighs each face by its area, so a
+    cluster of tiny faces (as a CSG union leaves along its seams, next to
+    long slivers) can be blown up a thousand times at almost no cost to the
+    energy.  Around every face whose area ratio is beyond ``bound`` (or
+    below ``1 / bound``), the vertices within ``rings`` rings sweep an
+    energy in which every face weighs at least as much as the mean face
+    (``area_floor=1``, :class:`spherical.maps.dirichlet.SymmetricDirichlet`),
+    until no vertex moves or ``sweeps`` sweeps; ``rounds`` times while such
+    faces remain.  The sweeps never flip a face.
+
+    Parameters
+    ----------
+    V : (n, 3) numpy float64 array
+    F : (m, 3) numpy int64 array
+        The mesh, wound outward.
+    X : (n, 3) numpy float64 array
+        A bijective map of it on the unit sphere; moved in place.
+
+    Returns
+    -------
+    found, left : int
+        Extreme faces before and after.
+    """
+    def extreme():
+        q = area_ratios(V, F, X)
+        return np.flatnonzero((q > bound) | (q < 1.0 / bound))
+
+    bad = extreme()
+    found = len(bad)
+    if not found:
+        return 0, 0
+    energy = SymmetricDirichlet(V, F, area_weight=area_weight, area_floor=1.0)
+    for _ in range(rounds):
+        near = np.zeros(len(V), dtype=bool)
+        near[F[bad].ravel()] = True
+        for _ in range(rings):
+            near[F[near[F].any(axis=1)].ravel()] = True
+        local = LocalSweeps(energy, len(V), near)
+        for _ in range(sweeps):
+            if not local.sweep(X):
+                break
+        left = extreme()
+        if not len(left) or len(left) >= len(bad):
+            bad = left
+            break
+        bad = left
+    return found, len(bad)
+
+
 def _level_sweeps(n_sweeps, share):
     """Sweeps for a level holding ``share`` of the faces: more where cheap."""
     return int(n_sweeps if share <= _FINE else max(2, n_sweeps // 3))
 
 
-def balanced_map(V, F=None, *, sweeps=10, tol=1e-3, max_sweeps=400, progress=False):
+def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=1.0,
+                 progress=False):
     """Map a closed genus-0 mesh to the sphere with balanced distortion.
 
     Parameters
@@ -147,7 +219,7 @@ def balanced_map(V, F=None, *, sweeps=10, tol=1e-3, max_sweeps=400, progress=Fal
         Vertex positions, or a validated mesh (then ``F`` is None).
     F : (m, 3) array_like of int
         Faces of a closed, manifold, genus-0 mesh (outward or inward wound).
-    sweeps : int, default: 10
+    sweeps : int, default: 40
         Gauss-Seidel sweeps after each coarse level (levels holding more than
         an eighth of the faces get a third of them, at least 2).
     tol : float, default: 1e-3
@@ -155,6 +227,9 @@ def balanced_map(V, F=None, *, sweeps=10, tol=1e-3, max_sweeps=400, progress=Fal
         fraction per sweep over the last five.
     max_sweeps : int, default: 400
         At most this many sweeps on the full mesh.
+    area_weight : float, default: 1.0
+        ``alpha`` of the energy ``|J|^2 + alpha |J^-1|^2``: above 1 areas
+        weigh more than angles.
     progress : bool, default: False
         Show a tqdm progress bar.
 
@@ -195,6 +270,10 @@ def balanced_map(V, F=None, *, sweeps=10, tol=1e-3, max_sweeps=400, progress=Fal
             raise errors.MeshError(f"{name} must be an integer >= {low}, found {value!r}")
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol >= 0:
         raise errors.MeshError(f"tol must be a non-negative number, found {tol!r}")
+    if (isinstance(area_weight, bool) or not isinstance(area_weight, (int, float))
+            or not 0 < area_weight < np.inf):
+        raise errors.MeshError(
+            f"area_weight must be a positive number, found {area_weight!r}")
     V, F = check.V, check.F_outward
     n, m = len(V), len(F)
     H, Fc, alive = build_hierarchy(V, F)
@@ -219,10 +298,10 @@ def balanced_map(V, F=None, *, sweeps=10, tol=1e-3, max_sweeps=400, progress=Fal
             idx[verts] = np.arange(len(verts))
             Fl = idx[Fa]
             if st.final:
-                energy = SymmetricDirichlet(V[verts], Fl)
+                energy = SymmetricDirichlet(V[verts], Fl, area_weight=area_weight)
             else:
                 rest, _ = rest_triangles(V, Fa, st.targets, original=st.original)
-                energy = SymmetricDirichlet(None, Fl, rest=rest)
+                energy = SymmetricDirichlet(None, Fl, rest=rest, area_weight=area_weight)
             movable = None
             if not st.final and len(Fa) > _FINE * m:
                 # a fine level: only the vertices put back and their neighbours
@@ -262,6 +341,8 @@ def balanced_map(V, F=None, *, sweeps=10, tol=1e-3, max_sweeps=400, progress=Fal
             details.energy, details.stopped, details.history = E, stopped, hist
             st.X[verts] = Xl
             S = st.X
+            details.extreme_faces, details.extreme_left = settle_extremes(
+                V, F, S, area_weight=area_weight)
     finally:
         if bar is not None:
             bar.total = bar.n  # the sweeps stopped by tolerance
@@ -270,4 +351,5 @@ def balanced_map(V, F=None, *, sweeps=10, tol=1e-3, max_sweeps=400, progress=Fal
     details.sweeps = total
     return finish(check, S / np.linalg.norm(S, axis=1)[:, None], method="balanced",
                   details=details, started=t0,
-                  options=dict(sweeps=sweeps, tol=tol, max_sweeps=max_sweeps))
+                  options=dict(sweeps=sweeps, tol=tol, max_sweeps=max_sweeps,
+                               area_weight=area_weight))

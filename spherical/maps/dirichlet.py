@@ -29,7 +29,7 @@ from ..mesh.topology import colour_classes, vertex_colouring
 from ..mesh.weights import halfedge_cotangents
 from ..sphere.tangent import tangent_basis
 
-__all__ = ["SymmetricDirichlet", "LocalSweeps"]
+__all__ = ["LocalSweeps", "SymmetricDirichlet"]
 
 try:  # the compiled sweep (numba, a dependency); the numpy sweep otherwise
     os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(
@@ -63,6 +63,13 @@ class SymmetricDirichlet:
         Rest triangles per face (corners ``a, b, c``), used instead of
         ``V[F]``: a coarse level may stand for more surface than its own
         triangles have (see :func:`spherical.maps.balanced.balanced_map`).
+    area_weight : float, default: 1.0
+        ``alpha`` in ``|J|^2 + alpha |J^-1|^2``: above 1 areas weigh more
+        than angles (1: the symmetric Dirichlet energy proper).
+    area_floor : float, default: 0.0
+        Every face weighs at least this fraction of the mean face's area
+        (0: each face weighs its own area, the energy proper); a floor
+        makes tiny faces matter (:func:`spherical.maps.balanced.settle_extremes`).
 
     Attributes
     ----------
@@ -73,14 +80,17 @@ class SymmetricDirichlet:
         Cotangent of the rest corner opposite each vertex's edge (column k:
         the corner of vertex k is opposite edge ``(k+1, k+2)``... precisely,
         ``C[:, k]`` weighs the chordal edge opposite vertex ``k``).
-    weight : float
-        ``1 / (4 sum A)``: the energy is ``weight * sum A D (1 + r^2)``.
+    weight : (m,) numpy float64 array
+        ``max(1, area_floor * mean(A) / A) / (4 sum A)``: the energy is
+        ``sum weight A D (1 + area_weight r^2)``.
     Binv : (m, 2, 2) numpy float64 array
         Inverse of the rest triangle's edge matrix in its own frame.
     """
 
-    def __init__(self, V, F, double_areas=None, *, rest=None):
+    def __init__(self, V, F, double_areas=None, *, rest=None, area_weight=1.0,
+                 area_floor=0.0):
         self.F = F
+        self.area_weight = float(area_weight)
         if rest is None:
             RV, RF = V, F
         else:
@@ -93,7 +103,7 @@ class SymmetricDirichlet:
         half, dbl = halfedge_cotangents(RV, RF, double_areas)
         scale = 4.0 * np.pi / (0.5 * dbl.sum())  # area scale: the sphere's
         self.A = 0.5 * dbl * scale
-        self.weight = 1.0 / (4.0 * self.A.sum())
+        self.weight = np.maximum(1.0, area_floor * self.A.mean() / self.A) / (4.0 * self.A.sum())
         # cotangent of the corner opposite edge k (k = vertex index)
         self.C = 2.0 * half.reshape(-1, 3)[:, [1, 2, 0]]
         # the rest triangle in its own frame: edges b - a and c - a as columns
@@ -123,16 +133,17 @@ class SymmetricDirichlet:
         if not np.all(det > 0):
             return (np.inf, det) if not grad else (np.inf, det, None)
         r = A / det
-        E = float(self.weight * np.sum(A * D * (1.0 + r * r)))
+        al = self.area_weight
+        E = float(np.sum(self.weight * A * D * (1.0 + al * r * r)))
         if not grad:
             return E, det
         # d(A D (1 + r^2)) / dx: the Dirichlet part with factor (1 + r^2) ...
-        k = (self.weight * (1.0 + r * r))[:, None]
+        k = (self.weight * (1.0 + al * r * r))[:, None]
         gA = k * (C[:, 1, None] * e1 - C[:, 2, None] * e2)
         gB = k * (C[:, 2, None] * e2 - C[:, 0, None] * e0)
         gC = k * (C[:, 0, None] * e0 - C[:, 1, None] * e1)
         # ... and the area part, through det (d det / da = (b x c) / 2 ...)
-        s = (-self.weight * A * A * A * D / (det * det * det))[:, None]
+        s = (-al * self.weight * A * A * A * D / (det * det * det))[:, None]
         gA += s * bc
         gB += s * cross(c, a)
         gC += s * cross(a, b)
@@ -212,19 +223,20 @@ class LocalSweeps:
         eab, eac, ebc = a - B, a - Cc, Cc - B
         D = (cab * _dot(eab, eab) + cac * _dot(eac, eac) + cbc * _dot(ebc, ebc)) / (2 * A)
         det = 0.5 * _dot(a, bc)
+        al = en.area_weight
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             r = A / det
-            e = np.where(det > 0, en.weight * A * D * (1.0 + r * r), np.inf)
+            e = np.where(det > 0, en.weight[f] * A * D * (1.0 + al * r * r), np.inf)
         if not grad:
             return e
-        w = en.weight
+        w = en.weight[f]
         gD = (cab[:, None] * eab + cac[:, None] * eac) / A[:, None]
         gdet = 0.5 * bc
         A3 = A * A * A
-        fD = w * A * (1.0 + r * r)
-        fdet = -2.0 * w * A3 * D / det**3
-        fDdet = -2.0 * w * A3 / det**3
-        fdd = 6.0 * w * A3 * D / det**4
+        fD = w * A * (1.0 + al * r * r)
+        fdet = -2.0 * al * w * A3 * D / det**3
+        fDdet = -2.0 * al * w * A3 / det**3
+        fdd = 6.0 * al * w * A3 * D / det**4
         return e, fD[:, None] * gD + fdet[:, None] * gdet, fD * (cab + cac) / A, \
             fDdet, fdd, gD, gdet
 
@@ -236,9 +248,10 @@ class LocalSweeps:
         if compiled is None:
             compiled = _kernel is not None
         if compiled:
-            A, w = self.energy.A, float(self.energy.weight)
+            A, w = self.energy.A, self.energy.weight
+            al = float(self.energy.area_weight)
             return sum(int(_kernel(X, vs, np.searchsorted(loc, np.arange(len(vs) + 1)),
-                                   f, b, c, cab, cac, cbc, A, w, halvings, _GAIN))
+                                   f, b, c, cab, cac, cbc, A, w, al, halvings, _GAIN))
                        for vs, f, loc, b, c, cab, cac, cbc in self.classes)
         moved = 0
         for vs, f, loc, b, c, cab, cac, cbc in self.classes:
@@ -293,7 +306,7 @@ class LocalSweeps:
         return moved
 
 
-def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, halvings, gain):
+def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, al, halvings, gain):
     """The per-vertex Newton steps of one colour class, compiled: the same
     arithmetic as the numpy path of :meth:`LocalSweeps.sweep`, vertex by
     vertex (the vertices of a class share no face, so each may move at
@@ -314,7 +327,7 @@ def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, halvings, gain):
         G1 = G2 = S11 = S22 = S12 = E0 = 0.0
         for j in range(start[i], start[i + 1]):
             fj = f[j]
-            Ar = A[fj]
+            Ar, wj = A[fj], w[fj]
             B0, B1, B2 = X[b[j], 0], X[b[j], 1], X[b[j], 2]
             C0, C1, C2 = X[c[j], 0], X[c[j], 1], X[c[j], 2]
             x0, x1, x2 = a0 - B0, a1 - B1, a2 - B2
@@ -326,16 +339,16 @@ def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, halvings, gain):
             q0, q1, q2 = B1 * C2 - B2 * C1, B2 * C0 - B0 * C2, B0 * C1 - B1 * C0
             det = 0.5 * (a0 * q0 + a1 * q1 + a2 * q2)
             r = Ar / det
-            E0 += w * Ar * D * (1.0 + r * r)
+            E0 += wj * Ar * D * (1.0 + al * r * r)
             gD0 = (cab[j] * x0 + cac[j] * y0) / Ar
             gD1 = (cab[j] * x1 + cac[j] * y1) / Ar
             gD2 = (cab[j] * x2 + cac[j] * y2) / Ar
             gd0, gd1, gd2 = 0.5 * q0, 0.5 * q1, 0.5 * q2
             A3 = Ar * Ar * Ar
-            fD = w * Ar * (1.0 + r * r)
-            fdet = -2.0 * w * A3 * D / (det * det * det)
-            fDdet = -2.0 * w * A3 / (det * det * det)
-            fdd = 6.0 * w * A3 * D / (det * det * det * det)
+            fD = wj * Ar * (1.0 + al * r * r)
+            fdet = -2.0 * al * wj * A3 * D / (det * det * det)
+            fDdet = -2.0 * al * wj * A3 / (det * det * det)
+            fdd = 6.0 * al * wj * A3 * D / (det * det * det * det)
             g0, g1, g2 = fD * gD0 + fdet * gd0, fD * gD1 + fdet * gd1, fD * gD2 + fdet * gd2
             h = fD * (cab[j] + cac[j]) / Ar
             gt1 = g0 * u0 + g1 * u1 + g2 * u2
@@ -370,7 +383,7 @@ def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, halvings, gain):
             E2 = 0.0
             for j in range(start[i], start[i + 1]):
                 fj = f[j]
-                Ar = A[fj]
+                Ar, wj = A[fj], w[fj]
                 B0, B1, B2 = X[b[j], 0], X[b[j], 1], X[b[j], 2]
                 C0, C1, C2 = X[c[j], 0], X[c[j], 1], X[c[j], 2]
                 x0, x1, x2 = p0 - B0, p1 - B1, p2 - B2
@@ -385,7 +398,7 @@ def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, halvings, gain):
                     E2 = np.inf
                     break
                 r = Ar / det
-                E2 += w * Ar * D * (1.0 + r * r)
+                E2 += wj * Ar * D * (1.0 + al * r * r)
             if E2 < E0 * (1.0 - gain):
                 X[v, 0], X[v, 1], X[v, 2] = p0, p1, p2
                 moved += 1
