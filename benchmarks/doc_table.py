@@ -266,4 +266,9 @@ class Doc:
         tmp.write_text(text)
         tmp.replace(self.path)
         print(f"wrote {self.path}", flush=True)
+        if Path(self.path).resolve().parent == DOCS.resolve():
+            # the README's summary of the result files follows them
+            from readme_summary import main as write_summary
+
+            write_summary([])
         return status

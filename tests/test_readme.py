@@ -43,3 +43,19 @@ def test_the_earlier_readme_forms_still_work():
     summary = spherical.distortion_summary(V, F, S)
     assert summary["flipped"] == 0
     assert np.allclose(np.linalg.norm(np.asarray(S), axis=1), 1.0)
+
+
+def test_the_measured_section_follows_the_benchmark_files():
+    # the README's summary of docs/benchmarks/ is written by a script, never
+    # by hand: it must be what the script writes from the files as they are
+    import importlib.util
+
+    root = Path(__file__).resolve().parent.parent
+    spec = importlib.util.spec_from_file_location(
+        "readme_summary", root / "benchmarks" / "readme_summary.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    text = (root / "README.md").read_text()
+    assert mod.updated(text) == text, "run python benchmarks/readme_summary.py"
+    # one line per result file
+    assert len(mod.summary_lines()) == len(list((root / "docs" / "benchmarks").glob("*.md")))
