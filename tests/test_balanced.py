@@ -190,3 +190,26 @@ def test_extreme_faces_are_settled(small_creature):
     assert area_ratios(check.V, Fo, X).max() < q[worst]
     assert independent_flips(X, Fo) == 0
     assert np.allclose(np.linalg.norm(X, axis=1), 1.0)
+
+
+def test_refinements_of_a_crushed_map_start_from_the_balanced_map(small_creature):
+    # the Tutte map of a creature crushes its limbs (largest area ratio 1e8):
+    # a refinement from there stalls, so parameterize refines the balanced map
+    V, F = small_creature
+    tutte = spherical.parameterize(V, F, method="tutte")
+    assert tutte.report()["distortion"]["max_area_ratio"] > 1e3
+    r = spherical.parameterize(V, F, method="tutte", refine="isometric")
+    assert r.method == "balanced" and r.requested_method == "tutte"
+    assert "starts from the balanced map" in r.reason
+    assert any("starts from the balanced map" in w for w in r.warnings)
+    assert [a.method for a in r.attempts][-1] == "balanced"
+    assert r.bijective and independent_flips(r.S, F) == 0
+    d0, d1 = tutte.report()["distortion"], r.report()["distortion"]
+    assert d1["mean_abs_log_area_ratio"] < 0.5 * d0["mean_abs_log_area_ratio"]
+
+
+def test_refinements_of_a_fair_map_keep_it():
+    # an ellipsoid's Tutte map has bounded areas: the refinement starts there
+    V, F = spherical.icosphere(3)
+    r = spherical.parameterize(V * [1.5, 1.0, 0.8], F, method="tutte", refine="area")
+    assert r.method == "tutte" and "balanced" not in r.reason

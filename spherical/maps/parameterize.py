@@ -61,7 +61,10 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
         orientation; ``"isometric"``: towards an isometry, lowering the
         conformal and the area distortion together
         (:func:`spherical.refine_isometric`, flip-safe too).  Both need a
-        bijective map (and raise otherwise).
+        bijective map (and raise otherwise); from a map whose parts are
+        crushed (largest area ratio above
+        :data:`spherical.maps.policy.CRUSHED`) both start from the balanced
+        map instead, as the reason says.
     progress : bool, default: False
         Show a progress bar for methods that iterate.
     clean : bool, default: False
@@ -120,7 +123,7 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
             raise ValueError(
                 f"method {method!r} takes no option {', '.join(map(repr, unknown))}; "
                 f"its options are: {', '.join(known)}")
-    from .policy import run
+    from .policy import refinement_start, run
 
     t0 = time.perf_counter()
     if clean:
@@ -130,6 +133,8 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
     t_valid = time.perf_counter() - t0
     result = run(method, check, options, progress=progress, started=t0)
     if refine is not None:
+        # a map with crushed parts gives way to the balanced map first
+        result = refinement_start(result, check, refine, progress=progress)
         ref = _refiner(refine)(check, S=result.S, progress=progress)
         result.S = ref.S
         result.flipped, result.collapsed = ref.flipped, ref.collapsed

@@ -20,7 +20,8 @@ from ..mesh import errors
 from .registry import AUTO, get_method
 from .result import Attempt
 
-__all__ = ["Step", "POLICY", "CONDITIONS", "run", "steps_of"]
+__all__ = ["CONDITIONS", "CRUSHED", "POLICY", "Step", "refinement_start", "run",
+           "steps_of"]
 
 
 @dataclass(frozen=True)
@@ -224,3 +225,54 @@ def run(method, check, options=None, *, progress=False, started=None):
     r.warnings = r.warnings + [w for w in notes if w not in r.warnings]
     r.seconds = time.perf_counter() - t0
     return r
+
+
+#: A map whose largest area ratio (either way) is beyond this has parts
+#: crushed by orders of magnitude (the limbs of a conformal map): the
+#: refinements of :func:`spherical.maps.parameterize.parameterize` then start
+#: from the balanced map instead, since a flow from there stalls far from its
+#: goal (the area refinement of a dumbbell's Tutte map: mean |log area ratio|
+#: 11.6 -> 9.2; from the balanced map 0.74 -> 0.04).
+CRUSHED = 1e3
+
+
+def refinement_start(result, check, refine, *, progress=False):
+    """The map a refinement starts from: ``result``, or the balanced map when
+    ``result``'s areas are crushed (largest area ratio beyond
+    :data:`CRUSHED`).
+
+    Parameters
+    ----------
+    result : SphericalMap
+        The method's map (what :func:`run` returned).
+    check : MeshCheck
+        The validated mesh.
+    refine : str
+        The refinement asked for, for the reason.
+    progress : bool, default: False
+
+    Returns
+    -------
+    SphericalMap
+        ``result`` itself, or the balanced map with ``result``'s attempts
+        before its own, ``requested_method`` kept, and the reason (and, when
+        the method was named, a warning) saying why.
+    """
+    if result.method == "balanced" or not result.bijective:
+        return result
+    worst = result.report()["distortion"]["max_area_ratio"]
+    if worst is None or not worst > CRUSHED:
+        return result
+    start = run("balanced", check, progress=progress)
+    why = (f"the {refine} refinement starts from the balanced map: the "
+           f"{result.method} map's largest area ratio is {worst:.3g} (> {CRUSHED:g}), "
+           "and a refinement of crushed parts stalls")
+    start.requested_method = result.requested_method
+    start.attempts = list(result.attempts) + list(start.attempts)
+    start.reason = f"{result.reason}; {why}"
+    start.options = result.options
+    if result.requested_method != AUTO:
+        start.warnings = [*result.warnings, why]
+    else:
+        start.warnings = list(result.warnings)
+    return start
