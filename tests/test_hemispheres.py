@@ -158,3 +158,15 @@ def test_resolve_grows_collapsed_faces_instead_of_falling_back():
     assert any("resolved" in w and "collapsed faces" in w for w in r.warnings)
     # the cut is the same: only the vertices moved
     assert np.array_equal(r.details.side, raw.details.side)
+
+
+def test_the_named_method_retries_as_auto_does():
+    # a ball with long thin legs: the first weights collapse faces, the
+    # other weights give a bijective map; named or within auto, the method
+    # retries before it gives way to the progressive map
+    import spherical
+    from test_progressive import _octopus
+
+    V, F = _octopus(edge=0.1)
+    r = spherical.parameterize(V, F, method="hemispheres")
+    assert r.method == "hemispheres" and r.bijective

@@ -102,8 +102,13 @@ POLICY = {
     ),
     "kernel": (Step("kernel", "the kernel map", user_options=True,
                     gives_way_on=()),),
-    "tutte": (Step("tutte", "the Tutte map", user_options=True), _PROGRESSIVE),
-    "hemispheres": (Step("hemispheres", "the two-hemisphere map", user_options=True),
+    # a named method retries with its other weights before it gives way, as
+    # its own function does when called with fallback=True (run() calls it
+    # with fallback=False, which would turn the retry off)
+    "tutte": (Step("tutte", "the Tutte map", {"retry": True}, user_options=True),
+              _PROGRESSIVE),
+    "hemispheres": (Step("hemispheres", "the two-hemisphere map", {"retry": True},
+                         user_options=True),
                     _PROGRESSIVE),
     "conformal": (Step("conformal", "the conformal (cotangent) map",
                        user_options=True),
