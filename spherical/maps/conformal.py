@@ -25,7 +25,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ..mesh import errors
 from ..mesh.disc import solve_disc
@@ -34,7 +33,7 @@ from ..mesh.validate import prepare
 from ..mesh.weights import cotangent_weights, mean_value_weights
 from ..sphere.metrics import collapsed_faces, flipped_faces
 from ..sphere.mobius import MobiusInfo, mobius_center, stereographic_lift
-from .repair import repair_map
+from .repair import repair_map, resolve_cap
 from .result import Details, finish
 from .tutte import choose_face
 
@@ -252,56 +251,6 @@ def _check_angles(cap_angles):
     return [float(a) for a in ang]
 
 
-def _cap_resolve(S, F, W, A, p, theta, seed):
-    """Re-solve the spherical cap of angle ``theta`` around ``p`` (step 2).
-
-    The cap's vertices (the connected part of ``S . p > cos theta`` that holds
-    the vertex ``seed``) are mapped by stereographic projection from ``-p`` to
-    the plane, where the cap is well resolved; its interior is solved again
-    by the harmonic map of weights ``W`` with the vertices around the cap
-    fixed, and lifted back by the inverse projection.  Returns the new map,
-    or None when the cap is not usable (too small, no vertex around it, or
-    its system is singular).
-    """
-    from scipy.sparse.csgraph import connected_components
-
-    n = len(S)
-    e1 = np.cross(p, [1.0, 0.0, 0.0])
-    if np.linalg.norm(e1) < 0.5:
-        e1 = np.cross(p, [0.0, 1.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(p, e1)
-    cap = np.flatnonzero(S @ p > np.cos(theta))
-    if len(cap) < 4 or not np.any(cap == seed):
-        return None
-    _, lab = connected_components(A[cap][:, cap], directed=False)
-    inreg = np.zeros(n, dtype=bool)
-    inreg[cap[lab == lab[np.flatnonzero(cap == seed)[0]]]] = True
-    R = np.flatnonzero(inreg)
-    bnd = np.flatnonzero((A @ inreg.astype(np.float64) > 0) & ~inreg)
-    if len(bnd) < 3:
-        return None
-    den = 1.0 + S[bnd] @ p
-    if np.any(den <= 1e-12):
-        return None
-    zb = np.stack([S[bnd] @ e1, S[bnd] @ e2], axis=1) / den[:, None]
-    Wr = W[R]
-    d = np.asarray(Wr.sum(axis=1)).ravel()
-    M = sp.csc_matrix(sp.diags(d) - Wr[:, R])
-    try:
-        z = spla.splu(M).solve(Wr[:, bnd] @ zb)
-    except RuntimeError:  # a singular cap system: this cap is not usable
-        return None
-    if not np.isfinite(z).all():
-        return None
-    r2 = np.einsum("ij,ij->i", z, z)
-    X = (2.0 * z[:, :1] * e1 + 2.0 * z[:, 1:] * e2
-         + (1.0 - r2)[:, None] * p) / (1.0 + r2)[:, None]
-    S2 = S.copy()
-    S2[R] = X / np.linalg.norm(X, axis=1)[:, None]
-    return S2, R
-
-
 def _cap_conformal(V, F, S, faces):
     """Area-weighted mean conformal distortion of ``faces`` (chordal map)."""
     from ..sphere.metrics import distortion
@@ -344,7 +293,7 @@ def _harmonic(V, F, f, mass, *, refine, W, cap_angles, passes=2):
         return _cap_conformal(V, F, S2, touched) < _cap_conformal(V, F, S, touched)
 
     for deg in cap_angles:
-        out = _cap_resolve(S, F, W, A, p, np.radians(deg), a)
+        out = resolve_cap(S, W, A, p, np.radians(deg), [a])
         if out is None or not better(*out):
             continue
         S = out[0]
@@ -353,7 +302,7 @@ def _harmonic(V, F, f, mass, *, refine, W, cap_angles, passes=2):
             # the region left out of the cap (around the opposite pole), solved
             # again with the vertices around it fixed (alternating, as in
             # Schwarz's method)
-            out = _cap_resolve(S, F, W, A, -p, np.radians(deg), int(np.argmin(S @ p)))
+            out = resolve_cap(S, W, A, -p, np.radians(deg), [int(np.argmin(S @ p))])
             if out is not None and better(*out):
                 S, south = out[0], True
         return S, res, first, deg, south

@@ -17,7 +17,7 @@ import scipy.sparse.linalg as spla
 
 from ..sphere.metrics import face_orientation
 
-__all__ = ["COLLAPSE_TOL", "bad_faces", "repair_map"]
+__all__ = ["COLLAPSE_TOL", "bad_faces", "repair_map", "resolve_cap"]
 
 #: Smallest height (twice the area over the longest edge) of a chordal face at
 #: or below which its orientation is at the float64 resolution of unit vectors
@@ -155,3 +155,76 @@ def repair_map(S, F, W, *, max_rings=8, max_rounds=8, max_regions=500):
         bad = bad_faces(S, F)
     n_bad = int(bad_faces(S, F).sum())
     return S, n_bad0 - n_bad
+
+
+def resolve_cap(S, W, A, p, theta, seeds):
+    """Re-solve a spherical cap of a map in the stereographic chart at its centre.
+
+    The vertices of the cap of angle ``theta`` around ``p`` (the connected
+    part of ``S . p > cos theta`` that holds ``seeds[0]``) are placed again
+    by the harmonic map of weights ``W`` (convex combinations when ``W`` is
+    positive) in the stereographic chart from ``-p``, where the cap is well
+    resolved, with the vertices around the cap fixed, and lifted back.  The
+    few very large faces a disc map leaves around a removed face, or a
+    cotangent map around its poles, get sizes like their neighbours' there.
+
+    Parameters
+    ----------
+    S : (n, 3) numpy float64 array
+        The map (unit vectors); not modified.
+    W : (n, n) scipy.sparse matrix
+        Edge weights.
+    A : (n, n) scipy.sparse.csr_matrix
+        The symmetric vertex adjacency.
+    p : (3,) numpy float64 array
+        The cap's centre (a unit vector).
+    theta : float
+        The cap's angle (radians).
+    seeds : sequence of int
+        Vertices that must lie in the cap; the first picks its component.
+
+    Returns
+    -------
+    (S2, R) or None
+        The new map and the re-solved vertices, or None when the cap is not
+        usable (fewer than 4 vertices, a seed outside it, fewer than 3
+        vertices around it, nearly the whole sphere, or a singular system).
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    n = len(S)
+    seeds = np.asarray(seeds, dtype=np.int64)
+    e1 = np.cross(p, [1.0, 0.0, 0.0])
+    if np.linalg.norm(e1) < 0.5:
+        e1 = np.cross(p, [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(p, e1)
+    cap = np.flatnonzero(S @ p > np.cos(theta))
+    if len(cap) < 4 or not np.all(np.isin(seeds, cap)):
+        return None
+    _, lab = connected_components(A[cap][:, cap], directed=False)
+    inreg = np.zeros(n, dtype=bool)
+    inreg[cap[lab == lab[np.flatnonzero(cap == seeds[0])[0]]]] = True
+    R = np.flatnonzero(inreg)
+    bnd = np.flatnonzero((A @ inreg.astype(np.float64) > 0) & ~inreg)
+    if len(bnd) < 3 or len(R) >= n - 3:
+        return None
+    den = 1.0 + S[bnd] @ p
+    if np.any(den <= 1e-12):
+        return None
+    zb = np.stack([S[bnd] @ e1, S[bnd] @ e2], axis=1) / den[:, None]
+    Wr = sp.csr_matrix(W)[R]
+    d = np.asarray(Wr.sum(axis=1)).ravel()
+    M = sp.csc_matrix(sp.diags(d) - Wr[:, R])
+    try:
+        z = spla.splu(M).solve(Wr[:, bnd] @ zb)
+    except RuntimeError:  # a singular cap system: this cap is not usable
+        return None
+    if not np.isfinite(z).all():
+        return None
+    r2 = np.einsum("ij,ij->i", z, z)
+    X = (2.0 * z[:, :1] * e1 + 2.0 * z[:, 1:] * e2
+         + (1.0 - r2)[:, None] * p) / (1.0 + r2)[:, None]
+    S2 = S.copy()
+    S2[R] = X / np.linalg.norm(X, axis=1)[:, None]
+    return S2, R

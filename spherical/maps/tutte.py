@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ..mesh import errors
 from ..mesh.disc import solve_disc
@@ -25,7 +24,7 @@ from ..mesh.validate import prepare
 from ..mesh.weights import WEIGHTS, edge_weights
 from ..sphere.metrics import collapsed_faces, collapsed_mask, face_orientation, flipped_faces
 from ..sphere.mobius import MobiusInfo, mobius_center, stereographic_lift
-from .repair import COLLAPSE_TOL, bad_faces, repair_map
+from .repair import COLLAPSE_TOL, bad_faces, repair_map, resolve_cap
 from .result import Details, finish
 
 __all__ = ["tutte_map", "TutteDetails", "choose_face"]
@@ -481,49 +480,12 @@ def _polar_resolve(S, F, W, f, theta):
     spirit of the south-pole step of Choi, Lam and Lui's FLASH).  Returns
     the new map, or None when the cap is not usable.
     """
-    from scipy.sparse.csgraph import connected_components
-
-    n = len(S)
     p = S[F[f]].sum(axis=0)
     p = p / np.linalg.norm(p)
-    e1 = np.cross(p, [1.0, 0.0, 0.0])
-    if np.linalg.norm(e1) < 0.5:
-        e1 = np.cross(p, [0.0, 1.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(p, e1)
     A = sp.csr_matrix(W)
     A = ((A + A.T) > 0).astype(np.float64).tocsr()
-    cap = np.flatnonzero(S @ p > np.cos(theta))
-    if len(cap) < 4 or not np.all(np.isin(F[f], cap)):
-        return None
-    _, lab = connected_components(A[cap][:, cap], directed=False)
-    keep = lab == lab[np.flatnonzero(cap == F[f, 0])[0]]
-    inreg = np.zeros(n, dtype=bool)
-    inreg[cap[keep]] = True
-    R = np.flatnonzero(inreg)
-    bnd = np.flatnonzero((A @ inreg.astype(np.float64) > 0) & ~inreg)
-    if len(bnd) < 3 or len(R) >= n - 3:
-        return None
-    den = 1.0 + S[bnd] @ p
-    if np.any(den <= 1e-12):
-        return None
-    wb = np.stack([S[bnd] @ e1, S[bnd] @ e2], axis=1) / den[:, None]
-    Wc = sp.csr_matrix(W)
-    Wr = Wc[R]
-    d = np.asarray(Wr.sum(axis=1)).ravel()
-    M = sp.csc_matrix(sp.diags(d) - Wr[:, R])
-    try:
-        sol = spla.splu(M).solve(Wr[:, bnd] @ wb)
-    except RuntimeError:
-        return None
-    if not np.isfinite(sol).all():
-        return None
-    r2 = np.einsum("ij,ij->i", sol, sol)
-    X = (2.0 * sol[:, :1] * e1 + 2.0 * sol[:, 1:] * e2
-         + (1.0 - r2)[:, None] * p) / (1.0 + r2)[:, None]
-    S2 = S.copy()
-    S2[R] = X / np.linalg.norm(X, axis=1)[:, None]
-    return S2
+    out = resolve_cap(S, W, A, p, theta, F[f])
+    return None if out is None else out[0]
 
 
 _POLAR_ANGLES = (30.0, 45.0, 60.0, 90.0, 120.0)
