@@ -306,6 +306,22 @@ class LocalSweeps:
         return moved
 
 
+def _corner_terms(X, a0, a1, a2, bj, cj, cab, cac, cbc, Ar):
+    """One face of a star with its moving corner at ``a``: ``|J|^2`` times
+    the rest area (``D``), the oriented area ``det``, the edges ``a - b``,
+    ``a - c`` and ``b x c`` (the compiled sweep's shared arithmetic)."""
+    B0, B1, B2 = X[bj, 0], X[bj, 1], X[bj, 2]
+    C0, C1, C2 = X[cj, 0], X[cj, 1], X[cj, 2]
+    x0, x1, x2 = a0 - B0, a1 - B1, a2 - B2
+    y0, y1, y2 = a0 - C0, a1 - C1, a2 - C2
+    z0, z1, z2 = C0 - B0, C1 - B1, C2 - B2
+    D = (cab * (x0 * x0 + x1 * x1 + x2 * x2) + cac * (y0 * y0 + y1 * y1 + y2 * y2)
+         + cbc * (z0 * z0 + z1 * z1 + z2 * z2)) / (2.0 * Ar)
+    q0, q1, q2 = B1 * C2 - B2 * C1, B2 * C0 - B0 * C2, B0 * C1 - B1 * C0
+    det = 0.5 * (a0 * q0 + a1 * q1 + a2 * q2)
+    return D, det, x0, x1, x2, y0, y1, y2, q0, q1, q2
+
+
 def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, al, halvings, gain):
     """The per-vertex Newton steps of one colour class, compiled: the same
     arithmetic as the numpy path of :meth:`LocalSweeps.sweep`, vertex by
@@ -328,16 +344,8 @@ def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, al, halvings, gain)
         for j in range(start[i], start[i + 1]):
             fj = f[j]
             Ar, wj = A[fj], w[fj]
-            B0, B1, B2 = X[b[j], 0], X[b[j], 1], X[b[j], 2]
-            C0, C1, C2 = X[c[j], 0], X[c[j], 1], X[c[j], 2]
-            x0, x1, x2 = a0 - B0, a1 - B1, a2 - B2
-            y0, y1, y2 = a0 - C0, a1 - C1, a2 - C2
-            z0, z1, z2 = C0 - B0, C1 - B1, C2 - B2
-            D = (cab[j] * (x0 * x0 + x1 * x1 + x2 * x2)
-                 + cac[j] * (y0 * y0 + y1 * y1 + y2 * y2)
-                 + cbc[j] * (z0 * z0 + z1 * z1 + z2 * z2)) / (2.0 * Ar)
-            q0, q1, q2 = B1 * C2 - B2 * C1, B2 * C0 - B0 * C2, B0 * C1 - B1 * C0
-            det = 0.5 * (a0 * q0 + a1 * q1 + a2 * q2)
+            D, det, x0, x1, x2, y0, y1, y2, q0, q1, q2 = _corner(
+                X, a0, a1, a2, b[j], c[j], cab[j], cac[j], cbc[j], Ar)
             r = Ar / det
             E0 += wj * Ar * D * (1.0 + al * r * r)
             gD0 = (cab[j] * x0 + cac[j] * y0) / Ar
@@ -384,16 +392,7 @@ def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, al, halvings, gain)
             for j in range(start[i], start[i + 1]):
                 fj = f[j]
                 Ar, wj = A[fj], w[fj]
-                B0, B1, B2 = X[b[j], 0], X[b[j], 1], X[b[j], 2]
-                C0, C1, C2 = X[c[j], 0], X[c[j], 1], X[c[j], 2]
-                x0, x1, x2 = p0 - B0, p1 - B1, p2 - B2
-                y0, y1, y2 = p0 - C0, p1 - C1, p2 - C2
-                z0, z1, z2 = C0 - B0, C1 - B1, C2 - B2
-                D = (cab[j] * (x0 * x0 + x1 * x1 + x2 * x2)
-                     + cac[j] * (y0 * y0 + y1 * y1 + y2 * y2)
-                     + cbc[j] * (z0 * z0 + z1 * z1 + z2 * z2)) / (2.0 * Ar)
-                q0, q1, q2 = B1 * C2 - B2 * C1, B2 * C0 - B0 * C2, B0 * C1 - B1 * C0
-                det = 0.5 * (p0 * q0 + p1 * q1 + p2 * q2)
+                D, det = _corner(X, p0, p1, p2, b[j], c[j], cab[j], cac[j], cbc[j], Ar)[:2]
                 if not det > 0.0:
                     E2 = np.inf
                     break
@@ -428,5 +427,7 @@ def _greedy_colouring(indptr, indices, order):
 if _numba is None:  # pragma: no cover - numba is a dependency
     _kernel = _greedy = None
 else:
+    # _sweep_class calls _corner: the compiled _corner_terms, inlined
+    _corner = _numba.njit(inline="always", error_model="numpy")(_corner_terms)
     _kernel = _numba.njit(cache=True, nogil=True, error_model="numpy")(_sweep_class)
     _greedy = _numba.njit(cache=True, nogil=True)(_greedy_colouring)
