@@ -1,9 +1,12 @@
 """Reading and writing meshes and spherical maps.
 
-Meshes are read through trimesh with ``process=False`` so that the vertex order
-and the faces are exactly those of the file (no merging, no re-ordering, OBJ
-texture coordinates do not split vertices).  Every error of the loader is
-turned into a :class:`~spherical.mesh.errors.MeshReadError` naming the file.
+OBJ, PLY, OFF and STL are read by the strict readers of
+:mod:`spherical.mesh.readers`, GLB and glTF by trimesh with ``process=False``
+after their container is checked, so that the vertex order and the faces are
+exactly those of the file (no merging, no re-ordering, OBJ texture
+coordinates do not split vertices).  Every problem of a file is a
+:class:`~spherical.mesh.errors.MeshReadError` naming the file and saying what
+is wrong where.
 """
 
 from __future__ import annotations
@@ -15,11 +18,14 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MeshReadError
+from .readers import check_gltf, read_obj, read_off, read_ply, read_stl
 
 __all__ = ["read_mesh", "write_mesh", "read_map", "bundled_mesh", "jsonable",
            "atomic_output", "MESH_SUFFIXES", "WRITE_SUFFIXES"]
 
 MESH_SUFFIXES = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
+
+_READERS = {".obj": read_obj, ".ply": read_ply, ".off": read_off}
 
 #: The suffixes :func:`write_mesh` writes.
 WRITE_SUFFIXES = (".ply", ".obj", ".npz")
@@ -81,52 +87,25 @@ def atomic_output(path):
         raise
 
 
-def _load_obj_positions(path):
-    """Read ``v`` and ``f`` lines of an OBJ file, keeping position indices.
+def _load_trimesh(path):
+    """A GLB or glTF file through trimesh (its container already checked)."""
+    import trimesh
 
-    trimesh's OBJ loader, even with ``process=False``, splits vertices where
-    texture coordinates differ; this reader keeps the file's own vertex list.
-    Polygons are fan-triangulated.
-    """
-    verts = []
-    faces = []
-    with open(path, "r", errors="replace") as fh:
-        for lineno, line in enumerate(fh, 1):
-            if line.startswith("v "):
-                parts = line.split()
-                if len(parts) < 4:
-                    raise MeshReadError(
-                        f"cannot read {path}: line {lineno} has a vertex with "
-                        f"{len(parts) - 1} coordinates, expected 3"
-                    )
-                try:
-                    verts.append([float(parts[1]), float(parts[2]), float(parts[3])])
-                except ValueError as exc:
-                    raise MeshReadError(
-                        f"cannot read {path}: line {lineno} is not a vertex "
-                        f"({line.strip()[:60]!r})"
-                    ) from exc
-            elif line.startswith("f "):
-                parts = line.split()[1:]
-                try:
-                    idx = [int(p.split("/")[0]) for p in parts]
-                except ValueError as exc:
-                    raise MeshReadError(
-                        f"cannot read {path}: line {lineno} is not a face "
-                        f"({line.strip()[:60]!r})"
-                    ) from exc
-                if len(idx) < 3:
-                    raise MeshReadError(
-                        f"cannot read {path}: line {lineno} has a face with "
-                        f"{len(idx)} vertices"
-                    )
-                # OBJ indices are 1-based; negative ones count from the end
-                idx = [i - 1 if i > 0 else len(verts) + i for i in idx]
-                for k in range(1, len(idx) - 1):
-                    faces.append((idx[0], idx[k], idx[k + 1]))
-    V = np.asarray(verts, dtype=np.float64).reshape(-1, 3)
-    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    return V, F
+    try:
+        loaded = trimesh.load(str(path), process=False, force="mesh")
+    except Exception as exc:  # the loaders raise many kinds of exception
+        raise MeshReadError(
+            f"cannot read {path}: the {path.suffix.lower()[1:]} file is not a valid "
+            f"triangle mesh (the glTF loader stopped with {type(exc).__name__}: "
+            f"{str(exc)[:200]})"
+        ) from exc
+    if not isinstance(loaded, trimesh.Trimesh):
+        raise MeshReadError(
+            f"cannot read {path}: it holds a {type(loaded).__name__}, "
+            "not a triangle mesh"
+        )
+    return (np.asarray(loaded.vertices, dtype=np.float64),
+            np.asarray(loaded.faces, dtype=np.int64))
 
 
 def _merge_exact(V, F):
@@ -180,32 +159,22 @@ def read_mesh(path):
         )
     if path.stat().st_size == 0:
         raise MeshReadError(f"cannot read {path}: the file is empty")
-    if suffix == ".obj":
-        try:
-            V, F = _load_obj_positions(path)
-        except MeshReadError:
-            raise
-        except (OSError, UnicodeDecodeError) as exc:
-            raise MeshReadError(f"cannot read {path}: {exc}") from exc
-    else:
-        import trimesh
-
-        try:
-            loaded = trimesh.load(str(path), process=False, force="mesh")
-        except Exception as exc:  # the loaders raise many kinds of exception
-            raise MeshReadError(
-                f"cannot read {path} as a triangle mesh: "
-                f"{type(exc).__name__}: {exc}"
-            ) from exc
-        if not isinstance(loaded, trimesh.Trimesh):
-            raise MeshReadError(
-                f"cannot read {path}: it holds a {type(loaded).__name__}, "
-                "not a triangle mesh"
-            )
-        V = np.asarray(loaded.vertices, dtype=np.float64)
-        F = np.asarray(loaded.faces, dtype=np.int64)
-        if suffix == ".stl" and len(V):
-            V, F = _merge_exact(V, F)
+    try:
+        if suffix in _READERS:
+            V, F = _READERS[suffix](path)
+        elif suffix == ".stl":
+            P = read_stl(path)
+            V, F = _merge_exact(P, np.arange(len(P), dtype=np.int64).reshape(-1, 3))
+        else:
+            check_gltf(path)
+            V, F = _load_trimesh(path)
+    except MeshReadError:
+        raise
+    except OSError as exc:
+        raise MeshReadError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    except MemoryError as exc:
+        raise MemoryError(f"out of memory reading {path} "
+                          f"({path.stat().st_size:,} bytes)") from exc
     if len(V) == 0 or len(F) == 0:
         raise MeshReadError(
             f"cannot read {path} as a triangle mesh: it has {len(V)} vertices "
@@ -300,19 +269,63 @@ def write_mesh(path, V, F, S=None, *, overwrite=True):
 def read_map(path):
     """Read a spherical map written by :func:`write_mesh` as NPZ.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An ``.npz`` file with arrays ``V`` (n, 3), ``F`` (m, 3) of integers
+        and, optionally, ``S`` (n, 3).
+
     Returns
     -------
     V, F, S : numpy arrays
-        ``S`` is None when the file holds no map.
+        float64, int64, float64; ``S`` is None when the file holds no map.
+
+    Raises
+    ------
+    MeshReadError
+        The file is missing, a folder, not an NPZ archive (or a damaged one),
+        lacks ``V`` or ``F``, holds objects rather than numbers, or holds
+        arrays of the wrong shape or type.
     """
+    import zipfile
+
     path = Path(os.fspath(path))
+    if not path.exists():
+        raise MeshReadError(f"cannot read {path}: no such file")
+    if path.is_dir():
+        raise MeshReadError(f"cannot read {path}: it is a folder, not a map file")
+    what = f"cannot read {path} as a spherical map"
     try:
-        with np.load(path) as data:
-            V = np.asarray(data["V"], dtype=np.float64)
-            F = np.asarray(data["F"], dtype=np.int64)
-            S = np.asarray(data["S"], dtype=np.float64) if "S" in data else None
-    except (OSError, KeyError, ValueError) as exc:
-        raise MeshReadError(f"cannot read {path} as a spherical map: {exc}") from exc
+        with np.load(path, allow_pickle=False) as data:
+            if not hasattr(data, "files"):
+                raise MeshReadError(f"{what}: it is a single .npy array, not an "
+                                    "NPZ archive of V, F and S")
+            missing = [k for k in ("V", "F") if k not in data.files]
+            if missing:
+                raise MeshReadError(
+                    f"{what}: it has no array {' or '.join(missing)} (it holds "
+                    f"{', '.join(data.files) or 'nothing'}); write maps with "
+                    "`spherical map -o OUT.npz`")
+            arrays = {k: data[k] for k in ("V", "F", "S") if k in data.files}
+    except MeshReadError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise MeshReadError(f"{what}: not a complete NPZ archive "
+                            f"({type(exc).__name__}: {exc})") from exc
+    for k, a in arrays.items():
+        kind = "iu" if k == "F" else "fiu"
+        if a.ndim != 2 or a.shape[1] != 3 or a.dtype.kind not in kind:
+            raise MeshReadError(
+                f"{what}: array {k} has shape {a.shape} and dtype {a.dtype}, "
+                f"expected (n, 3) {'integers' if k == 'F' else 'numbers'}")
+    V = np.asarray(arrays["V"], dtype=np.float64)
+    F = np.asarray(arrays["F"], dtype=np.int64)
+    S = arrays.get("S")
+    if S is not None:
+        if len(S) != len(V):
+            raise MeshReadError(f"{what}: S has {len(S)} rows and V {len(V)}; the "
+                                "map needs one point per vertex")
+        S = np.asarray(S, dtype=np.float64)
     return V, F, S
 
 

@@ -235,10 +235,18 @@ def read_landmarks(path):
         (the message gives the line number).
     """
     path = Path(path)
+    if path.is_dir():
+        raise errors.MeshError(f"cannot read landmarks {path}: it is a folder, not "
+                               "a file")
     if not path.is_file():
         raise errors.MeshError(f"cannot read landmarks {path}: no such file")
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise errors.MeshError(f"cannot read landmarks {path}: not a text file "
+                               f"({exc})") from None
     out = []
-    for no, line in enumerate(path.read_text().splitlines(), start=1):
+    for no, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
         if not s or s.startswith("#"):
             continue
@@ -252,6 +260,11 @@ def read_landmarks(path):
         if v < 0:
             raise errors.MeshError(
                 f"landmarks {path}, line {no}: vertex index {v} is negative"
+            )
+        if v >= 2**63:
+            raise errors.MeshError(
+                f"landmarks {path}, line {no}: vertex index {s[:40]} is past any "
+                "vertex list (larger than 2**63 - 1)"
             )
         out.append(v)
     if not out:
