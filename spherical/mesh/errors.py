@@ -11,8 +11,6 @@ Numerical failure of a method on a valid input is a :class:`RuntimeError`
 
 from __future__ import annotations
 
-import numpy as np
-
 #: The exception classes (what ``from spherical import *`` takes from here).
 EXCEPTIONS = (
     "MeshError",
@@ -21,6 +19,7 @@ EXCEPTIONS = (
     "ArrayShapeError",
     "FaceIndexError",
     "NonFiniteError",
+    "CoordinateRangeError",
     "DegenerateFaceError",
     "DuplicateFaceError",
     "UnreferencedVertexError",
@@ -44,6 +43,8 @@ SHOW = 5
 def first_indices(idx, k=SHOW):
     """The first ``k`` indices of ``idx`` as text for a message, ``", ..."``
     appended when there are more (``"3, 17, 40, ..."``)."""
+    import numpy as np  # not at import: the command starts without numpy
+
     flat = [int(i) for i in np.asarray(idx).ravel()[: k + 1]]
     shown = ", ".join(str(i) for i in flat[:k])
     return shown + (", ..." if len(flat) > k else "")
@@ -82,6 +83,15 @@ class FaceIndexError(MeshError):
 
 class NonFiniteError(MeshError):
     """A vertex coordinate is NaN or infinite."""
+
+
+class CoordinateRangeError(NonFiniteError):
+    """Coordinates so large or so small that float64 geometry is not finite.
+
+    Areas and their squares (fourth powers of lengths) overflow above about
+    ``1e77`` and underflow below ``1e-77``: such a mesh is refused before any
+    squared quantity is formed, with the factor that brings it into range.
+    """
 
 
 class DegenerateFaceError(MeshError):

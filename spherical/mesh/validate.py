@@ -25,10 +25,41 @@ from .errors import SHOW, first_indices
 
 __all__ = ["check_arrays", "check_sphere_points", "check_orientation", "mesh_info",
            "validate_mesh", "diagnose", "Diagnosis", "prepare", "MeshCheck",
-           "HalfEdges"]
+           "HalfEdges", "COORDINATE_RANGE"]
+
+#: The coordinates float64 geometry handles: the largest absolute coordinate
+#: must be at most ``COORDINATE_RANGE[1]`` and the extent of a mesh (its
+#: largest bounding-box side), when not zero, at least
+#: ``COORDINATE_RANGE[0]``.  Face areas are squares of lengths and their
+#: norms pass through fourth powers, which leave float64's range (about
+#: 1e-308 to 1e308) beyond these bounds.
+COORDINATE_RANGE = (1e-75, 1e75)
 
 
-
+def _check_range(V):
+    """Raise :class:`~spherical.mesh.errors.CoordinateRangeError` when the
+    coordinates of the finite array ``V`` leave :data:`COORDINATE_RANGE`
+    (measured without forming any square)."""
+    lo, hi = COORDINATE_RANGE
+    big = np.abs(V).max(axis=1)
+    top = float(big.max())
+    if top > hi:
+        bad = np.flatnonzero(big > hi)
+        raise errors.CoordinateRangeError(
+            f"coordinates too large for float64 geometry: {len(bad)} vertices "
+            f"have a coordinate beyond {hi:.0e} (largest {top:.3g}), first at "
+            f"vertices {first_indices(bad)}; areas would overflow: scale the "
+            f"mesh down (e.g. V / {top:.0e}; every map is scale-invariant) and "
+            "move it near the origin",
+            indices=bad[:SHOW],
+        )
+    extent = float((V.max(axis=0) - V.min(axis=0)).max())
+    if 0.0 < extent < lo:
+        raise errors.CoordinateRangeError(
+            f"coordinates too small for float64 geometry: the mesh spans "
+            f"{extent:.3g}, below {lo:.0e}; areas would underflow to zero: scale "
+            f"it up (e.g. V * {1.0 / extent:.0e}; every map is scale-invariant)",
+        )
 
 
 def check_arrays(V, F):
@@ -58,6 +89,9 @@ def check_arrays(V, F):
         A face index is negative or not less than ``n``.
     NonFiniteError
         A coordinate is NaN or infinite.
+    CoordinateRangeError
+        Coordinates beyond :data:`COORDINATE_RANGE` (a subclass of
+        NonFiniteError: areas would not be finite).
     """
     try:
         Va = np.asarray(V)
@@ -111,6 +145,7 @@ def check_arrays(V, F):
             "remove or repair them",
             indices=badv[:SHOW],
         )
+    _check_range(Vc)
     return Vc, Fc
 
 
@@ -239,7 +274,9 @@ class MeshCheck:
         Copy of the faces, as given.
     orientation : int
         +1 when the faces are wound counter-clockwise seen from outside
-        (positive signed volume), -1 when they are wound inward.
+        (positive signed volume), -1 when they are wound inward; +1 too, with
+        a warning, for a flat mesh (no enclosed volume: the winding cannot be
+        told, the faces are taken as given).
     signed_volume : float
         Signed volume of the faces as given.
     n_edges : int
@@ -247,7 +284,8 @@ class MeshCheck:
     bbox_diagonal : float
         Length of the bounding-box diagonal.
     warnings : list of str
-        Things a user should know that are not errors (inward winding).
+        Things a user should know that are not errors (inward winding, a
+        flat mesh).
     halfedges : HalfEdges or None
         The half-edges of ``F`` grouped by the check, for methods to reuse
         (None on a check built by hand).
@@ -272,15 +310,26 @@ class MeshCheck:
         return self.F if self.orientation > 0 else self.F[:, ::-1].copy()
 
 
-def _signed_volume(V, F, normals=None):
+#: A closed mesh whose signed volume is below this fraction of the sum of
+#: its tetrahedra's absolute volumes encloses nothing (it is flat, within
+#: rounding): its winding cannot be told from the geometry.
+FLAT_VOLUME = 1e-11
+
+
+def _signed_volume(V, F, normals=None, *, absolute=False):
     """Signed volume enclosed by the faces; ``normals``: ``(b - a) x (c - a)``
     per face when the caller has them (``(a - o) . ((b - a) x (c - a))`` is
-    the tetrahedron ``(o, a, b, c)``'s determinant)."""
+    the tetrahedron ``(o, a, b, c)``'s determinant).  With ``absolute``, also
+    the sum of the tetrahedra's absolute volumes."""
     a = V[F[:, 0]]
     if normals is None:
         normals = face_normals(V, F)
     center = V.mean(axis=0)
-    return float(np.einsum("ij,ij->i", a - center, normals).sum() / 6.0)
+    t = np.einsum("ij,ij->i", a - center, normals)
+    vol = float(t.sum() / 6.0)
+    if absolute:
+        return vol, float(np.abs(t).sum() / 6.0)
+    return vol
 
 
 def _geometry(V, F, rep, info, problems, zero_area_tol):
@@ -303,10 +352,11 @@ def _geometry(V, F, rep, info, problems, zero_area_tol):
             zero,
         ))
 
-    vol = _signed_volume(V, F, normals)
+    vol, total = _signed_volume(V, F, normals, absolute=True)
     info["signed_volume"] = vol
     # an open mesh gets the sign of its volume too (about its centroid)
     info["orientation"] = ("inconsistent" if info["inconsistent_edges"]
+                           else "flat" if abs(vol) <= FLAT_VOLUME * total
                            else "outward" if vol > 0 else "inward")
 
 
@@ -565,7 +615,8 @@ def mesh_info(V, F):
         ``boundary_loops``, ``boundary_edges``, ``manifold``,
         ``non_manifold_edges``, ``non_manifold_vertices``, ``components``,
         ``euler``, ``genus`` (None unless closed, manifold and connected),
-        ``orientation`` ('outward', 'inward' or 'inconsistent'),
+        ``orientation`` ('outward', 'inward', 'flat': no enclosed volume, so
+        the winding cannot be told, or 'inconsistent'),
         ``signed_volume``, ``degenerate_faces``, ``zero_area_faces``,
         ``duplicate_faces``, ``unreferenced_vertices``, ``bbox_diagonal`` and
         ``problems``: a list of ``{"error": class name, "message": str}``.
@@ -694,9 +745,17 @@ def _check_from(V, F, info):
             if others:
                 msg += f" (also found: {', '.join(others)})"
         raise cls(msg, indices=None if idx is None else np.asarray(idx)[:SHOW])
-    orientation = 1 if info["signed_volume"] > 0 else -1
+    flat = info["orientation"] == "flat"
+    orientation = 1 if flat or info["signed_volume"] > 0 else -1
     warnings = []
-    if orientation < 0:
+    if flat:
+        warnings.append(
+            "the mesh encloses no volume (it is flat: signed volume "
+            f"{info['signed_volume']:.3g}, zero within rounding), so its winding "
+            "cannot be told from the geometry; the faces are taken as wound "
+            "outward and flips are counted relative to that winding"
+        )
+    elif orientation < 0:
         warnings.append(
             "faces are wound inward (negative signed volume); the map keeps the "
             "faces as given and flips are counted relative to that winding"
