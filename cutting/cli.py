@@ -21,18 +21,21 @@ __all__ = ["register", "run_uv", "uv_picture"]
 
 
 def uv_picture(atlas, path, *, size=1024):
-    """Draw the (u, v) triangles of an atlas into a PNG (white background).
+    """Draw the (u, v) triangles of an atlas into a picture (white background).
 
     Parameters
     ----------
     atlas : Atlas
     path : str or os.PathLike
-        Output ``.png``.
+        Output ``.png`` (or another suffix of
+        :data:`spherical.mesh.io.IMAGE_FORMATS`), written atomically.
     size : int, default: 1024
         Width and height in pixels; ``v = 1`` is the top row.
     """
     import numpy as np
     from PIL import Image, ImageDraw
+
+    from spherical.mesh.io import write_image
 
     img = Image.new("RGB", (size, size), (255, 255, 255))
     draw = ImageDraw.Draw(img)
@@ -41,62 +44,73 @@ def uv_picture(atlas, path, *, size=1024):
     P[..., 1] = (1.0 - atlas.uv[..., 1]) * (size - 1)
     for tri in P.reshape(-1, 6).tolist():  # one polygon per face (drawing)
         draw.polygon(tri, outline=(40, 90, 200))
-    img.save(os.fspath(path))
+    write_image(path, img)
 
 
 def _read_image(path):
+    """The texture image as an RGB array, or a CommandError saying why not."""
     import numpy as np
-    from PIL import Image
+    from PIL import Image, UnidentifiedImageError
 
-    with Image.open(os.fspath(path)) as im:
-        return np.asarray(im.convert("RGB"))
+    from spherical.cli.common import CommandError
+
+    if not Path(path).is_file():
+        raise CommandError(f"cannot read --texture {path}: no such file")
+    try:
+        with Image.open(os.fspath(path)) as im:
+            return np.asarray(im.convert("RGB"))
+    except (UnidentifiedImageError, OSError, ValueError) as exc:
+        raise CommandError(f"cannot read --texture {path}: not an image Pillow can "
+                           f"read ({type(exc).__name__}: {exc})") from exc
 
 
 def run_uv(args):
-    """Run ``spherical uv`` on parsed arguments; returns the exit status."""
+    """Run ``spherical uv`` on parsed arguments; returns the exit status.
+
+    Every output is checked before any work and all of them are written
+    together (:func:`spherical.mesh.io.output_transaction`), or none.
+    """
     from spherical import errors
-    from spherical.cli.common import write_json
-    from spherical.mesh.io import read_mesh
+    from spherical.cli.common import (
+        JSON_SUFFIXES,
+        CommandError,
+        about,
+        check_outputs,
+        write_json,
+    )
+    from spherical.maps.registry import method_names
+    from spherical.mesh.io import IMAGE_FORMATS, output_transaction, read_mesh
 
     from . import checkerboard, disk_atlas, latlong_atlas, write_glb, write_obj_with_uv
 
     mesh = Path(args.mesh)
-    out = Path(args.output)
-    suffix = out.suffix.lower()
-    if suffix not in (".obj", ".glb"):
-        raise errors.MeshError(f"output {out} must end in .obj or .glb")
-    if out.exists() and out.resolve() == mesh.resolve():
-        raise errors.MeshError(f"output {out} is the input file; name another output")
-    for extra in (args.picture, args.report):
-        if extra is not None and not Path(extra).resolve().parent.exists():
-            raise errors.MeshError(f"cannot write {extra}: its folder does not exist")
-    if not out.resolve().parent.exists():
-        raise errors.MeshError(f"cannot write {out}: its folder does not exist")
+    out, picture, report_path = check_outputs(
+        [("output", args.output, (".obj", ".glb")),
+         ("--picture", args.picture, tuple(IMAGE_FORMATS)),
+         ("--report", args.report, JSON_SUFFIXES)], [mesh, args.texture])
+    if args.method not in method_names():
+        raise CommandError(f"unknown --method {args.method!r}; choose one of "
+                           + ", ".join(method_names()))
     image = _read_image(args.texture) if args.texture else None
 
     V, F = read_mesh(mesh)
-    if args.layout == "latlong":
-        from spherical.maps.parameterize import parameterize
+    with about(f"cutting {mesh.name} ({len(V):,} vertices, {len(F):,} faces)"):
+        if args.layout == "latlong":
+            from spherical.maps.parameterize import parameterize
 
-        smap = parameterize(V, F, method=args.method)
-        if not smap.bijective:
-            raise errors.MeshError(
-                f"the {smap.method} map of {mesh.name} is not bijective "
-                f"({smap.flipped} flipped faces); a latlong atlas needs a "
-                "bijective map: try another "
-                "--method or --layout disk"
-            )
-        atlas = latlong_atlas(V, F, smap.S, rotate=args.rotate)
-        method = smap.method
-    else:
-        atlas = disk_atlas(V, F)
-        method = atlas.report["init"]
-    if suffix == ".obj":
-        write_obj_with_uv(out, V, F, atlas.uv)
-    else:
-        write_glb(out, atlas, image if image is not None else checkerboard())
-    if args.picture:
-        uv_picture(atlas, args.picture)
+            smap = parameterize(V, F, method=args.method)
+            if not smap.bijective:
+                raise errors.MeshError(
+                    f"the {smap.method} map of {mesh.name} is not bijective "
+                    f"({smap.flipped} flipped faces); a latlong atlas needs a "
+                    "bijective map: try another "
+                    "--method or --layout disk"
+                )
+            atlas = latlong_atlas(V, F, smap.S, rotate=args.rotate)
+            method = smap.method
+        else:
+            atlas = disk_atlas(V, F)
+            method = atlas.report["init"]
     r = atlas.report
     summary = {
         "input": str(mesh),
@@ -111,8 +125,15 @@ def run_uv(args):
         "distortion": r["distortion"],
         "seconds": float(r["seconds"]),
     }
-    if args.report:
-        write_json(args.report, summary)
+    with output_transaction():
+        if out.suffix.lower() == ".obj":
+            write_obj_with_uv(out, V, F, atlas.uv)
+        else:
+            write_glb(out, atlas, image if image is not None else checkerboard())
+        if picture is not None:
+            uv_picture(atlas, picture)
+        if report_path is not None:
+            write_json(report_path, summary)
     if not args.quiet:
         print(
             f"{mesh.name}: {atlas.layout} atlas ({method}) -> {out}: "
@@ -145,7 +166,8 @@ def register(sub):
                    help="output .obj (v, vt, f v/vt) or .glb (textured)")
     p.add_argument("--texture", default=None,
                    help="image for the .glb texture (default: a checkerboard)")
-    p.add_argument("--picture", default=None, help="write a PNG of the (u, v) layout")
-    p.add_argument("--report", default=None, help="write a JSON summary")
+    p.add_argument("--picture", default=None,
+                   help="write a picture (.png, .jpg, ...) of the (u, v) layout")
+    p.add_argument("--report", default=None, help="write a JSON summary (.json)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=run_uv)

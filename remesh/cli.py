@@ -7,18 +7,41 @@ import re
 import sys
 from pathlib import Path
 
-from spherical.cli.common import CommandError
+from spherical.cli.common import CommandError, whole_number
 
 __all__ = ["register", "run"]
+
+
+#: The largest icosphere level of ``--grid icosphere:K``
+#: (:data:`spherical.mesh.icosphere.MAX_SUBDIVISIONS`).
+MAX_LEVEL = 10
+#: The largest chart resolution of ``--chart`` (chart_remesh's bound).
+MAX_RESOLUTION = 4096
+#: The most points of ``--delaunay`` and vertices of ``--grid uv`` (PLY
+#: faces are int32).
+MAX_POINTS = 2**31 - 1
 
 
 def _parse_grid(text):
     m = re.fullmatch(r"icosphere:(\d+)", text)
     if m:
-        return {"grid": "icosphere", "level": int(m.group(1))}
+        level = int(m.group(1))
+        if level > MAX_LEVEL:
+            raise CommandError(
+                f"--grid {text}: the icosphere level must be 0 to {MAX_LEVEL} "
+                f"(level K has 20 * 4**K faces), got {level}")
+        return {"grid": "icosphere", "level": level}
     m = re.fullmatch(r"uv:(\d+)x(\d+)", text)
     if m:
-        return {"grid": "uv", "rows": int(m.group(1)), "cols": int(m.group(2))}
+        rows, cols = int(m.group(1)), int(m.group(2))
+        if rows < 2 or cols < 3:
+            raise CommandError(
+                f"--grid {text}: a UV grid needs at least 2 rows (latitude bands) "
+                f"and 3 columns (longitude segments), got {rows}x{cols}")
+        if rows * cols > MAX_POINTS:
+            raise CommandError(f"--grid {text}: more than {MAX_POINTS:,} vertices; "
+                               "use a coarser grid")
+        return {"grid": "uv", "rows": rows, "cols": cols}
     raise CommandError(
         f"--grid {text!r} is not icosphere:K or uv:ROWSxCOLS (e.g. icosphere:5, "
         "uv:32x64)"
@@ -28,7 +51,12 @@ def _parse_grid(text):
 def _parse_chart(text):
     m = re.fullmatch(r"(disk|latlong):(\d+)(?::(grid|area))?", text)
     if m:
-        return m.group(1), {"resolution": int(m.group(2)),
+        resolution = int(m.group(2))
+        if not 2 <= resolution <= MAX_RESOLUTION:
+            raise CommandError(
+                f"--chart {text}: the resolution must be 2 to {MAX_RESOLUTION} "
+                f"(chart spacing 1 / N), got {resolution}")
+        return m.group(1), {"resolution": resolution,
                             "sampling": m.group(3) or "grid"}
     raise CommandError(
         f"--chart {text!r} is not disk:N, latlong:N, disk:N:area or "
@@ -39,33 +67,50 @@ def _parse_chart(text):
 def run(args):
     """Run ``spherical remesh`` on parsed arguments; returns 0, or raises
     :class:`spherical.cli.common.CommandError` for bad options or a map that
-    is not bijective."""
-    from spherical.cli.common import EXIT_OK, check_output, write_json
-    from spherical.mesh.io import WRITE_SUFFIXES, write_mesh
+    is not bijective.  Every option and output is checked before any work,
+    and the outputs are written together or not at all."""
+    from spherical.cli.common import (
+        EXIT_OK,
+        JSON_SUFFIXES,
+        about,
+        check_outputs,
+        write_json,
+    )
+    from spherical.mesh.io import (
+        IMAGE_FORMATS,
+        WRITE_SUFFIXES,
+        output_transaction,
+        write_mesh,
+    )
 
     mesh = Path(args.mesh)
-    out = check_output(args.output, [mesh], suffixes=WRITE_SUFFIXES)
+    out, report_path, picture = check_outputs(
+        [("output", args.output, WRITE_SUFFIXES),
+         ("--report", args.report, JSON_SUFFIXES),
+         ("--picture", args.picture, tuple(IMAGE_FORMATS))], [mesh])
     schemes = [x for x in (args.grid, args.delaunay, args.chart) if x is not None]
     if len(schemes) != 1:
         raise CommandError("give exactly one of --grid, --delaunay and --chart")
     grid = _parse_grid(args.grid) if args.grid is not None else None
     chart = _parse_chart(args.chart) if args.chart is not None else None
-    if chart is not None and chart[0] == "disk":
-        V0, F0, r, info = _run_disk_chart(mesh, chart[1])
-        scheme = args.chart
-    else:
-        V0, F0, r, info = _run_sphere(args, mesh, grid, chart)
-        scheme = args.chart or args.grid or (
-            f"delaunay:{args.delaunay}:{args.sampling}")
+    with about(f"remeshing {mesh.name}"):
+        if chart is not None and chart[0] == "disk":
+            V0, F0, r, info = _run_disk_chart(mesh, chart[1])
+            scheme = args.chart
+        else:
+            V0, F0, r, info = _run_sphere(args, mesh, grid, chart)
+            scheme = args.chart or args.grid or (
+                f"delaunay:{args.delaunay}:{args.sampling}")
     S = r.sphere if out.suffix.lower() == ".npz" else None
-    write_mesh(out, r.V, r.F, S)
     report = {"input": str(mesh), "output": str(out), **info, "scheme": scheme,
               **r.report}
-    if args.picture is not None:
-        _picture(V0, F0, r, args.picture)
-        report["picture"] = str(args.picture)
-    if args.report is not None:
-        write_json(args.report, report)
+    with output_transaction():
+        write_mesh(out, r.V, r.F, S)
+        if picture is not None:
+            _picture(V0, F0, r, picture)
+            report["picture"] = str(picture)
+        if report_path is not None:
+            write_json(report_path, report)
     if not args.quiet:
         print(
             f"{mesh.name} -> {out}: {r.report['vertices']} vertices, "
@@ -140,6 +185,7 @@ def _picture(V0, F0, r, path):
     import pyvista as pv
 
     from spherical.mesh.convert import to_polydata
+    from spherical.mesh.io import write_image
 
     p = pv.Plotter(off_screen=True, shape=(1, 2), window_size=(1200, 600))
     p.set_background("white")
@@ -159,8 +205,9 @@ def _picture(V0, F0, r, path):
         p.view_isometric()
         p.reset_camera()
     p.link_views()  # the same camera for both
-    p.screenshot(str(path))
+    image = p.screenshot(return_img=True)
     p.close()
+    write_image(path, image)
 
 
 def register(sub):
@@ -182,15 +229,17 @@ def register(sub):
     p.add_argument("mesh", help="closed genus-0 mesh file")
     p.add_argument("--grid", default=None,
                    help="icosphere:K or uv:ROWSxCOLS connectivity")
-    p.add_argument("--delaunay", type=int, default=None, metavar="N",
-                   help="Delaunay triangulation of N points on the sphere")
+    p.add_argument("--delaunay", type=whole_number(4, MAX_POINTS), default=None,
+                   metavar="N",
+                   help="Delaunay triangulation of N points on the sphere (N >= 4)")
     p.add_argument("--chart", default=None, metavar="disk:N[:area]",
                    help="triangulate a chart at resolution N (spacing 1/N): "
                    "disk:N (cutting.disk_atlas) or latlong:N; ':area' spreads "
                    "the points by surface area instead of a chart lattice")
     p.add_argument("--sampling", choices=SAMPLINGS, default="fibonacci",
                    help="how the Delaunay points are chosen (default: fibonacci)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.add_argument("--seed", type=whole_number(0), default=0,
+                   help="random seed, >= 0 (default: 0)")
     p.add_argument("--no-repair", action="store_true",
                    help="keep the sphere triangulation as it is: do not repair "
                    "faces whose normal opposes the surface (--grid, --delaunay)")
@@ -203,8 +252,10 @@ def register(sub):
                    "refine): 'isometric' bounds the area distortion, so grids and "
                    "Fibonacci points sample thin parts better (default: none)")
     p.add_argument("-o", "--output", required=True, help="output .ply/.obj/.npz")
-    p.add_argument("--report", default=None, help="write the quality report as JSON")
-    p.add_argument("--picture", default=None, help="write a PNG, with wireframes")
+    p.add_argument("--report", default=None,
+                   help="write the quality report as JSON (.json)")
+    p.add_argument("--picture", default=None,
+                   help="write a picture (.png, .jpg, ...), with wireframes")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=run)
     return p

@@ -18,6 +18,7 @@ from cutting import (
     write_obj_with_uv,
 )
 from spherical import errors
+from spherical.cli.common import CommandError
 from spherical.mesh.io import read_mesh
 from spherical.mesh.topology import boundary_edges, edge_loops, unique_edges
 
@@ -601,7 +602,8 @@ def test_uv_command(tmp_path, corpus, capsys):
     g = trimesh.load(glb, process=False)
     g = g if isinstance(g, trimesh.Trimesh) else list(g.geometry.values())[0]
     assert len(g.faces) == len(read_mesh(knight)[1])
-    with pytest.raises(errors.MeshError, match=r"must end in \.obj or \.glb"):
+    # output problems are command-line errors (exit status 2 through main)
+    with pytest.raises(CommandError, match=r"must end in \.obj or \.glb"):
         _uv_command([mesh, "-o", tmp_path / "x.ply"])
-    with pytest.raises(errors.MeshError, match="folder does not exist"):
+    with pytest.raises(CommandError, match="folder .*nope does not exist"):
         _uv_command([mesh, "-o", tmp_path / "nope" / "x.obj"])

@@ -204,7 +204,9 @@ def test_internal_failure_exit_1(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr("spherical.maps.kernel.kernel_map", broken)
     out = tmp_path / "o.ply"
     assert main(["map", "--method", "kernel", "-o", str(out), "-q"]) == 1
-    assert "internal failure: solve step failed" in capsys.readouterr().err
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "error: internal failure: MethodError: solve step failed"
+    assert "please report it" in err[1] and len(err) == 2
     assert not out.exists()
 
 

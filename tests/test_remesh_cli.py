@@ -81,7 +81,7 @@ def test_remesh_chart_area_and_latlong(tmp_path):
     (["--grid", "icosphere:2", "--chart", "disk:8"], "exactly one of"),
     (["--chart", "disc:8"], "disk:N"),
     (["--chart", "disk:8:fibonacci"], "disk:N"),
-    (["--chart", "disk:1"], "resolution must be an integer"),
+    (["--chart", "disk:1"], "resolution must be 2 to 4096"),
 ])
 def test_remesh_bad_options_exit_2(tmp_path, capsys, args, word):
     out = tmp_path / "r.ply"

@@ -10,8 +10,10 @@ standard library: the parser of ``spherical --help`` is built on it.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
+from contextlib import contextmanager
 from pathlib import Path
 
 __all__ = [
@@ -22,26 +24,40 @@ __all__ = [
     "EXIT_NOT_BIJECTIVE",
     "EXIT_SOME_FAILED",
     "EXIT_INTERRUPTED",
+    "EXIT_BROKEN_PIPE",
+    "describe_os_error",
+    "JSON_SUFFIXES",
     "check_output",
+    "check_outputs",
     "check_folder",
+    "error_line",
+    "whole_number",
+    "about",
+    "ArgumentParser",
     "fresh_output",
     "default_output",
     "write_json",
 ]
 
+#: The suffixes of a JSON report (``--report``).
+JSON_SUFFIXES = (".json",)
+
 #: Success.
 EXIT_OK = 0
 #: An internal failure (a bug, or a method that failed numerically).
 EXIT_INTERNAL = 1
-#: Invalid input: a bad mesh, path or option (one ``error: ...`` line, nothing
-#: written).
+#: Invalid input: a bad mesh, path or option, or not enough memory for the
+#: input (one ``error: ...`` line, nothing written).
 EXIT_INPUT = 2
 #: ``--require-bijective`` and the map is not bijective (nothing written).
 EXIT_NOT_BIJECTIVE = 3
 #: ``batch`` ran but some meshes failed (see its summary).
 EXIT_SOME_FAILED = 4
-#: Interrupted (Ctrl-C, or SIGTERM for ``batch``): 128 + SIGINT.
+#: Interrupted (Ctrl-C, SIGTERM or SIGHUP): 128 + SIGINT.
 EXIT_INTERRUPTED = 130
+#: The reader of standard output went away (``spherical info m.obj | head``):
+#: 128 + SIGPIPE, as a command killed by the signal would give.
+EXIT_BROKEN_PIPE = 141
 
 
 class CommandError(Exception):
@@ -60,7 +76,18 @@ def _suffix_text(suffixes):
     return ", ".join(suffixes[:-1]) + " or " + suffixes[-1]
 
 
-def check_output(path, inputs=(), *, suffixes=None, name=None):
+def _same_file(a, b):
+    """Whether two paths name one file (existing or not)."""
+    try:
+        if os.path.lexists(a) and os.path.lexists(b):
+            return os.path.samefile(a, b)
+    except OSError:
+        pass
+    return (os.path.normcase(os.path.realpath(a))
+            == os.path.normcase(os.path.realpath(b)))
+
+
+def check_output(path, inputs=(), *, suffixes=None, name=None, others=()):
     """Refuse an output file before any work is done.
 
     Parameters
@@ -77,6 +104,9 @@ def check_output(path, inputs=(), *, suffixes=None, name=None):
     name : str, optional
         How the message names the output (default: ``"output PATH"``; e.g.
         ``"--gif PATH"``).
+    others : sequence of (str, path), default: ()
+        Outputs of the same command already checked, as ``(name, path)``:
+        two outputs may not name one file.
 
     Returns
     -------
@@ -85,8 +115,9 @@ def check_output(path, inputs=(), *, suffixes=None, name=None):
     Raises
     ------
     CommandError
-        The output is one of the inputs, its folder does not exist, or its
-        suffix is not one of ``suffixes``.
+        The suffix is not one of ``suffixes``; the output is a folder, a
+        device or another special file, a read-only file, one of the inputs
+        or another output; its folder does not exist or is not writable.
 
     Examples
     --------
@@ -99,15 +130,72 @@ def check_output(path, inputs=(), *, suffixes=None, name=None):
     """
     out = Path(path)
     label = f"output {out}" if name is None else f"{name} {out}"
-    if out.exists():
-        for p in inputs:
-            if p is not None and Path(p).exists() and os.path.samefile(out, p):
-                raise CommandError(f"{label} is the input file; name another output")
-    if out.parent and not out.parent.exists():
-        raise CommandError(f"cannot write {out}: folder {out.parent} does not exist")
     if suffixes is not None and out.suffix.lower() not in suffixes:
         raise CommandError(f"{label} must end in {_suffix_text(suffixes)}")
+    if out.is_dir():
+        raise CommandError(f"{label} is a folder; name a file")
+    if os.path.lexists(out) and not out.is_file():
+        if not out.exists():  # a dangling link: its target's folder
+            target = Path(os.path.realpath(out))
+            if not target.parent.is_dir():
+                raise CommandError(f"cannot write {out}: it is a link to {target}, "
+                                   f"whose folder does not exist")
+        else:
+            raise CommandError(f"{label} is not a regular file (a device, pipe or "
+                               "socket); name a file")
+    for p in inputs:
+        if p is not None and Path(p).exists() and out.exists() and _same_file(out, p):
+            raise CommandError(f"{label} is the input file; name another output")
+    for other_name, other in others:
+        if other is not None and _same_file(out, other):
+            raise CommandError(f"{label} and {other_name} {other} are the same file; "
+                               "name two different files")
+    folder = Path(os.path.realpath(out)).parent
+    if not folder.exists():
+        raise CommandError(f"cannot write {out}: folder {out.parent} does not exist")
+    if not folder.is_dir():
+        raise CommandError(f"cannot write {out}: {out.parent} is not a folder")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise CommandError(f"cannot write {out}: folder {out.parent} is not "
+                           "writable")
+    if out.exists() and not os.access(out, os.W_OK):
+        raise CommandError(f"cannot write {out}: the file is read-only")
     return out
+
+
+def check_outputs(outputs, inputs=()):
+    """Check every output of a command at once, before any work is done.
+
+    Parameters
+    ----------
+    outputs : sequence of (name, path, suffixes)
+        How the message names each output (``"output"``, ``"--report"``),
+        its path (None: not asked for, skipped) and its allowed suffixes
+        (None: any).
+    inputs : sequence of path-like, default: ()
+        The command's inputs.
+
+    Returns
+    -------
+    paths : list of pathlib.Path or None
+        One per output, in order.
+
+    Raises
+    ------
+    CommandError
+        As :func:`check_output`, for the first output refused; two outputs
+        naming one file are refused too.
+    """
+    paths, seen = [], []
+    for name, path, suffixes in outputs:
+        if path is None:
+            paths.append(None)
+            continue
+        out = check_output(path, inputs, suffixes=suffixes,
+                           name=None if name == "output" else name, others=seen)
+        seen.append((name, out))
+        paths.append(out)
+    return paths
 
 
 def check_folder(path, *, create=False):
@@ -131,17 +219,29 @@ def check_folder(path, *, create=False):
         ``path`` is a file.
     FileNotFoundError
         The parent folder does not exist.
+    PermissionError
+        The folder (or, to create it, its parent) is not writable.
     """
     folder = Path(path)
     if folder.exists() and not folder.is_dir():
         raise NotADirectoryError(f"output folder {folder} is a file; name a folder")
-    if not folder.exists():
-        if not folder.parent.exists():
-            raise FileNotFoundError(
-                f"cannot create output folder {folder}: folder {folder.parent} "
-                "does not exist")
-        if create:
-            folder.mkdir()
+    if folder.exists():
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise PermissionError(f"output folder {folder} is not writable")
+        return folder
+    parent = folder.parent
+    if not parent.exists():
+        raise FileNotFoundError(
+            f"cannot create output folder {folder}: folder {parent} does not exist")
+    if not parent.is_dir():
+        raise NotADirectoryError(
+            f"cannot create output folder {folder}: {parent} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise PermissionError(
+            f"cannot create output folder {folder}: folder {parent} is not "
+            "writable")
+    if create:
+        folder.mkdir()
     return folder
 
 
@@ -215,3 +315,116 @@ def write_json(path, data, *, indent=2):
     with atomic_output(path) as tmp:
         tmp.write_text(text)
     return path
+
+
+# what an OSError of a write means, in the user's words
+_ERRNO_HINTS = {
+    "EFBIG": "the file size limit (ulimit -f) is reached",
+    "ENOSPC": "the disk is full",
+    "EDQUOT": "the disk quota is exceeded",
+    "EROFS": "the file system is read-only",
+    "EACCES": "permission denied",
+    "EPERM": "permission denied",
+    "EISDIR": "a folder is in the way",
+    "ENOTDIR": "a file is in the way of a folder",
+}
+
+
+def describe_os_error(exc):
+    """One line saying which file an OSError concerns and what it means.
+
+    Parameters
+    ----------
+    exc : OSError
+
+    Returns
+    -------
+    str
+        ``"cannot write o.ply: File too large (the file size limit (ulimit -f)
+        is reached)"``, or the error's own text when it names no file.
+    """
+    import errno
+
+    if exc.filename is None or exc.strerror is None:
+        return error_line(exc)
+    name = errno.errorcode.get(exc.errno, "")
+    hint = _ERRNO_HINTS.get(name)
+    verb = "cannot read" if name == "ENOENT" else "cannot write"
+    text = f"{verb} {exc.filename}: {exc.strerror}"
+    if hint and hint.lower() != exc.strerror.lower():
+        text += f" ({hint})"
+    return error_line(text)
+
+
+def whole_number(minimum, maximum=None):
+    """An argparse ``type``: an integer in ``minimum..maximum``.
+
+    Parameters
+    ----------
+    minimum : int
+    maximum : int, optional
+
+    Returns
+    -------
+    callable
+        ``text -> int``, raising ``argparse.ArgumentTypeError`` (exit status
+        2, one line) for anything else.
+
+    Examples
+    --------
+    >>> whole_number(0, 10)("3")
+    3
+    """
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not a whole number") from None
+        if value < minimum or (maximum is not None and value > maximum):
+            allowed = (f"at least {minimum}" if maximum is None
+                       else f"{minimum} to {maximum}")
+            raise argparse.ArgumentTypeError(f"needs {allowed}, got {value}")
+        return value
+
+    parse.__name__ = "whole number"
+    return parse
+
+
+def error_line(text):
+    """``text`` on one line: line breaks (a loader's two-line message) become
+    ``"; "``, so a message is always the single line ``error: ...``."""
+    parts = [p.strip() for p in str(text).splitlines() if p.strip()]
+    return "; ".join(parts)
+
+
+@contextmanager
+def about(what):
+    """Say what the command was doing when memory ran out.
+
+    A ``MemoryError`` raised in the block is raised again as
+    ``MemoryError("WHAT: the original message")``, e.g. ``"mapping bunny.obj
+    (35,947 vertices, 69,451 faces): PARDISO could not allocate ..."``.
+
+    Parameters
+    ----------
+    what : str
+    """
+    try:
+        yield
+    except MemoryError as exc:
+        detail = error_line(exc) or "an allocation failed"
+        raise MemoryError(f"{what}: {detail}") from exc
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse's parser whose errors are one line, ``error: ...``, exit 2.
+
+    argparse prints the usage and then ``PROG: error: MESSAGE``; the command
+    promises one line starting with ``error:`` for every bad input or
+    option, so that scripts can read it.
+    """
+
+    def error(self, message):
+        self.exit(EXIT_INPUT, f"error: {self.prog}: {error_line(message)} "
+                  f"(see {self.prog} --help)\n")

@@ -10,7 +10,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import EXIT_OK, CommandError, check_output, write_json
+from .common import (
+    EXIT_OK,
+    JSON_SUFFIXES,
+    CommandError,
+    about,
+    check_outputs,
+    write_json,
+)
 
 __all__ = ["register", "run", "add_pair_arguments", "run_correspondence",
            "summary_line", "ALIGNMENTS"]
@@ -52,6 +59,8 @@ def _meshes(args):
     from ..mesh.io import read_map
 
     for m in (args.mesh_a, args.mesh_b):
+        if Path(m).is_dir():
+            raise CommandError(f"cannot read {m}: it is a folder, not a mesh file")
         if not Path(m).is_file():
             raise CommandError(f"cannot read {m}: no such file")
     meshes = []
@@ -129,18 +138,24 @@ def summary_line(args, corr):
 
 def run(args):
     """Correspond ``args.mesh_a`` and ``args.mesh_b``, write the arrays (and
-    the report) and say so; returns 0."""
-    inputs = [args.mesh_a, args.mesh_b]
-    out = check_output(args.output, inputs, suffixes=(".npz",))
-    if args.report is not None:
-        check_output(args.report, inputs)
-    corr = run_correspondence(args)
-    corr.save(out)
-    if args.report is not None:
-        rep = dict(corr.report)
-        rep.update(a=str(args.mesh_a), b=str(args.mesh_b), output=str(out),
-                   residuals=[float(x) for x in corr.residuals])
-        write_json(args.report, rep)
+    the report) and say so; returns 0.  Both outputs are checked before any
+    work and written together, or not at all."""
+    from ..mesh.io import output_transaction
+
+    inputs = [args.mesh_a, args.mesh_b, *(args.landmarks or ())]
+    out, report_path = check_outputs(
+        [("output", args.output, (".npz",)),
+         ("--report", args.report, JSON_SUFFIXES)], inputs)
+    with about(f"corresponding {Path(args.mesh_a).name} and "
+               f"{Path(args.mesh_b).name}"):
+        corr = run_correspondence(args)
+    with output_transaction():
+        corr.save(out)
+        if report_path is not None:
+            rep = dict(corr.report)
+            rep.update(a=str(args.mesh_a), b=str(args.mesh_b), output=str(out),
+                       residuals=[float(x) for x in corr.residuals])
+            write_json(report_path, rep)
     if not args.quiet:
         print(summary_line(args, corr) + f" -> {out}")
     return EXIT_OK
@@ -159,6 +174,6 @@ def register(sub):
     )
     add_pair_arguments(p)
     p.add_argument("-o", "--output", required=True, help="output .npz")
-    p.add_argument("--report", default=None, help="write a JSON report")
+    p.add_argument("--report", default=None, help="write a JSON report (.json)")
     p.set_defaults(func=run)
     return p

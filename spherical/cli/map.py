@@ -9,7 +9,9 @@ from ..maps.registry import method_names
 from .common import (
     EXIT_NOT_BIJECTIVE,
     EXIT_OK,
-    check_output,
+    JSON_SUFFIXES,
+    about,
+    check_outputs,
     default_output,
     write_json,
 )
@@ -25,20 +27,31 @@ def run(args):
     """Map ``args.mesh`` (the bundled mesh without one) and write the map, the
     report and the picture ``args`` ask for; returns 0, or 3 (nothing
     written) when ``--require-bijective`` is given and the map is not
-    bijective."""
+    bijective.
+
+    Every output is checked before any work (:func:`check_outputs`) and the
+    outputs are written together (:func:`spherical.mesh.io.output_transaction`):
+    a failure at any point leaves none of them.
+    """
     from ..maps.parameterize import parameterize
-    from ..mesh.io import WRITE_SUFFIXES, bundled_mesh
+    from ..mesh.io import (
+        IMAGE_FORMATS,
+        WRITE_SUFFIXES,
+        bundled_mesh,
+        output_transaction,
+        read_mesh,
+    )
 
     mesh = Path(args.mesh) if args.mesh is not None else bundled_mesh()
-    if args.output is not None:
-        out = check_output(args.output, [mesh], suffixes=WRITE_SUFFIXES)
-    else:
-        out = default_output(mesh, "_sphere.ply")
-    for extra in (args.report, args.picture):
-        if extra is not None:
-            check_output(extra, [mesh])
-    result = parameterize(mesh, method=args.method, progress=not args.quiet,
-                          refine=None if args.refine == "none" else args.refine)
+    out = (Path(args.output) if args.output is not None
+           else default_output(mesh, "_sphere.ply"))
+    out, report_path, picture = check_outputs(
+        [("output", out, WRITE_SUFFIXES), ("--report", args.report, JSON_SUFFIXES),
+         ("--picture", args.picture, tuple(IMAGE_FORMATS))], [mesh])
+    V, F = read_mesh(mesh)
+    with about(f"mapping {mesh.name} ({len(V):,} vertices, {len(F):,} faces)"):
+        result = parameterize(V, F, method=args.method, progress=not args.quiet,
+                              refine=None if args.refine == "none" else args.refine)
     report = dict(result.report())
     report["input"] = str(mesh)
     if args.require_bijective and not result.bijective:
@@ -48,17 +61,18 @@ def run(args):
             file=sys.stderr,
         )
         return EXIT_NOT_BIJECTIVE
-    result.save(out)
-    report["output"] = str(out)
-    if args.picture is not None:
-        from ..maps.picture import render_map
+    with output_transaction():
+        result.save(out)
+        report["output"] = str(out)
+        if picture is not None:
+            from ..maps.picture import render_map
 
-        render_map(result.V, result.F, result.S, args.picture,
-                   orientation=result.orientation,
-                   title=f"{mesh.name}: {result.method}")
-        report["picture"] = str(args.picture)
-    if args.report is not None:
-        write_json(args.report, report)
+            render_map(result.V, result.F, result.S, picture,
+                       orientation=result.orientation,
+                       title=f"{mesh.name}: {result.method}")
+            report["picture"] = str(picture)
+        if report_path is not None:
+            write_json(report_path, report)
     for w in report["warnings"]:
         print(f"warning: {w}", file=sys.stderr)
     if not args.quiet:
@@ -93,9 +107,10 @@ def register(sub):
                    "flip-safe steps; 'isometric': towards an isometry (lower "
                    "conformal and area distortion together); both need a "
                    "bijective map")
-    p.add_argument("--report", default=None, help="write the report as JSON")
+    p.add_argument("--report", default=None, help="write the report as JSON (.json)")
     p.add_argument("--picture", default=None,
-                   help="write a PNG of the mesh and its sphere")
+                   help="write a picture of the mesh and its sphere (.png, .jpg, "
+                   ".bmp or .tif)")
     p.add_argument("--require-bijective", action="store_true",
                    help="exit with status 3, writing nothing, if the map has "
                    "flipped or collapsed faces")

@@ -6,7 +6,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from .common import EXIT_OK, check_folder, check_output, write_json
+from .common import (
+    EXIT_OK,
+    about,
+    check_folder,
+    check_outputs,
+    whole_number,
+    write_json,
+)
 from .correspond import add_pair_arguments, run_correspondence, summary_line
 
 __all__ = ["register", "run", "frame_count"]
@@ -41,32 +48,43 @@ def frame_count(text):
 
 def run(args):
     """Correspond ``args.mesh_a`` and ``args.mesh_b``, write the frames,
-    ``morph.json`` and the GIF ``args`` ask for; returns 0."""
-    from ..mesh.io import read_map, read_mesh
+    ``morph.json`` and the GIF ``args`` ask for; returns 0.  The outputs are
+    checked before any work and written together: a failure leaves none of
+    them (and no output folder this run made)."""
+    from ..mesh.io import output_transaction, read_map, read_mesh
     from ..pairs.morph import morph_frames
 
+    inputs = [args.mesh_a, args.mesh_b, *(args.landmarks or ())]
     outdir = check_folder(args.output)
-    gif = None
-    if args.gif is not None:
-        gif = check_output(args.gif, [args.mesh_a, args.mesh_b],
-                           suffixes=(".gif",), name="--gif")
-    corr = run_correspondence(args)
-    A, B = (read_map(m)[:2] if Path(m).suffix.lower() == ".npz" else read_mesh(m)
-            for m in (args.mesh_a, args.mesh_b))
-    level = args.common
-    morph = morph_frames(A, B, corr, args.frames,
-                         connectivity="source" if level is None else "common",
-                         level=4 if level is None else level)
+    (gif,) = check_outputs([("--gif", args.gif, (".gif",))], inputs)
+    with about(f"morphing {Path(args.mesh_a).name} into {Path(args.mesh_b).name}"):
+        corr = run_correspondence(args)
+        A, B = (read_map(m)[:2] if Path(m).suffix.lower() == ".npz"
+                else read_mesh(m) for m in (args.mesh_a, args.mesh_b))
+        level = args.common
+        morph = morph_frames(A, B, corr, args.frames,
+                             connectivity="source" if level is None else "common",
+                             level=4 if level is None else level)
+    made = not outdir.exists()
     outdir.mkdir(exist_ok=True)
-    paths = morph.save_ply(outdir)
-    report = dict(corr.report)
-    report.update(morph.report, a=str(args.mesh_a), b=str(args.mesh_b),
-                  residuals=[float(x) for x in corr.residuals],
-                  frames_written=[p.name for p in paths])
-    if gif is not None:
-        morph.save_gif(gif)
-        report["gif"] = str(gif)
-    write_json(outdir / "morph.json", report)
+    try:
+        with output_transaction():
+            paths = morph.save_ply(outdir)
+            report = dict(corr.report)
+            report.update(morph.report, a=str(args.mesh_a), b=str(args.mesh_b),
+                          residuals=[float(x) for x in corr.residuals],
+                          frames_written=[p.name for p in paths])
+            if gif is not None:
+                morph.save_gif(gif)
+                report["gif"] = str(gif)
+            write_json(outdir / "morph.json", report)
+    except BaseException:
+        if made:
+            try:
+                outdir.rmdir()  # empty again: the transaction removed its files
+            except OSError:
+                pass
+        raise
     if not args.quiet:
         print(summary_line(args, corr) + f"; {len(paths)} frames -> {outdir}"
               + (f", {args.gif}" if args.gif is not None else ""))
@@ -86,7 +104,8 @@ def register(sub):
     add_pair_arguments(p)
     p.add_argument("--frames", type=frame_count, default=10,
                    help="number of frames, >= 2 (default: 10)")
-    p.add_argument("--common", type=int, default=None, metavar="LEVEL",
+    p.add_argument("--common", type=whole_number(0, 10), default=None,
+                   metavar="LEVEL",
                    help="interpolate in a common connectivity: an icosphere of "
                    "LEVEL subdivisions pulled back through both maps (default: "
                    "A's connectivity)")

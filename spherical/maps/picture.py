@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..mesh.convert import to_polydata
+from ..mesh.io import write_image
 
 __all__ = ["render_map"]
 
@@ -30,7 +31,8 @@ def render_map(V, F, S, path, *, scalars=None, orientation=1, title=None,
     S : (n, 3) array_like of float
         The spherical map.
     path : str or os.PathLike
-        Output PNG.
+        Output picture (``.png``, ``.jpg``, ...: a suffix of
+        :data:`spherical.mesh.io.IMAGE_FORMATS`), written atomically.
     scalars : (m,) array_like of float, optional
         Per-face values to colour by.
     orientation : int, default: 1
@@ -79,6 +81,7 @@ def render_map(V, F, S, path, *, scalars=None, orientation=1, title=None,
                          font_size=10, color="black")
         plotter.view_isometric()
         plotter.reset_camera()
-    plotter.screenshot(str(path))
+    image = plotter.screenshot(return_img=True)
     plotter.close()
+    write_image(path, image)
     return path

@@ -11,7 +11,9 @@ is wrong where.
 
 from __future__ import annotations
 
+import itertools
 import os
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -21,7 +23,9 @@ from .errors import MeshReadError
 from .readers import check_gltf, read_obj, read_off, read_ply, read_stl
 
 __all__ = ["read_mesh", "write_mesh", "read_map", "bundled_mesh", "jsonable",
-           "atomic_output", "MESH_SUFFIXES", "WRITE_SUFFIXES"]
+           "atomic_output", "output_transaction", "OutputTransaction",
+           "temporary_name", "remove_pending", "write_image", "IMAGE_FORMATS",
+           "MESH_SUFFIXES", "WRITE_SUFFIXES"]
 
 MESH_SUFFIXES = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
 
@@ -31,19 +35,65 @@ _READERS = {".obj": read_obj, ".ply": read_ply, ".off": read_off}
 WRITE_SUFFIXES = (".ply", ".obj", ".npz")
 
 
+# the temporary files this process is writing, for a signal handler that
+# must remove them before the process ends (remove_pending)
+_PENDING = set()
+_LOCAL = threading.local()
+_COUNTER = itertools.count()
+
+
+def temporary_name(path):
+    """The temporary file :func:`atomic_output` writes ``path`` under.
+
+    ``NAME.PID-K.part`` in the same folder (so the final rename stays on one
+    file system): unique to this process and this write, so two processes,
+    or two writes of one process, writing the same output never share a
+    temporary file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    path = Path(os.fspath(path))
+    return path.with_name(f"{path.name}.{os.getpid()}-{next(_COUNTER)}.part")
+
+
+def _named(exc, path):
+    """``exc`` (an OSError) as one naming ``path`` rather than a temporary."""
+    if exc.filename == os.fspath(path):
+        return exc
+    if exc.errno is None:
+        return type(exc)(f"cannot write {path}: {exc}")
+    return type(exc)(exc.errno, exc.strerror, os.fspath(path))
+
+
+def _discard(tmp):
+    try:
+        os.remove(tmp)
+    except OSError:  # never created, or already gone
+        pass
+    _PENDING.discard(tmp)
+
+
 @contextmanager
 def atomic_output(path):
     """Write a file under a temporary name and give it its name when complete.
 
-    The context yields ``path`` with ``.part`` appended, in the same folder
-    (so the final rename stays on one file system).  When the block ends
-    normally the temporary file is renamed onto ``path`` (:func:`os.replace`,
-    atomic on POSIX and Windows), so ``path`` is never seen half written and
-    an older file of that name stays whole until the new one is complete.
-    When the block raises (any exception, ``KeyboardInterrupt`` included)
-    the temporary file is removed and the exception propagates; an
-    ``OSError`` is raised again naming ``path`` rather than the temporary
-    file.
+    The context yields a temporary name in the same folder
+    (:func:`temporary_name`).  When the block ends normally the temporary
+    file is renamed onto ``path`` (:func:`os.replace`, atomic on POSIX and
+    Windows), so ``path`` is never seen half written and an older file of
+    that name stays whole until the new one is complete; inside an
+    :func:`output_transaction` the rename waits for the transaction to
+    succeed.  When the block raises (any exception, ``KeyboardInterrupt``
+    included) the temporary file is removed and the exception propagates; an
+    ``OSError`` (a full disk, a file size limit, a folder in the way) is
+    raised again naming ``path`` rather than the temporary file.  A symbolic
+    link is written through: its target gets the content.
 
     Parameters
     ----------
@@ -53,8 +103,8 @@ def atomic_output(path):
     Yields
     ------
     tmp : pathlib.Path
-        Where to write: ``path`` with ``.part`` appended.  Writers that pick
-        the format from the suffix must be told the format.
+        Where to write (its suffix is ``.part``: writers that pick the format
+        from the suffix must be told the format).
 
     Raises
     ------
@@ -71,20 +121,182 @@ def atomic_output(path):
     ('complete', False)
     """
     path = Path(os.fspath(path))
-    tmp = path.with_name(path.name + ".part")
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
+    tmp = temporary_name(path)
+    _PENDING.add(tmp)
+    transaction = _current_transaction()
     try:
         yield tmp
-        os.replace(tmp, path)
+        if transaction is not None:
+            transaction.add(tmp, path)
+        else:
+            os.replace(tmp, path)
+            _PENDING.discard(tmp)
     except BaseException as exc:
+        _discard(tmp)
+        if isinstance(exc, OSError):
+            named = _named(exc, path)
+            if named is not exc:
+                raise named from exc
+        raise
+
+
+class OutputTransaction:
+    """Outputs written together: all of them get their names, or none does.
+
+    Made by :func:`output_transaction`; every :func:`atomic_output` inside
+    it registers its complete temporary file here instead of renaming it.
+    """
+
+    def __init__(self):
+        self.files = []  # (temporary, path, path existed before)
+
+    def add(self, tmp, path):
+        """Register a complete temporary file ``tmp`` for ``path``."""
+        self.files.append((tmp, path, os.path.lexists(path)))
+
+    def commit(self):
+        """Rename every temporary file onto its path, in the order written.
+
+        Raises
+        ------
+        OSError
+            A rename failed (naming the output): the temporary files left
+            are removed, and so are the outputs this transaction created.
+        """
+        done = []
+        try:
+            for tmp, path, existed in self.files:
+                try:
+                    os.replace(tmp, path)
+                except OSError as exc:
+                    raise _named(exc, path) from exc
+                _PENDING.discard(tmp)
+                done.append((path, existed))
+        except BaseException:
+            for path, existed in done:
+                if not existed:
+                    _discard(path)
+            self.rollback()
+            raise
+        self.files = []
+
+    def rollback(self):
+        """Remove every temporary file not yet renamed."""
+        for tmp, _, _ in self.files:
+            _discard(tmp)
+        self.files = []
+
+
+def _current_transaction():
+    stack = getattr(_LOCAL, "transactions", None)
+    return stack[-1] if stack else None
+
+
+@contextmanager
+def output_transaction():
+    """Make the outputs written inside the block appear together, or not at all.
+
+    Every :func:`atomic_output` inside the block (whoever calls it:
+    :func:`write_mesh`, a JSON report, a picture) writes its temporary file
+    and waits; when the block ends normally every file is renamed onto its
+    name in the order written, and when it raises (any exception, Ctrl-C
+    included) every temporary file is removed, so a command that fails half
+    way (its report folder is read-only, the disk fills up, a signal stops
+    it) leaves no output behind and overwrites none.  Transactions nest: an
+    inner one commits into the outer one.
+
+    Yields
+    ------
+    OutputTransaction
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> try:
+    ...     with output_transaction():
+    ...         with atomic_output(d / "a.txt") as tmp:
+    ...             _ = tmp.write_text("first")
+    ...         raise RuntimeError("the second output failed")
+    ... except RuntimeError:
+    ...     pass
+    >>> sorted(p.name for p in d.iterdir())
+    []
+    """
+    outer = _current_transaction()
+    t = OutputTransaction()
+    stack = getattr(_LOCAL, "transactions", None)
+    if stack is None:
+        stack = _LOCAL.transactions = []
+    stack.append(t)
+    try:
+        yield t
+    except BaseException:
+        stack.pop()
+        t.rollback()
+        raise
+    stack.pop()
+    if outer is not None:
+        outer.files.extend(t.files)
+        t.files = []
+    else:
+        t.commit()
+
+
+def remove_pending():
+    """Remove the temporary files this process is writing; returns how many.
+
+    For a signal handler or a watchdog that ends the process at once
+    (``os._exit``) and must leave no partial output behind.
+    """
+    count = 0
+    for tmp in list(_PENDING):
         try:
             os.remove(tmp)
-        except OSError:  # never created, or already gone
+            count += 1
+        except OSError:
             pass
-        if isinstance(exc, OSError) and exc.filename != os.fspath(path):
-            if exc.errno is None:
-                raise type(exc)(f"cannot write {path}: {exc}") from exc
-            raise type(exc)(exc.errno, exc.strerror, os.fspath(path)) from exc
-        raise
+        _PENDING.discard(tmp)
+    return count
+
+
+#: The picture formats :func:`write_image` writes, by suffix (Pillow names).
+IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".bmp": "BMP",
+                 ".tif": "TIFF", ".tiff": "TIFF", ".gif": "GIF"}
+
+
+def write_image(path, image, **options):
+    """Write a picture atomically, its format from the suffix.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A suffix of :data:`IMAGE_FORMATS`.
+    image : (h, w, 3) or (h, w, 4) numpy uint8 array or PIL.Image.Image
+    **options
+        Passed to ``PIL.Image.Image.save``.
+
+    Raises
+    ------
+    ValueError
+        Unknown suffix.
+    """
+    from PIL import Image
+
+    path = Path(os.fspath(path))
+    fmt = IMAGE_FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise ValueError(f"cannot write {path}: unknown picture format "
+                         f"{path.suffix!r}; use " + ", ".join(IMAGE_FORMATS))
+    img = image if isinstance(image, Image.Image) else Image.fromarray(
+        np.asarray(image))
+    if fmt == "JPEG" and img.mode == "RGBA":
+        img = img.convert("RGB")
+    with atomic_output(path) as tmp:
+        img.save(tmp, format=fmt, **options)
+    return path
 
 
 def _load_trimesh(path):
