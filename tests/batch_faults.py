@@ -9,8 +9,12 @@ as the parent has.  By the input's file name it
 - ``dies_once*``: kills its worker on the batch's first attempt only
   (``attempt`` 0), as a mesh that exhausts memory only beside others would;
 - ``*hang*``: sleeps ten minutes the first time it runs (in any process or
-  batch: a hidden marker file beside the input, never taken as a mesh,
-  remembers it), so that the interrupted batch can be resumed;
+  batch: a hidden marker file beside the input, ``.NAME.tried``, never taken
+  as a mesh, remembers it, and tells a test that the job is hanging), so
+  that the interrupted batch can be resumed;
+- ``*waits*``: writes ``.NAME.waiting`` beside the input, then waits until a
+  test creates ``.NAME.release`` there (events, not wall-clock sleeps: a
+  test holds a batch in the middle of its work for as long as it needs);
 
 and otherwise runs the real job, :func:`spherical.cli.batch.map_one`.
 
@@ -39,6 +43,11 @@ def faulty_map(mesh, output, *, method="auto", attempt=0):
         os.kill(os.getpid(), signal.SIGKILL)
     if "hang" in path.name and _first_run(path):
         time.sleep(600)
+    if "waits" in path.name:
+        path.with_name(f".{path.name}.waiting").touch()
+        release = path.with_name(f".{path.name}.release")
+        while not release.exists():
+            time.sleep(0.05)
     return map_one(mesh, output, method=method, attempt=attempt)
 
 

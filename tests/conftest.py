@@ -39,3 +39,50 @@ def independent_flips(S, F, orientation=1):
     a, b, c = S[F[:, 0]], S[F[:, 1]], S[F[:, 2]]
     det = np.einsum("ij,ij->i", a, np.cross(b, c))
     return int(np.sum(det * orientation <= 0))
+
+
+def wait_until(condition, what, *, timeout=300.0, proc=None):
+    """Wait for an event: ``condition()`` true, checked every 50 ms.
+
+    The timeout is a safety net for a hung test, not a measurement: it is
+    far beyond what any event here needs, on a loaded machine too.  With
+    ``proc`` (a ``subprocess.Popen``) the wait fails as soon as that process
+    has ended without the event.
+    """
+    import time
+
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if proc is not None and proc.poll() is not None:
+            out, err = proc.communicate()
+            pytest.fail(f"the process ended (status {proc.returncode}) before "
+                        f"{what}: {err[-2000:]}")
+        if time.monotonic() > deadline:
+            pytest.fail(f"waited {timeout:.0f} s for {what}")
+        time.sleep(0.05)
+
+
+def child_pids(pid):
+    """The processes whose parent is ``pid`` (Linux: read from /proc)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            stat = (d / "stat").read_text()
+        except OSError:
+            continue
+        # pid (comm) state ppid ...: comm may hold spaces and parentheses
+        fields = stat[stat.rindex(")") + 2:].split()
+        if int(fields[1]) == pid:
+            out.append(int(d.name))
+    return out
+
+
+def alive(pid):
+    """Whether process ``pid`` exists and is not a zombie (Linux)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat[stat.rindex(")") + 2:].split()[0] != "Z"

@@ -19,6 +19,8 @@ import numpy as np
 import pytest
 
 from batch_faults import MAPPER as FAULTY_MAPPER
+from conftest import alive, child_pids, wait_until
+from spherical.cli.folder_lock import LOCK_NAME, FolderBusy
 from spherical.cli.batch import (
     ClusterUnavailable,
     NoInputMatched,
@@ -190,6 +192,17 @@ def test_killed_worker_is_retried_once_then_recorded(tmp_path):
     assert not (tmp_path / "out" / "dies_always_sphere.ply").exists()
 
 
+SCRIPT = Path(__file__).with_name("batch_faults.py")
+
+
+def _start(args, **kw):
+    """The batch command with the misbehaving job (batch_faults.py), started
+    in a session of its own (a terminal's Ctrl-C reaches its whole group)."""
+    return subprocess.Popen([sys.executable, str(SCRIPT), *map(str, args)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, **kw)
+
+
 def test_ctrl_c_keeps_finished_results_and_resumes(tmp_path):
     d = tmp_path / "m"
     d.mkdir()
@@ -199,29 +212,28 @@ def test_ctrl_c_keeps_finished_results_and_resumes(tmp_path):
     blob(d / "zz_hang.ply", 30, subdivisions=1)  # sorted last: mapped last
     out = tmp_path / "out"
     # the batch command (spherical.cli.batch.main) with the job that hangs
-    script = Path(__file__).with_name("batch_faults.py")
-    proc = subprocess.Popen(
-        [sys.executable, str(script), str(d), "-o", str(out), "--workers", "1",
-         "-q"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = _start([d, "-o", out, "--workers", "1", "-q"])
     try:
-        deadline = time.monotonic() + 120
-        while not all((out / f"{n}_report.json").exists() for n in names):
-            assert proc.poll() is None and time.monotonic() < deadline
-            time.sleep(0.2)
-        time.sleep(0.5)  # let the hanging mesh start
+        # the event: the job has started hanging (its marker exists), so the
+        # three others are done (one worker, largest first, equal sizes: the
+        # order does not matter, the hanging one is the last still running)
+        wait_until(lambda: (d / ".zz_hang.ply.tried").exists()
+                   and all((out / f"{n}_report.json").exists() for n in names),
+                   "the three meshes and the hanging one", proc=proc)
         proc.send_signal(signal.SIGINT)
         # the hanging worker is stopped, not waited for (it sleeps 600 s)
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             proc.kill()
+            proc.communicate()
     assert proc.returncode == 130
-    assert "interrupted" in err and "resume" in err
+    assert "interrupted" in err and "resume" in err and "Traceback" not in err
     summary = json.loads((out / "summary.json").read_text())
     status = {r["name"]: r["status"] for r in summary["rows"]}
     assert status == {"a": "ok", "b": "ok", "c": "ok", "zz_hang": "interrupted"}
     assert summary["interrupted"] is True
+    assert not list(out.glob("*.part")) and not (out / LOCK_NAME).exists()
     before = mtimes(out)
     # the same batch resumed: the job hangs on its first attempt only
     rows = by_name(batch(d, out, workers=1, mapper=FAULTY_MAPPER))
@@ -230,6 +242,188 @@ def test_ctrl_c_keeps_finished_results_and_resumes(tmp_path):
     after = mtimes(out)
     assert all(after[k] == v for k, v in before.items())
     assert "zz_hang_sphere.ply" in after
+
+
+linux = pytest.mark.skipif(not sys.platform.startswith("linux"),
+                           reason="reads /proc to follow the processes")
+
+
+@linux
+def test_kill_9_of_the_parent_ends_every_worker_and_closes_the_pipe(tmp_path):
+    d = tmp_path / "m"
+    d.mkdir()
+    blob(d / "a_hang.ply", 40, subdivisions=1)
+    blob(d / "b_hang.ply", 41, subdivisions=1)
+    proc = _start([d, "-o", tmp_path / "out", "--workers", "2", "-q"])
+    try:
+        wait_until(lambda: (d / ".a_hang.ply.tried").exists()
+                   and (d / ".b_hang.ply.tried").exists(),
+                   "both workers busy", proc=proc)
+        family = child_pids(proc.pid)
+        workers = [p for p in family
+                   if b"spawn_main" in Path(f"/proc/{p}/cmdline").read_bytes()]
+        assert len(workers) >= 2
+        proc.kill()  # SIGKILL: the parent cannot clean up anything
+        proc.wait()
+        # every process the batch started ends with it (workers and the
+        # resource tracker), so whoever reads its output sees the end
+        wait_until(lambda: not any(alive(p) for p in family),
+                   "the batch's processes to end")
+        assert proc.stdout.read() == ""  # end of file: no one holds the pipe
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for p in child_pids(proc.pid):
+            os.kill(p, signal.SIGKILL)
+
+
+def _sig_caught(pid, sig):
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("SigCgt:"):
+                return bool(int(line.split()[1], 16) >> (sig - 1) & 1)
+    except OSError:
+        pass
+    return False
+
+
+@linux
+@pytest.mark.parametrize("moment", ["imports", "workers starting", "workers busy"])
+def test_ctrl_c_at_any_moment_exits_130_without_a_traceback(tmp_path, moment):
+    exe = Path(sys.executable).with_name("spherical")
+    if not exe.exists():
+        pytest.skip("the spherical console script is not installed beside python")
+    d = tmp_path / "m"
+    d.mkdir()
+    for i in range(3):
+        blob(d / f"m{i}.ply", 50 + i, subdivisions=2)
+    out = tmp_path / "out"
+    cmd = [str(exe), "batch", str(d), "-o", str(out), "--workers", "2", "-q"]
+    if moment == "workers busy":  # the job that waits: the batch's own script
+        blob(d / "w_waits.ply", 60, subdivisions=1)
+        proc = _start([d, "-o", out, "--workers", "2", "-q"])
+    else:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, start_new_session=True)
+    try:
+        if moment == "imports":
+            # the command's own code runs: its start-up handler is in place,
+            # the imports of the command follow
+            wait_until(lambda: _sig_caught(proc.pid, signal.SIGTERM),
+                       "the command to start", proc=proc)
+        elif moment == "workers starting":
+            wait_until(lambda: any(
+                b"spawn_main" in Path(f"/proc/{p}/cmdline").read_bytes()
+                for p in child_pids(proc.pid)), "a worker process", proc=proc)
+        else:
+            wait_until(lambda: (d / ".w_waits.ply.waiting").exists(),
+                       "a busy worker", proc=proc)
+        family = child_pids(proc.pid)
+        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    lines = err.strip().splitlines()
+    assert lines and lines[-1].startswith("error: interrupted"), err
+    assert all(line.startswith(("error: interrupted", "warning:")) for line in lines)
+    wait_until(lambda: not any(alive(p) for p in family), "the workers to end")
+    if out.exists():
+        assert not list(out.glob("*.part")) and not (out / LOCK_NAME).exists()
+
+
+def test_two_batches_on_one_folder_never_corrupt_it(tmp_path, capsys):
+    d = tmp_path / "m"
+    d.mkdir()
+    for i, n in enumerate(("a", "b", "c")):
+        blob(d / f"{n}.ply", 70 + i, subdivisions=1)
+    blob(d / "w_waits.ply", 75, subdivisions=1)
+    out = tmp_path / "out"
+    first = _start([d, "-o", out, "--workers", "1", "-q"])
+    try:
+        wait_until(lambda: (d / ".w_waits.ply.waiting").exists(),
+                   "the first batch in the middle of its work", proc=first)
+        # the second batch, at once, on the same folder: it stops, naming the
+        # first, and touches nothing
+        before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
+        assert main([str(d), "-o", str(out), "--workers", "1", "--force",
+                     "-q"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error: output folder")
+        assert f"in use by another batch (process {first.pid}" in err[0]
+        assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
+        with pytest.raises(FolderBusy, match="in use by another batch"):
+            batch(d, out, workers=1)
+        (d / ".w_waits.ply.release").touch()
+        _, ferr = first.communicate(timeout=300)
+    finally:
+        if first.poll() is None:
+            first.kill()
+            first.communicate()
+    assert first.returncode == 0, ferr
+    summary = json.loads((out / "summary.json").read_text())
+    assert {r["name"]: r["status"] for r in summary["rows"]} == dict.fromkeys(
+        ("a", "b", "c", "w_waits"), "ok")
+    for r in summary["rows"]:  # every row's files exist and are complete
+        assert json.loads(Path(r["report"]).read_text())["status"] == "ok"
+        S, F = read_mesh(r["map"])
+        assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-12)
+    assert not list(out.glob("*.part")) and not (out / LOCK_NAME).exists()
+
+
+def test_a_lock_left_by_a_dead_batch_is_taken_over(tmp_path):
+    d = tmp_path / "m"
+    d.mkdir()
+    blob(d / "one.ply", 80, subdivisions=1)
+    out = tmp_path / "out"
+    out.mkdir()
+    # what a batch killed with SIGKILL leaves: its lock file (no process holds
+    # the lock any more) and a partial file of a write in flight
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True).stdout.strip()
+    (out / LOCK_NAME).write_text(json.dumps({"pid": int(dead), "host": "here"}))
+    part = out / f"one_sphere.ply.{dead}-0.part"
+    part.write_bytes(b"ply\nhalf")
+    mine = out / "notes.txt.part"  # not a batch output: never touched
+    mine.write_text("mine")
+    rows = batch(d, out, workers=1)
+    assert [r["status"] for r in rows] == ["ok"]
+    assert not part.exists() and mine.read_text() == "mine"
+    assert not (out / LOCK_NAME).exists()
+
+
+def test_outputs_in_the_way_fail_their_mesh_before_any_work(tmp_path, corpus, capsys):
+    d = tmp_path / "m"
+    d.mkdir()
+    shutil.copy(corpus("good/spot.obj"), d / "spot.obj")
+    shutil.copy(corpus("good/bumpy.off"), d / "bumpy.off")
+    blob(d / "fine.ply", 90, subdivisions=1)
+    out = tmp_path / "out"
+    (out / "spot_sphere.ply").mkdir(parents=True)
+    (out / "bumpy_report.json").mkdir()
+    assert main([str(d), "-o", str(out), "--workers", "2", "-q"]) == 4
+    rows = by_name(json.loads((out / "summary.json").read_text())["rows"])
+    for name in ("spot", "bumpy"):
+        assert rows[name]["status"] == "failed"
+        assert rows[name]["error"] == "OutputUnwritable"
+        assert "is a folder" in rows[name]["message"]
+        assert rows[name]["attempts"] == 0  # not mapped at all
+    assert rows["fine"]["status"] == "ok"
+    assert not (out / "bumpy_sphere.ply").exists()  # no map without a report
+    assert sorted(p.name for p in out.iterdir()) == [
+        "bumpy_report.json", "fine_report.json", "fine_sphere.ply",
+        "spot_sphere.ply", "summary.csv", "summary.json"]
+    # a summary that cannot be written is refused before any work
+    shutil.rmtree(out)
+    (out / "summary.csv").mkdir(parents=True)
+    capsys.readouterr()
+    assert main([str(d), "-o", str(out), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "summary.csv is a folder" in err[0]
+    assert sorted(p.name for p in out.iterdir()) == ["summary.csv"]
 
 
 def test_local_dask_cluster(mixed, tmp_path, capsys):

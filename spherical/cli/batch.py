@@ -32,9 +32,22 @@ were in flight are retried one at a time (so the culprit is known), and a mesh
 that kills its worker again is recorded as ``WorkerDied``.  On a Dask cluster
 the scheduler does the same with its ``allowed-failures`` setting (set to 1 for
 ``cluster="local"``) and a mesh given up is recorded as ``KilledWorker``.
-Ctrl-C (and, for the command, SIGTERM) stops the workers at once, keeps the
-finished results and writes the summary, where the unfinished meshes have
-status ``interrupted``.
+Ctrl-C (and, for the command, SIGTERM and SIGHUP) stops the workers at once,
+keeps the finished results and writes the summary, where the unfinished
+meshes have status ``interrupted``; the signal is a flag the batch looks at
+between waits (:class:`spherical.cli.lifetime.StopFlag`), so it may come at
+any moment, worker start-up included, without a traceback.
+
+Lifetimes: workers end with the batch, however it ends (``kill -9``
+included: :func:`spherical.cli.lifetime.die_with_parent`), so none is left
+holding memory or the batch's standard output.  One batch at a time writes an
+output folder: it holds the folder's lock
+(:class:`spherical.cli.folder_lock.FolderLock`) while it runs, a second batch
+on that folder stops at once naming the first, and a lock left by a batch
+that died is taken over (its partial files removed).  Every per-mesh output
+is checked before the mesh is mapped (a folder where ``NAME_sphere.ply``
+should go fails that mesh, ``OutputUnwritable``), and a mesh's map and report
+are written together or not at all.
 
 The default number of workers is :func:`default_workers`: the usable CPUs,
 fewer when ``MemAvailable`` cannot hold 200 MB plus 200 times the largest
@@ -68,15 +81,21 @@ from typing import NamedTuple
 
 from ..maps.registry import method_names
 from ..mesh import errors
-from ..mesh.io import MESH_SUFFIXES, WRITE_SUFFIXES, atomic_output
+from ..mesh.io import MESH_SUFFIXES, WRITE_SUFFIXES, atomic_output, output_transaction
 from .common import (
     EXIT_INPUT,
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_SOME_FAILED,
+    ArgumentParser,
+    CommandError,
     check_folder,
+    describe_os_error,
+    error_line,
     write_json,
 )
+from .folder_lock import FolderLock
+from .lifetime import STOP_SIGNALS, StopFlag, die_with_parent, signals_blocked
 
 __all__ = [
     "batch",
@@ -87,8 +106,11 @@ __all__ = [
     "register",
     "run",
     "main",
+    "check_options",
+    "output_problem",
     "NoInputMatched",
     "ClusterUnavailable",
+    "OutputUnwritable",
     "SUMMARY_FIELDS",
     "DEFAULT_MAPPER",
 ]
@@ -517,8 +539,11 @@ def _load_mapper(target):
     return fn
 
 
-def _init_worker(mapper):
-    """Pool initializer: leave Ctrl-C to the parent, import the methods once."""
+def _init_worker(mapper, parent_pid=None):
+    """Pool initializer: end with the parent, leave Ctrl-C to the parent,
+    import the methods once."""
+    if parent_pid is not None:
+        die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     # the imports are the point: every mesh of this worker reuses them
     for name in ("trimesh", "spherical.mesh.io", "spherical.maps.kernel",
@@ -534,24 +559,77 @@ def _remove(path):
         pass
 
 
+class OutputUnwritable(OSError):
+    """A per-mesh output of a batch cannot be written (a folder is in the
+    way, the file is read-only or not a regular file)."""
+
+
+def output_problem(path):
+    """Why a batch could not write ``path``, or None.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An output file inside an existing, writable folder.
+
+    Returns
+    -------
+    str or None
+        E.g. ``"output out/spot_sphere.ply is a folder; move it away or give
+        another output folder"``.
+    """
+    path = Path(path)
+    if path.is_dir():
+        return (f"output {path} is a folder; move it away or give another output "
+                "folder")
+    if os.path.lexists(path) and not path.is_file():
+        return (f"output {path} is not a regular file (a device, pipe, socket or "
+                "broken link); move it away or give another output folder")
+    if path.exists() and not os.access(path, os.W_OK):
+        return f"output {path} is read-only; make it writable or remove it"
+    return None
+
+
 def _run_task(task):
-    """Run the mapper on one mesh, write its report, return its summary row."""
+    """Run the mapper on one mesh, write its report, return its summary row.
+
+    The map and the report are written together
+    (:func:`spherical.mesh.io.output_transaction`, the report last): a
+    failure leaves neither.
+    """
     try:
+        for path in (task.map, task.report):
+            problem = output_problem(path)
+            if problem is not None:
+                raise OutputUnwritable(problem)
         job = _load_mapper(task.mapper)
-        report = dict(job(task.mesh, task.map, method=task.method,
-                          attempt=task.attempt))
-        report.update(input=task.mesh, name=task.name, map=task.map,
-                      status="ok")
-        if task.mapper != DEFAULT_MAPPER:
-            report["mapper"] = task.mapper
-        write_json(task.report, report, indent=1)
-    except (errors.MeshError, errors.MethodError, MemoryError, OSError) as exc:
-        _remove(task.report)
+        with output_transaction():
+            report = dict(job(task.mesh, task.map, method=task.method,
+                              attempt=task.attempt))
+            report.update(input=task.mesh, name=task.name, map=task.map,
+                          status="ok")
+            if task.mapper != DEFAULT_MAPPER:
+                report["mapper"] = task.mapper
+            write_json(task.report, report, indent=1)
+    except OutputUnwritable as exc:
         return _failed_row(task, type(exc).__name__, str(exc), task.attempt + 1)
+    except OSError as exc:
+        _remove(task.report)
+        return _failed_row(task, type(exc).__name__, describe_os_error(exc),
+                           task.attempt + 1)
+    except MemoryError as exc:
+        _remove(task.report)
+        return _failed_row(task, "MemoryError",
+                           f"out of memory: {error_line(exc) or 'an allocation failed'}",
+                           task.attempt + 1)
+    except (errors.MeshError, errors.MethodError) as exc:
+        _remove(task.report)
+        return _failed_row(task, type(exc).__name__, error_line(exc),
+                           task.attempt + 1)
     except Exception as exc:  # a batch records every failure and goes on
         _remove(task.report)
         return _failed_row(task, type(exc).__name__,
-                           f"internal failure: {exc}", task.attempt + 1)
+                           f"internal failure: {error_line(exc)}", task.attempt + 1)
     row = _row_from_report(task, report, "ok")
     row["attempts"] = task.attempt + 1
     return row
@@ -563,13 +641,30 @@ def _run_task(task):
 _THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
-def _new_pool(workers, mapper):
+def _wait(futures, stop, *, every=False):
+    """Wait until one (``every``: all) of ``futures`` is done, looking at the
+    stop flag every tenth of a second; the done futures."""
+    from concurrent.futures import ALL_COMPLETED, FIRST_COMPLETED, wait
+
+    mode = ALL_COMPLETED if every else FIRST_COMPLETED
+    while True:
+        if stop is not None:
+            stop.check()
+        done, pending = wait(list(futures), timeout=0.1, return_when=mode)
+        if not pending or (done and not every):
+            return done
+
+
+def _new_pool(workers, mapper, stop=None):
     """A spawn pool whose workers share the CPUs instead of fighting over them.
 
     Each worker's BLAS / OpenMP thread count is capped at ``cpus // workers``
     (unless the user set it): two workers that each start one thread per core
     slow each other down.  The variables must be in the environment before a
-    worker imports numpy, so they are set around the pool's creation.
+    worker imports numpy, so they are set around the pool's creation.  The
+    workers are created with the terminal's signals blocked (they never see
+    a Ctrl-C; :func:`spherical.cli.lifetime.signals_blocked`) and end with
+    this process (:func:`spherical.cli.lifetime.die_with_parent`).
     """
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
@@ -579,13 +674,21 @@ def _new_pool(workers, mapper):
     saved = {k: os.environ.get(k) for k in _THREAD_VARS}
     for k in _THREAD_VARS:
         os.environ.setdefault(k, threads)
+    pool = None
     try:
-        pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                                   initializer=_init_worker, initargs=(mapper,))
-        # spawn starts the workers lazily: start them now, while the
-        # variables are set
-        for f in [pool.submit(os.getpid) for _ in range(workers)]:
+        with signals_blocked():
+            pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                       initializer=_init_worker,
+                                       initargs=(mapper, os.getpid()))
+            # spawn starts the workers lazily: start them now, while the
+            # variables are set and the signals blocked
+            started = [pool.submit(os.getpid) for _ in range(workers)]
+        _wait(started, stop, every=True)
+        for f in started:
             f.result()
+    except BaseException:
+        _stop_pool(pool)
+        raise
     finally:
         for k, v in saved.items():
             if v is None:
@@ -637,14 +740,15 @@ def _future_row(fut, task):
                        task.attempt + 1)
 
 
-def _run_pool(tasks, workers, on_result):
+def _run_pool(tasks, workers, on_result, stop=None):
     """Run tasks on a spawn process pool, surviving dying workers.
 
     When the pool breaks, the tasks in flight are suspects: they are retried
     one at a time, so a second death has a certain culprit, which is then
-    recorded as failed.
+    recorded as failed.  ``stop`` (a :class:`~spherical.cli.lifetime.StopFlag`)
+    is looked at between waits: when it is set the workers are stopped and
+    ``KeyboardInterrupt`` is raised.
     """
-    from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
 
     queue = deque(tasks)
@@ -653,8 +757,10 @@ def _run_pool(tasks, workers, on_result):
     executor = None
     try:
         while queue or suspects or inflight:
+            if stop is not None:
+                stop.check()
             if executor is None:
-                executor = _new_pool(workers, tasks[0].mapper)
+                executor = _new_pool(workers, tasks[0].mapper, stop)
             broken = False
             try:
                 if suspects:
@@ -669,7 +775,7 @@ def _run_pool(tasks, workers, on_result):
             except BrokenProcessPool:
                 broken = True
             if not broken:
-                done, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+                done = _wait(inflight, stop)
                 for fut in done:
                     if isinstance(fut.exception(), BrokenProcessPool):
                         broken = True
@@ -678,7 +784,7 @@ def _run_pool(tasks, workers, on_result):
                     on_result(t, _future_row(fut, t))
             if broken:
                 # every future of a broken pool fails soon: collect them all
-                wait(list(inflight))
+                _wait(inflight, stop, every=True)
                 lost = []
                 for fut, t in list(inflight.items()):
                     if isinstance(fut.exception(), BrokenProcessPool):
@@ -734,7 +840,23 @@ def _parse_cluster(cluster):
     return "address", text
 
 
-def _run_dask(tasks, cluster, workers, on_result):
+def _dask_completed(distributed, futures, stop):
+    """The futures as they complete, looking at the stop flag in between."""
+    pending = list(futures)
+    while pending:
+        if stop is not None:
+            stop.check()
+        try:
+            result = distributed.wait(pending, timeout=0.2,
+                                      return_when="FIRST_COMPLETED")
+        except (TimeoutError, distributed.TimeoutError):
+            continue
+        done = set(result.done)
+        pending = [f for f in pending if f not in done]
+        yield from (f for f in futures if f in done)
+
+
+def _run_dask(tasks, cluster, workers, on_result, stop=None):
     distributed = _import_distributed()
     import logging
 
@@ -760,7 +882,7 @@ def _run_dask(tasks, cluster, workers, on_result):
             fut = client.submit(_run_task, t, key=f"spherical-batch-{tag}-{t.index}",
                                 pure=False)
             futures[fut] = t
-        for fut in distributed.as_completed(list(futures)):
+        for fut in _dask_completed(distributed, futures, stop):
             t = futures[fut]
             try:
                 row = fut.result()
@@ -800,8 +922,22 @@ def _size(path):
         return 0
 
 
-def _run(meshes, outdir, *, method, workers, cluster, force, progress,
-         map_format, mapper):
+def check_options(*, method, workers, cluster, map_format, mapper):
+    """Check a batch's options before any work; the map suffix.
+
+    Returns
+    -------
+    str
+        The map files' suffix (``".ply"``, ``".obj"`` or ``".npz"``).
+
+    Raises
+    ------
+    ValueError
+        Unknown method, a bad ``workers``, ``cluster`` or ``map_format``, or
+        a ``mapper`` that cannot be imported.
+    ClusterUnavailable
+        ``cluster`` was given and ``dask.distributed`` is not installed.
+    """
     map_format = "." + str(map_format).lstrip(".").lower()
     if map_format not in WRITE_SUFFIXES:
         raise ValueError(f"map format {map_format!r}: use ply, obj or npz")
@@ -812,16 +948,64 @@ def _run(meshes, outdir, *, method, workers, cluster, force, progress,
         _parse_cluster(cluster)
     if workers is not None and int(workers) < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
+    return map_format
+
+
+def _check_summary(outdir):
+    """Refuse summary files that cannot be written (before any work)."""
+    for suffix in (".csv", ".json"):
+        problem = output_problem(outdir / f"{SUMMARY_NAME}{suffix}")
+        if problem is not None:
+            raise OutputUnwritable(problem)
+
+
+def _remove_stale_parts(outdir, tasks):
+    """Remove the partial files a batch that died left for these outputs.
+
+    Only called with the folder's lock held, after a lock whose holder died:
+    no other batch writes these names now.
+    """
+    names = [Path(t.map).name for t in tasks] + [Path(t.report).name for t in tasks]
+    names += [f"{SUMMARY_NAME}.csv", f"{SUMMARY_NAME}.json"]
+    for name in names:
+        for part in outdir.glob(glob.escape(name) + ".*.part"):
+            _remove(part)
+
+
+def _run(meshes, outdir, *, method, workers, cluster, force, progress,
+         map_format, mapper, stop_signals=None, command=None):
+    if stop_signals is None:
+        stop_signals = (signal.SIGINT,)
+    map_format = check_options(method=method, workers=workers, cluster=cluster,
+                               map_format=map_format, mapper=mapper)
+    outdir = check_folder(outdir)
+    if outdir.is_dir():
+        _check_summary(outdir)
     outdir = check_folder(outdir, create=True)
+    with FolderLock(outdir, command=command) as lock:
+        return _run_locked(meshes, outdir, lock, method=method, workers=workers,
+                           cluster=cluster, force=force, progress=progress,
+                           map_format=map_format, mapper=mapper,
+                           stop_signals=stop_signals)
+
+
+def _run_locked(meshes, outdir, lock, *, method, workers, cluster, force, progress,
+                map_format, mapper, stop_signals):
     names = output_names(meshes)
     tasks = [
         _Task(i, str(m), n, str(outdir / f"{n}_sphere{map_format}"),
               str(outdir / f"{n}_report.json"), method, mapper)
         for i, (m, n) in enumerate(zip(meshes, names))
     ]
+    if lock.stale is not None:
+        _remove_stale_parts(outdir, tasks)
     rows = [_empty_row(t, "pending") for t in tasks]
     todo = []
     for t in tasks:
+        problem = output_problem(t.map) or output_problem(t.report)
+        if problem is not None:  # checked before any work: nothing to map
+            rows[t.index] = _failed_row(t, "OutputUnwritable", problem, 0)
+            continue
         report = None if force else _complete(t)
         if report is None:
             todo.append(t)
@@ -857,11 +1041,13 @@ def _run(meshes, outdir, *, method, workers, cluster, force, progress,
     # largest files first, so that no big mesh is left alone at the end
     todo.sort(key=lambda t: -_size(t.mesh))
     try:
-        if todo:
-            if cluster is not None:
-                _run_dask(todo, cluster, n_workers, on_result)
-            else:
-                _run_pool(todo, min(n_workers, len(todo)), on_result)
+        with StopFlag(stop_signals) as stop:
+            if todo:
+                if cluster is not None:
+                    _run_dask(todo, cluster, n_workers, on_result, stop)
+                else:
+                    _run_pool(todo, min(n_workers, len(todo)), on_result, stop)
+            stop.check()
     except KeyboardInterrupt:
         for r in rows:
             if r["status"] == "pending":
@@ -933,7 +1119,9 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
         Unknown method, bad ``cluster``, ``workers`` or ``map_format``, or a
         ``mapper`` that cannot be imported.
     OSError
-        The output folder cannot be made.
+        The output folder cannot be made or written, a summary file cannot be
+        written (``OutputUnwritable``), or another batch is writing the folder
+        (:class:`~spherical.cli.folder_lock.FolderBusy`, naming it).
     KeyboardInterrupt
         Re-raised after the workers are stopped and the summary is written
         (the meshes not finished have status ``"interrupted"``).
@@ -977,18 +1165,6 @@ def _no_input_message(inputs):
 # --- the command --------------------------------------------------------------
 
 
-def _sigterm(signum, frame):
-    raise KeyboardInterrupt
-
-
-def _stop_on_sigterm():
-    """Let SIGTERM (``kill``, job schedulers) stop a batch as Ctrl-C does."""
-    try:
-        return signal.signal(signal.SIGTERM, _sigterm)
-    except (ValueError, OSError):  # not the main thread
-        return None
-
-
 def run(args):
     """Run ``spherical batch`` on parsed arguments.
 
@@ -1004,36 +1180,36 @@ def run(args):
         :data:`~spherical.cli.common.EXIT_OK` when every mesh is mapped or
         up to date, :data:`~spherical.cli.common.EXIT_SOME_FAILED` when some
         failed, :data:`~spherical.cli.common.EXIT_INPUT` when no input
-        matched or an option is bad,
-        :data:`~spherical.cli.common.EXIT_INTERRUPTED` on Ctrl-C or SIGTERM.
+        matched, an option or the output folder is bad, or another batch
+        holds the output folder,
+        :data:`~spherical.cli.common.EXIT_INTERRUPTED` on Ctrl-C, SIGTERM or
+        SIGHUP.
     """
+    mapper = getattr(args, "mapper", DEFAULT_MAPPER)
+    try:
+        check_options(method=args.method, workers=args.workers,
+                      cluster=args.cluster, map_format=args.format, mapper=mapper)
+    except (ClusterUnavailable, ValueError) as exc:
+        raise CommandError(str(exc)) from None
     meshes, unmatched = find_meshes(args.inputs, exclude=args.outdir)
     for text in unmatched:
         print(f"warning: input {text} matched no mesh file", file=sys.stderr)
     if not meshes:
         print(f"error: {_no_input_message(args.inputs)}", file=sys.stderr)
         return EXIT_INPUT
-    previous = _stop_on_sigterm()
     try:
         rows = _run(meshes, args.outdir, method=args.method,
                     workers=args.workers, cluster=args.cluster,
                     force=args.force, progress=not args.quiet,
-                    map_format=args.format,
-                    mapper=getattr(args, "mapper", DEFAULT_MAPPER))
-    except ClusterUnavailable as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INPUT
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INPUT
+                    map_format=args.format, mapper=mapper,
+                    stop_signals=STOP_SIGNALS,
+                    command=" ".join(["spherical", *map(str, getattr(
+                        args, "argv", None) or ["batch"])]))
     except KeyboardInterrupt:
         summary = Path(args.outdir) / f"{SUMMARY_NAME}.csv"
         print(f"error: interrupted; finished results kept, summary in {summary}; "
               "run the same command again to resume", file=sys.stderr)
         return EXIT_INTERRUPTED
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
     counts = _counts(rows)
     for r in rows:
         if r["status"] == "failed":
@@ -1106,17 +1282,18 @@ def main(argv=None, *, mapper=DEFAULT_MAPPER):
     Returns
     -------
     int
-        The exit status (see :func:`run`).
+        The exit status (see :func:`run`; errors are handled as
+        :func:`spherical.cli.main` handles them).
     """
-    parser = argparse.ArgumentParser(prog="spherical batch")
-    sub = parser.add_subparsers(dest="command")
-    register(sub).set_defaults(mapper=mapper)
-    args = parser.parse_args(["batch", *(sys.argv[1:] if argv is None else argv)])
-    try:
-        return int(args.func(args))
-    except (errors.MeshError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_INPUT
+    from . import run_command  # the command's error handling, shared
+
+    def build():
+        parser = ArgumentParser(prog="spherical batch")
+        sub = parser.add_subparsers(dest="command")
+        register(sub).set_defaults(mapper=mapper)
+        return parser
+
+    return run_command(build, ["batch", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":  # pragma: no cover
