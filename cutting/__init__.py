@@ -26,6 +26,7 @@ _EXPORTS = {
     "read_obj_with_uv": ".obj_uv",
     "write_obj_with_uv": ".obj_uv",
     "checkerboard": ".texture",
+    "check_image": ".texture",
     "corner_colors": ".texture",
     "sample_image": ".texture",
     "write_glb": ".texture",

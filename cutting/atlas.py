@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from spherical.mesh.validate import check_arrays, check_indices, check_values
+
 __all__ = ["Atlas", "uv_signed_area", "uv_distortion", "boundary_crossings",
            "orient2d", "crossing_pairs", "flat_triangles"]
 
@@ -65,10 +67,19 @@ def uv_signed_area(uv, F=None):
     Returns
     -------
     a : (m,) numpy float64 array
+        NaN where a corner is not finite.
+
+    Raises
+    ------
+    MeshError
+        ``uv`` is not numbers of the shape above, or ``F`` not (m, 3) indices
+        into it.
     """
-    uv = np.asarray(uv, dtype=np.float64)
-    if F is not None:
-        uv = uv[np.asarray(F, dtype=np.int64)]
+    if F is None:
+        uv = check_values(uv, (None, 3, 2), name="uv", finite=False)
+    else:
+        uv = check_values(uv, (None, 2), name="uv", finite=False)
+        uv = uv[check_indices(F, len(uv), (None, 3), name="F")]
     return orient2d(uv[:, 0], uv[:, 1], uv[:, 2])
 
 
@@ -115,8 +126,15 @@ def uv_distortion(V, F, uv):
         ``0.5 (det + 1/det)`` after scaling the chart to the mesh's total area;
         ``max_conformal``.  Means are weighted by 3D area; flipped or collapsed
         faces are left out (count them with :func:`uv_signed_area`).
+
+    Raises
+    ------
+    MeshError
+        Bad arrays (:func:`spherical.mesh.validate.check_arrays`), or ``uv``
+        not (m, 3, 2) finite numbers.
     """
-    uv = np.asarray(uv, dtype=np.float64)
+    V, F = check_arrays(V, F)
+    uv = check_values(uv, (len(F), 3, 2), name="uv", what="face")
     P, dbl = flat_triangles(V, F)
     A3 = 0.5 * dbl
     Q = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], axis=2)  # (m,2,2)
@@ -155,6 +173,11 @@ def flat_triangles(V, F):
     double_area : (m,) numpy float64 array
         Twice each face's area, ``|(b - a) x (c - a)|`` (``= l1 * p22``).
 
+    Raises
+    ------
+    MeshError
+        Bad arrays (:func:`spherical.mesh.validate.check_arrays`).
+
     Notes
     -----
     A face with a zero-length first edge or zero area has no frame: its row
@@ -163,13 +186,14 @@ def flat_triangles(V, F):
     Examples
     --------
     >>> import numpy as np
+
+from spherical.mesh.validate import check_arrays, check_indices, check_values
     >>> V = np.array([[0.0, 0, 0], [0, 2, 0], [0, 0, 1]])
     >>> P, dbl = flat_triangles(V, [[0, 1, 2]])
     >>> P[0].round(12).tolist(), dbl.tolist()
     ([[2.0, 0.0], [0.0, 1.0]], [2.0])
     """
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
+    V, F = check_arrays(V, F)
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     e1, e2 = b - a, c - a
     l1 = np.linalg.norm(e1, axis=1)
@@ -204,6 +228,11 @@ def boundary_crossings(UV, F):
         Pairs of non-adjacent boundary edges that properly intersect (an edge
         with a non-finite end crosses nothing).
 
+    Raises
+    ------
+    MeshError
+        ``UV`` is not (n, 2) numbers or ``F`` not (m, 3) indices into it.
+
     Notes
     -----
     Candidate pairs come from a uniform grid of cells about one typical edge
@@ -212,8 +241,9 @@ def boundary_crossings(UV, F):
     """
     from spherical.mesh.topology import boundary_edges
 
-    UV = np.asarray(UV, dtype=np.float64)
-    B = boundary_edges(np.asarray(F, dtype=np.int64), n_vertices=len(UV))
+    UV = check_values(UV, (None, 2), name="UV", finite=False)
+    F = check_indices(F, len(UV), (None, 3), name="F")
+    B = boundary_edges(F, n_vertices=len(UV))
     return len(crossing_pairs(UV[B[:, 0]], UV[B[:, 1]], B))
 
 
@@ -236,6 +266,11 @@ def crossing_pairs(P, Q, E):
         (strict orientation tests on both segments: touching or collinear
         segments do not count).
 
+    Raises
+    ------
+    MeshError
+        ``P``, ``Q`` are not (k, 2) numbers or ``E`` not (k, 2) integers.
+
     Notes
     -----
     Candidate pairs come from a uniform grid of cells about one typical
@@ -245,11 +280,16 @@ def crossing_pairs(P, Q, E):
     Examples
     --------
     >>> import numpy as np
+
+from spherical.mesh.validate import check_arrays, check_indices, check_values
     >>> P = np.array([[0.0, 0.0], [0.0, 1.0], [5.0, 5.0]])
     >>> Q = np.array([[1.0, 1.0], [1.0, 0.0], [6.0, 5.0]])
     >>> crossing_pairs(P, Q, np.array([[0, 1], [2, 3], [4, 5]])).tolist()
     [[0, 1]]
     """
+    P = check_values(P, (None, 2), name="P", finite=False)
+    Q = check_values(Q, (len(P), 2), name="Q", finite=False)
+    E = check_indices(E, None, (len(P), 2), name="E")
     none = np.zeros((0, 2), dtype=np.int64)
     ok = np.isfinite(P).all(axis=1) & np.isfinite(Q).all(axis=1)
     idx = np.flatnonzero(ok)

@@ -18,7 +18,7 @@ from scipy.sparse.csgraph import connected_components
 
 from spherical import errors
 from spherical.mesh.topology import face_components, unique_edges, vertex_fans
-from spherical.mesh.validate import check_arrays
+from spherical.mesh.validate import check_arrays, check_indices
 
 __all__ = ["Cut", "CutError", "cut", "weld"]
 
@@ -298,19 +298,21 @@ def weld(V, F, parent):
     CutError
         ``parent`` has the wrong length, or leaves an original index without a
         copy.
+    MeshError
+        ``V`` is not an array with a row per vertex, ``F`` not (m, 3) indices
+        into it, or ``parent`` not non-negative integers.
     """
     V = np.asarray(V)
-    F = np.asarray(F, dtype=np.int64)
-    parent = np.asarray(parent, dtype=np.int64).ravel()
+    if V.ndim == 0:
+        raise errors.ArrayShapeError(
+            f"V must have one row per vertex of the cut mesh, found a scalar {V!r}")
+    F = check_indices(F, len(V), (None, 3), name="F")
+    parent = check_indices(np.ravel(parent), None, (None,), name="parent",
+                           what="original vertices")
     if len(parent) != len(V):
         raise CutError(
             f"parent has {len(parent)} entries but the cut mesh has {len(V)} "
             "vertices; pass the parent array of this cut"
-        )
-    if F.size and (F.min() < 0 or F.max() >= len(V)):
-        raise errors.FaceIndexError(
-            f"face index out of range: faces refer to vertices outside "
-            f"0..{len(V) - 1}"
         )
     n = int(parent.max()) + 1 if len(parent) else 0
     uniq, first = np.unique(parent, return_index=True)

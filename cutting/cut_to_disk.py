@@ -15,7 +15,7 @@ from scipy.sparse.csgraph import dijkstra, minimum_spanning_tree
 
 from spherical import errors
 from spherical.mesh.topology import boundary_edges, edge_loops, unique_edges
-from spherical.mesh.validate import prepare
+from spherical.mesh.validate import check_arrays, check_indices, check_values, prepare
 
 from .cut import cut
 
@@ -35,9 +35,14 @@ def angle_defect(V, F):
     K : (n,) numpy float64 array
         Angle defect per vertex (integrated Gaussian curvature); on a closed
         surface ``K.sum() == 2 pi chi``.
+
+    Raises
+    ------
+    MeshError
+        Bad arrays (:func:`spherical.mesh.validate.check_arrays`: shape, dtype,
+        index range, NaN).
     """
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
+    V, F = check_arrays(V, F)
     ang = np.empty(F.shape)
     for c in range(3):  # three corners, vectorised over faces
         p = V[F[:, c]]
@@ -51,9 +56,18 @@ def angle_defect(V, F):
 
 
 def seam_length(V, edges):
-    """Total 3D length of a set of edges ``(k, 2)`` of vertices ``V``."""
-    V = np.asarray(V, dtype=np.float64)
-    E = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    """Total 3D length of a set of edges ``(k, 2)`` of vertices ``V``.
+
+    Raises
+    ------
+    MeshError
+        ``V`` is not (n, 3) finite numbers or ``edges`` not (k, 2) indices
+        into it.
+    """
+    V = check_values(V, (None, 3), name="V")
+    if np.size(edges) == 0:
+        return 0.0
+    E = check_indices(edges, len(V), (None, 2), name="edges")
     return float(np.linalg.norm(V[E[:, 0]] - V[E[:, 1]], axis=1).sum())
 
 

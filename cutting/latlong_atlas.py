@@ -11,7 +11,7 @@ from scipy.sparse.linalg import splu, spsolve, spsolve_triangular
 
 from spherical import errors
 from spherical.mesh.topology import unique_edges
-from spherical.mesh.validate import prepare
+from spherical.mesh.validate import check_values, prepare
 from spherical.mesh.weights import laplacian, mean_value_weights, uniform_weights
 
 from .atlas import Atlas, uv_distortion, uv_signed_area
@@ -486,11 +486,7 @@ def latlong_atlas(V, F, S, *, rotate=False, seam_weight=10.0):
     check = prepare(V, F)
     V, F = check.V, check.F
     n = len(V)
-    S = np.asarray(S, dtype=np.float64)
-    if S.shape != (n, 3):
-        raise errors.ArrayShapeError(
-            f"S must have shape ({n}, 3), one point per vertex, found {S.shape}"
-        )
+    S = check_values(S, (n, 3), name="S", finite=False, what="vertex")
     norm = np.linalg.norm(S, axis=1)
     bad = np.flatnonzero(~np.isfinite(norm) | (norm <= 0))
     if len(bad):

@@ -15,7 +15,7 @@ import numpy as np
 
 from spherical import errors
 from spherical.mesh.io import atomic_output
-from spherical.mesh.validate import check_arrays
+from spherical.mesh.validate import check_arrays, check_values
 
 __all__ = ["write_obj_with_uv", "read_obj_with_uv"]
 
@@ -63,19 +63,7 @@ def write_obj_with_uv(path, V, F, uv_corners, *, overwrite=True):
     if not overwrite and path.exists():
         raise ValueError(f"will not overwrite {path}: the file exists")
     V, F = check_arrays(V, F)
-    uv = np.asarray(uv_corners, dtype=np.float64)
-    if uv.shape != (len(F), 3, 2):
-        raise errors.ArrayShapeError(
-            f"uv_corners must have shape ({len(F)}, 3, 2), one (u, v) per face "
-            f"corner, found {uv.shape}"
-        )
-    if not np.isfinite(uv).all():
-        bad = np.flatnonzero(~np.isfinite(uv).all(axis=(1, 2)))
-        raise errors.NonFiniteError(
-            f"uv_corners has non-finite values in {len(bad)} faces, first at "
-            f"face {int(bad[0])}",
-            indices=bad[:5],
-        )
+    uv = check_values(uv_corners, (len(F), 3, 2), name="uv_corners", what="face")
     flat = uv.reshape(-1, 2)
     VT, vt_index = np.unique(flat, axis=0, return_inverse=True)
     vt_index = vt_index.reshape(len(F), 3)
@@ -116,39 +104,66 @@ def read_obj_with_uv(path):
     path = Path(os.fspath(path))
     if not path.exists():
         raise errors.MeshReadError(f"cannot read {path}: no such file")
+    if path.is_dir():
+        raise errors.MeshReadError(f"cannot read {path}: it is a folder, not a file")
     verts, tex, fv, ft = [], [], [], []
-    with open(path, "r", errors="replace") as fh:
-        for lineno, line in enumerate(fh, 1):
-            if line.startswith("v "):
-                verts.append([float(x) for x in line.split()[1:4]])
-            elif line.startswith("vt "):
-                tex.append([float(x) for x in line.split()[1:3]])
-            elif line.startswith("f "):
-                parts = line.split()[1:]
-                if len(parts) != 3:
+    with open(path, "rb") as fh:
+        for lineno, raw in enumerate(fh, 1):
+            words = raw.split(b"#", 1)[0].split()
+            if not words or words[0] not in (b"v", b"vt", b"f"):
+                continue
+            key, rest = words[0], words[1:]
+            if key in (b"v", b"vt"):
+                k = 3 if key == b"v" else 2
+                if len(rest) < k:
                     raise errors.MeshReadError(
-                        f"cannot read {path}: line {lineno} has a face with "
-                        f"{len(parts)} corners, expected a triangle"
-                    )
+                        f"cannot read {path}: line {lineno} has a {key.decode()} "
+                        f"with {len(rest)} values, expected {k}")
                 try:
-                    pv = [p.split("/") for p in parts]
-                    fv.append([int(p[0]) for p in pv])
-                    ft.append([int(p[1]) for p in pv])
-                except (ValueError, IndexError) as exc:
+                    (verts if key == b"v" else tex).append(
+                        [float(x) for x in rest[:k]])
+                except ValueError:
                     raise errors.MeshReadError(
-                        f"cannot read {path}: line {lineno} is not a face with "
-                        f"texture indices ({line.strip()[:60]!r})"
-                    ) from exc
+                        f"cannot read {path}: line {lineno} holds a value that is "
+                        f"not a number ({raw.strip()[:60]!r})") from None
+                continue
+            if len(rest) != 3:
+                raise errors.MeshReadError(
+                    f"cannot read {path}: line {lineno} has a face with "
+                    f"{len(rest)} corners, expected a triangle"
+                )
+            try:
+                pv = [p.split(b"/") for p in rest]
+                corner = [(_obj_index(p[0], len(verts)), _obj_index(p[1], len(tex)))
+                          for p in pv]
+            except (ValueError, IndexError):
+                raise errors.MeshReadError(
+                    f"cannot read {path}: line {lineno} is not a face with "
+                    f"texture indices v/vt, counted from 1 "
+                    f"({raw.strip()[:60]!r})") from None
+            fv.append([c[0] for c in corner])
+            ft.append([c[1] for c in corner])
     V = np.asarray(verts, dtype=np.float64).reshape(-1, 3)
     T = np.asarray(tex, dtype=np.float64).reshape(-1, 2)
-    Fv = np.asarray(fv, dtype=np.int64).reshape(-1, 3)
-    Ft = np.asarray(ft, dtype=np.int64).reshape(-1, 3)
-    Fv = np.where(Fv > 0, Fv - 1, len(V) + Fv)
-    Ft = np.where(Ft > 0, Ft - 1, len(T) + Ft)
-    if Fv.size and (Fv.min() < 0 or Fv.max() >= len(V) or Ft.min() < 0
-                    or Ft.max() >= len(T)):
+    big = [i for f in fv for i in f if i >= len(V)] + [
+        i for f in ft for i in f if i >= len(T)]
+    if big:
         raise errors.MeshReadError(
             f"cannot read {path}: a face index is past the v or vt list "
             f"({len(V)} positions, {len(T)} texture coordinates)"
         )
+    Fv = np.asarray(fv, dtype=np.int64).reshape(-1, 3)
+    Ft = np.asarray(ft, dtype=np.int64).reshape(-1, 3)
     return V, Fv, T[Ft]
+
+
+def _obj_index(token, n_before):
+    """A 0-based index from an OBJ index token (1-based, negative: counted
+    back from the last of the ``n_before`` items read); ValueError if it is
+    not one."""
+    if not token or not (token.isdigit() or (token[:1] == b"-" and token[1:].isdigit())):
+        raise ValueError(token)
+    i = int(token)
+    if i == 0 or n_before + i < 0 <= -i:
+        raise ValueError(token)
+    return i - 1 if i > 0 else n_before + i

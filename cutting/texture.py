@@ -9,10 +9,11 @@ import numpy as np
 
 from spherical import errors
 from spherical.mesh.io import atomic_output
+from spherical.mesh.validate import check_values
 
 from .atlas import Atlas
 
-__all__ = ["checkerboard", "sample_image", "corner_colors", "write_glb"]
+__all__ = ["checkerboard", "sample_image", "corner_colors", "write_glb", "check_image"]
 
 
 def checkerboard(size=512, squares=16, *, colors=((235, 235, 235), (40, 90, 200))):
@@ -62,7 +63,9 @@ def sample_image(image, uv, *, mode="bilinear"):
     Raises
     ------
     MeshError
-        Unknown ``mode``, or ``uv`` whose last axis is not 2.
+        Unknown ``mode``, ``image`` that is not a non-empty (h, w) or (h, w, c)
+        array of numbers, or ``uv`` that is not finite numbers with a last
+        axis of length 2.
 
     Notes
     -----
@@ -70,14 +73,10 @@ def sample_image(image, uv, *, mode="bilinear"):
     bottom-left corner, fractional in general; texel centres sit at half
     integers.
     """
-    img = np.asarray(image)
+    img = check_image(image)
     if img.ndim == 2:
         img = img[:, :, None]
-    uv = np.asarray(uv, dtype=np.float64)
-    if uv.shape[-1] != 2:
-        raise errors.ArrayShapeError(
-            f"uv must have a last axis of length 2, found shape {uv.shape}"
-        )
+    uv = check_values(uv, (..., 2), name="uv")
     h, w = img.shape[:2]
     x = np.clip(uv[..., 0], 0.0, 1.0) * w - 0.5
     y = (1.0 - np.clip(uv[..., 1], 0.0, 1.0)) * h - 0.5
@@ -101,6 +100,40 @@ def sample_image(image, uv, *, mode="bilinear"):
     top = data[r0, c0] * (1 - fx) + data[r0, c1] * fx
     bot = data[r1, c0] * (1 - fx) + data[r1, c1] * fx
     return top * (1 - fy) + bot * fy
+
+
+def check_image(image, *, name="image"):
+    """``image`` as an array, or a MeshError saying why it is not a picture.
+
+    Parameters
+    ----------
+    image : (h, w) or (h, w, c) array_like of numbers
+        ``c`` is 1 to 4 channels; ``h`` and ``w`` at least 1.
+
+    Returns
+    -------
+    numpy array
+        The image (not copied when it already is an array).
+
+    Raises
+    ------
+    ArrayShapeError
+        Not numbers, not 2 or 3 dimensions, empty, or more than 4 channels.
+    NonFiniteError
+        NaN or infinite values.
+    """
+    img = np.asarray(image)
+    if img.dtype.kind not in "fiub":
+        raise errors.ArrayShapeError(
+            f"{name} must hold numbers (e.g. uint8), found dtype {img.dtype}")
+    if img.ndim not in (2, 3) or 0 in img.shape or (
+            img.ndim == 3 and img.shape[2] > 4):
+        raise errors.ArrayShapeError(
+            f"{name} must have shape (h, w) or (h, w, c) with 1 to 4 channels "
+            f"and at least one pixel, found {img.shape}")
+    if img.dtype.kind == "f" and not np.isfinite(img).all():
+        raise errors.NonFiniteError(f"{name} has NaN or infinite values")
+    return img
 
 
 def corner_colors(atlas, image, *, mode="bilinear"):
@@ -147,6 +180,9 @@ def write_glb(path, atlas, image, *, overwrite=True):
     ValueError
         The suffix is not ``.glb`` or the file exists and ``overwrite`` is
         False.
+    MeshError
+        ``atlas`` is not an :class:`Atlas`, or ``image`` not a picture
+        (:func:`check_image`) with 3 or 4 channels.
     """
     import trimesh
     from PIL import Image
@@ -156,6 +192,12 @@ def write_glb(path, atlas, image, *, overwrite=True):
         raise ValueError(f"cannot write {path}: expected a .glb file name")
     if not overwrite and path.exists():
         raise ValueError(f"will not overwrite {path}: the file exists")
+    if not isinstance(atlas, Atlas):
+        raise errors.MeshError(f"write_glb needs an Atlas, got {type(atlas).__name__}")
+    image = check_image(image)
+    if image.ndim != 3 or image.shape[2] not in (3, 4):
+        raise errors.ArrayShapeError(
+            f"image must be (h, w, 3) RGB or (h, w, 4) RGBA, found {image.shape}")
     img = Image.fromarray(np.ascontiguousarray(np.asarray(image, dtype=np.uint8)))
     visual = trimesh.visual.TextureVisuals(uv=atlas.UV_cut, image=img)
     mesh = trimesh.Trimesh(

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.linalg import spsolve
 
+from spherical import errors
+from spherical.mesh.validate import check_indices, check_values
 from spherical.mesh.weights import laplacian, mean_value_weights, uniform_weights
 
 from .atlas import uv_signed_area
@@ -43,6 +45,10 @@ def untangle(UV, F, fixed, X=None, *, rounds=6):
     DegenerateFaceError
         A triangle of ``X`` (of ``UV`` by default) has a zero-length edge or
         zero area, where mean-value weights are undefined.
+    MeshError
+        ``UV`` is not (n, 2) finite numbers, ``F`` not (m, 3) indices into
+        it, ``fixed`` not n booleans, or ``X`` not (n, 2) or (n, 3) finite
+        numbers.
 
     Notes
     -----
@@ -66,10 +72,18 @@ def untangle(UV, F, fixed, X=None, *, rounds=6):
     >>> int((uv_signed_area(out, F) <= 0).sum()), out[4].round(9).tolist()
     (0, [0.3, 0.6])
     """
-    UV = np.array(UV, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
-    fixed = np.asarray(fixed, dtype=bool)
+    UV = check_values(UV, (None, 2), name="UV")
     n = len(UV)
+    F = check_indices(F, n, (None, 3), name="F")
+    fixed = np.asarray(fixed)
+    if fixed.shape != (n,) or fixed.dtype != bool:
+        raise errors.ArrayShapeError(
+            f"fixed must be ({n},) booleans, one per vertex, found shape "
+            f"{fixed.shape} and dtype {fixed.dtype}")
+    if X is not None:
+        X = np.asarray(X)
+        X = check_values(X, (n, X.shape[-1] if X.ndim == 2 and X.shape[-1] in (2, 3)
+                             else 3), name="X")
     Lap = laplacian(mean_value_weights(UV if X is None else X, F))
     A = uniform_weights(F, n)
     moved = np.zeros(n, dtype=bool)
@@ -117,8 +131,14 @@ def within_rings(A, seeds, rings):
     >>> within_rings(uniform_weights(path, 6), [0], 1).tolist()
     [True, True, True, False, False, False]
     """
+    if np.size(seeds):
+        seeds = check_indices(np.ravel(seeds), A.shape[0], (None,), name="seeds")
+    else:
+        seeds = np.zeros(0, dtype=np.int64)
+    if isinstance(rings, bool) or int(rings) != rings or rings < 0:
+        raise ValueError(f"rings must be a whole number >= 0, found {rings!r}")
     mask = np.zeros(A.shape[0], dtype=bool)
-    mask[np.asarray(seeds, dtype=np.int64).ravel()] = True
+    mask[seeds] = True
     for _ in range(int(rings)):  # one sparse product per ring
         mask |= (A @ mask.astype(np.float64)) > 0
     return mask

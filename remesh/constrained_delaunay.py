@@ -10,6 +10,7 @@ from cutting.atlas import orient2d
 from spherical.mesh.errors import (SHOW, ArrayShapeError, MeshError, MethodError,
                                    NonFiniteError, first_indices)
 from spherical.mesh.topology import directed_edges
+from spherical.mesh.validate import check_indices
 
 __all__ = ["constrained_delaunay", "along_polygon"]
 
@@ -147,7 +148,11 @@ def along_polygon(u, v, n_boundary):
     >>> f.tolist(), b.tolist()
     ([True, False, True, False], [False, True, False, False])
     """
-    nb = n_boundary
+    u = check_indices(u, None, (None,), name="u")
+    v = check_indices(v, None, (len(u),), name="v")
+    if isinstance(n_boundary, bool) or not isinstance(n_boundary, (int, np.integer)):
+        raise ArrayShapeError(f"n_boundary must be an integer, found {n_boundary!r}")
+    nb = int(n_boundary)
     fwd = (u < nb) & (v == np.where(u + 1 == nb, 0, u + 1))
     rev = (v < nb) & (u == np.where(v + 1 == nb, 0, v + 1))
     return fwd, rev

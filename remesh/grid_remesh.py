@@ -23,8 +23,20 @@ def normal_flips(V, F, S, Vn, Fn, Sn, *, orientation=1, locator=None,
     map; the original face there gives the reference normal (wound as the
     original: ``orientation``).  With ``return_faces``, the indices of those
     faces of ``Fn`` (ascending) are returned instead of their number.
+
+    Raises
+    ------
+    MeshError
+        Bad arrays (:func:`spherical.mesh.validate.check_arrays`) for either
+        mesh, or maps that are not one unit vector per vertex.
     """
+    from spherical.mesh.validate import check_arrays, check_sphere_points
     from spherical.sphere.locate import SphereLocator
+
+    V, F = check_arrays(V, F)
+    S = check_sphere_points(S, n=len(V))
+    Vn, Fn = check_arrays(Vn, Fn)
+    Sn = check_sphere_points(Sn, n=len(Vn), name="Sn")
 
     if locator is None:
         locator = SphereLocator(S, F, orientation=orientation)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from spherical.mesh.validate import mesh_info
+from spherical.mesh.validate import check_arrays, mesh_info
 
 from .sample_sphere import sample_faces
 
@@ -12,7 +12,14 @@ __all__ = ["remesh_quality", "triangle_angles", "surface_distances"]
 
 
 def triangle_angles(V, F):
-    """Interior angles of every triangle, in degrees, shape (m, 3)."""
+    """Interior angles of every triangle, in degrees, shape (m, 3).
+
+    Raises
+    ------
+    MeshError
+        Bad arrays (:func:`spherical.mesh.validate.check_arrays`).
+    """
+    V, F = check_arrays(V, F)
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
 
     def angle(p, q, r):  # angle at p
@@ -38,8 +45,17 @@ def surface_distances(VA, FA, VB, FB, *, samples=20000, seed=0):
         The symmetric Hausdorff distance (largest of both directions).
     mean : float
         Mean of all sampled distances, both directions.
+
+    Raises
+    ------
+    MeshError
+        Bad arrays (:func:`spherical.mesh.validate.check_arrays`), checked
+        before libigl sees them.
     """
     import igl
+
+    VA, FA = check_arrays(VA, FA)
+    VB, FB = check_arrays(VB, FB)
 
     rng = np.random.default_rng(seed)
     dists = []
@@ -79,7 +95,14 @@ def remesh_quality(V0, F0, V1, F1, *, normal_flips=None, samples=20000, seed=0):
         angle of any triangle) and ``mean_min_angle`` (mean over triangles of
         their smallest angle; 60 for equilateral triangles), in degrees, ``closed``, ``manifold``, ``genus``,
         ``components`` and, when given, ``normal_flips``.
+
+    Raises
+    ------
+    MeshError
+        Bad arrays (:func:`spherical.mesh.validate.check_arrays`).
     """
+    V0, F0 = check_arrays(V0, F0)
+    V1, F1 = check_arrays(V1, F1)
     diag = float(np.linalg.norm(V0.max(axis=0) - V0.min(axis=0)))
     haus, mean = surface_distances(V0, F0, V1, F1, samples=samples, seed=seed)
     ang = triangle_angles(V1, F1)

@@ -2,12 +2,30 @@
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
+
+from spherical.mesh.errors import MeshError
 
 __all__ = ["fibonacci_sphere", "random_sphere", "area_samples", "sample_faces",
            "SAMPLINGS"]
 
 SAMPLINGS = ("fibonacci", "random", "area", "curvature")
+
+
+def _count(n):
+    """``n`` as an int of at least 4, or a ValueError saying what it must be."""
+    try:
+        if isinstance(n, bool):
+            raise TypeError
+        k = operator.index(n)
+    except TypeError:
+        raise ValueError(f"the number of points must be a whole number >= 4, got "
+                         f"{n!r}") from None
+    if k < 4:
+        raise ValueError(f"need at least 4 points on the sphere, got {k}")
+    return k
 
 
 def fibonacci_sphere(n):
@@ -30,9 +48,7 @@ def fibonacci_sphere(n):
     >>> P.shape, bool(abs(np.linalg.norm(P, axis=1) - 1).max() < 1e-12)
     ((100, 3), True)
     """
-    n = int(n)
-    if n < 4:
-        raise ValueError(f"need at least 4 points on the sphere, got {n}")
+    n = _count(n)
     k = np.arange(n, dtype=np.float64) + 0.5
     z = 1.0 - 2.0 * k / n
     r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
@@ -42,9 +58,7 @@ def fibonacci_sphere(n):
 
 def random_sphere(n, *, seed=0):
     """``n`` points uniformly distributed on the unit sphere (fixed ``seed``)."""
-    n = int(n)
-    if n < 4:
-        raise ValueError(f"need at least 4 points on the sphere, got {n}")
+    n = _count(n)
     rng = np.random.default_rng(seed)
     P = rng.normal(size=(n, 3))
     return P / np.linalg.norm(P, axis=1)[:, None]
@@ -75,10 +89,21 @@ def area_samples(V, F, S, n, *, density=None, seed=0):
     -------
     P : (n, 3) numpy float64 array
         Unit vectors.
+
+    Raises
+    ------
+    MeshError
+        Bad arrays (:func:`spherical.mesh.validate.check_arrays`), ``S`` not
+        one unit vector per vertex, or ``density`` not one finite value >= 0
+        per face.
+    ValueError
+        ``n`` is not a whole number >= 4.
     """
-    n = int(n)
-    if n < 4:
-        raise ValueError(f"need at least 4 points on the sphere, got {n}")
+    from spherical.mesh.validate import check_arrays, check_sphere_points
+
+    n = _count(n)
+    V, F = check_arrays(V, F)
+    S = check_sphere_points(S, n=len(V))
     faces, bary = sample_faces(V, F, n, np.random.default_rng(seed),
                                density=density)
     P = np.einsum("qc,qcj->qj", bary, S[F[faces]])
@@ -109,9 +134,14 @@ def sample_faces(V, F, n, rng, *, density=None):
     a, b, c = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     w = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
     if density is not None:
-        density = np.asarray(density, dtype=np.float64)
+        from spherical.mesh.validate import check_values
+
+        density = check_values(density, (None,), name="density")
         if density.shape != w.shape or (density < 0).any():
-            raise ValueError("density must be one non-negative value per face")
+            raise MeshError(f"density must be one value >= 0 per face ({len(w)}), "
+                            f"found shape {density.shape}"
+                            + (" with negative values" if density.shape == w.shape
+                               else ""))
         w = w * density
     cdf = np.cumsum(w)
     faces = np.searchsorted(cdf, rng.random(n) * cdf[-1], side="right")

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from spherical.mesh.errors import MeshError
+from spherical.mesh.errors import SHOW, ArrayShapeError, MeshError, first_indices
+from spherical.mesh.validate import check_values
 
 __all__ = ["spherical_delaunay"]
 
@@ -43,10 +44,17 @@ def spherical_delaunay(P):
     >>> F.shape
     (96, 3)
     """
-    P = np.asarray(P, dtype=np.float64)
-    if P.ndim != 2 or P.shape[1] != 3 or len(P) < 4:
-        raise MeshError(f"need at least 4 points of shape (n, 3), found {P.shape}")
-    P = P / np.linalg.norm(P, axis=1)[:, None]
+    P = check_values(P, (None, 3), name="P", what="point")
+    if len(P) < 4:
+        raise ArrayShapeError(
+            f"need at least 4 points of shape (n, 3), found {P.shape}")
+    r = np.linalg.norm(P, axis=1)
+    zero = np.flatnonzero(~(r > 0))
+    if len(zero):
+        raise MeshError(f"{len(zero)} points are the origin, first at rows "
+                        f"{first_indices(zero)}: they have no direction on the "
+                        "sphere", indices=zero[:SHOW])
+    P = P / r[:, None]
     try:
         hull = ConvexHull(P)
     except QhullError as exc:

@@ -25,7 +25,7 @@ from .errors import SHOW, first_indices
 
 __all__ = ["check_arrays", "check_sphere_points", "check_orientation", "mesh_info",
            "validate_mesh", "diagnose", "Diagnosis", "prepare", "MeshCheck",
-           "HalfEdges", "COORDINATE_RANGE"]
+           "HalfEdges", "COORDINATE_RANGE", "check_values", "check_indices"]
 
 #: The coordinates float64 geometry handles: the largest absolute coordinate
 #: must be at most ``COORDINATE_RANGE[1]`` and the extent of a mesh (its
@@ -60,6 +60,145 @@ def _check_range(V):
             f"{extent:.3g}, below {lo:.0e}; areas would underflow to zero: scale "
             f"it up (e.g. V * {1.0 / extent:.0e}; every map is scale-invariant)",
         )
+
+
+def _shape_text(shape):
+    return "(" + ", ".join("..." if d is Ellipsis else "k" if d is None else str(d)
+                           for d in shape) + ("," if len(shape) == 1 else "") + ")"
+
+
+def _shape_ok(actual, shape):
+    if shape and shape[0] is Ellipsis:
+        tail = shape[1:]
+        return len(actual) >= len(tail) and all(
+            d is None or a == d for a, d in zip(actual[len(actual) - len(tail):],
+                                                tail))
+    return len(actual) == len(shape) and all(
+        d is None or a == d for a, d in zip(actual, shape))
+
+
+def _as_array(A, name):
+    try:
+        return np.asarray(A)
+    except Exception as exc:  # ragged lists and the like
+        raise errors.ArrayShapeError(
+            f"{name} must be an array: could not convert it ({exc})") from exc
+
+
+def check_values(A, shape, *, name, finite=True, what="row"):
+    """Check an array of real numbers and return a float64 copy.
+
+    Parameters
+    ----------
+    A : array_like
+    shape : tuple of int, None or Ellipsis
+        The shape required: an int fixes an axis, None lets it have any
+        length, a leading Ellipsis allows any leading axes (``(..., 2)``).
+    name : str
+        How messages call the array.
+    finite : bool, default: True
+        Refuse NaN and infinite values.
+    what : str, default: "row"
+        What a row (first axis) is, for the message (``"face"``, ``"vertex"``).
+
+    Returns
+    -------
+    numpy float64 array
+        A C-contiguous copy (the caller's array is never modified).
+
+    Raises
+    ------
+    ArrayShapeError
+        Not real numbers (strings, objects, booleans) or not of ``shape``.
+    NonFiniteError
+        With ``finite``, a NaN or infinite value (the message gives the first
+        row).
+
+    Examples
+    --------
+    >>> check_values([[0, 1], [2, 3]], (None, 2), name="UV").dtype
+    dtype('float64')
+    """
+    a = _as_array(A, name)
+    if a.dtype.kind not in "fiu" or a.dtype == bool:
+        raise errors.ArrayShapeError(
+            f"{name} must hold real numbers, found dtype {a.dtype}; pass a "
+            f"{_shape_text(shape)} float64 array")
+    if not _shape_ok(a.shape, shape):
+        tail = (f" (a last axis of length {shape[-1]})"
+                if shape and shape[0] is Ellipsis else "")
+        raise errors.ArrayShapeError(
+            f"{name} must have shape {_shape_text(shape)}{tail}, found {a.shape}")
+    out = np.array(a, dtype=np.float64, order="C", copy=True)
+    if finite and out.size:
+        rows = out.reshape(len(out), -1) if out.ndim > 1 else out[:, None]
+        bad = np.flatnonzero(~np.isfinite(rows).all(axis=1))
+        if len(bad):
+            plural = "vertices" if what == "vertex" else what + "s"
+            raise errors.NonFiniteError(
+                f"{name} has NaN or infinite values in {len(bad)} "
+                f"{what if len(bad) == 1 else plural}, first at {what} "
+                f"{first_indices(bad)}; remove or repair them",
+                indices=bad[:SHOW])
+    return out
+
+
+def check_indices(I, n, shape, *, name, what="vertices"):
+    """Check an array of indices into ``n`` items and return an int64 copy.
+
+    Parameters
+    ----------
+    I : array_like of int
+    n : int or None
+        The number of items indexed (None: any index >= 0).
+    shape : tuple of int, None or Ellipsis
+        As in :func:`check_values`.
+    name : str
+        How messages call the array.
+    what : str, default: "vertices"
+        What the indices count, for the message.
+
+    Returns
+    -------
+    numpy int64 array
+
+    Raises
+    ------
+    ArrayShapeError
+        Not integers or not of ``shape``.
+    FaceIndexError
+        An index is negative or not less than ``n`` (the message gives the
+        first offending rows).
+
+    Examples
+    --------
+    >>> check_indices([[0, 1]], 3, (None, 2), name="edges").tolist()
+    [[0, 1]]
+    """
+    a = _as_array(I, name)
+    if a.size == 0 and a.dtype.kind == "f":
+        a = a.astype(np.int64)  # an empty list is an empty index array
+    if a.dtype.kind not in "iu" or a.dtype == bool:
+        raise errors.ArrayShapeError(
+            f"{name} must hold integers, found dtype {a.dtype}; pass a "
+            f"{_shape_text(shape)} int64 array")
+    if not _shape_ok(a.shape, shape):
+        raise errors.ArrayShapeError(
+            f"{name} must have shape {_shape_text(shape)}, found {a.shape}")
+    out = np.array(a, dtype=np.int64, order="C", copy=True)
+    if out.size:
+        rows = out.reshape(len(out), -1) if out.ndim > 1 else out[:, None]
+        wrong = (rows < 0) if n is None else ((rows < 0) | (rows >= n))
+        bad = np.flatnonzero(wrong.any(axis=1))
+        if len(bad):
+            span = "below 0" if n is None else f"outside 0..{n - 1}"
+            raise errors.FaceIndexError(
+                f"index out of range: {len(bad)} rows of {name} refer to {what} "
+                f"{span}, first at rows {first_indices(bad)} "
+                f"({name}[{int(bad[0])}] = {out[bad[0]].tolist()}); check that "
+                f"{name} is 0-based and matches its {what}",
+                indices=bad[:SHOW])
+    return out
 
 
 def check_arrays(V, F):

@@ -60,6 +60,12 @@ def interpolate(values, F, face, bary):
     out : (q,) or (q, k) numpy float64 array
         ``sum_c bary[:, c] * values[F[face, c]]``.
 
+    Raises
+    ------
+    MeshError
+        ``values`` is not numbers, ``F`` not (m, 3) indices into it, ``face``
+        not indices into ``F`` or ``bary`` not (q, 3) finite numbers.
+
     Examples
     --------
     >>> import numpy as np
@@ -67,9 +73,18 @@ def interpolate(values, F, face, bary):
     >>> interpolate([0.0, 1.0, 2.0], F, [0], [[0.5, 0.25, 0.25]]).tolist()
     [0.75]
     """
-    values = np.asarray(values, dtype=np.float64)
-    corners = np.asarray(F, dtype=np.int64)[np.asarray(face, dtype=np.int64)]
-    bary = np.asarray(bary, dtype=np.float64)
+    from ..mesh.validate import check_indices, check_values
+
+    values = np.asarray(values)
+    values = check_values(values, (None,) * max(values.ndim, 1), name="values",
+                          finite=False, what="vertex")
+    if values.ndim not in (1, 2):
+        raise ArrayShapeError(
+            f"values must have shape (n,) or (n, k), found {values.shape}")
+    F = check_indices(F, len(values), (None, 3), name="F")
+    face = check_indices(face, len(F), (None,), name="face", what="faces")
+    bary = check_values(bary, (len(face), 3), name="bary")
+    corners = F[face]
     if values.ndim == 1:
         return np.einsum("qc,qc->q", values[corners], bary)
     return np.einsum("qck,qc->qk", values[corners], bary)
