@@ -129,3 +129,38 @@ def test_spd_sequence_without_pypardiso_uses_cholmod(monkeypatch):
         assert np.abs(M @ solve(b) - b).max() < 1e-8 * np.abs(b).max() * abs(M).max()
     with pytest.raises(errors.MethodError, match="test"):
         seq.factor(A - 10.0 * sp.eye(A.shape[0]))
+
+
+def test_pardiso_out_of_memory_is_said_as_such(monkeypatch):
+    # PARDISO's error -2 is "not enough memory"; it used to be reported as "the
+    # matrix is not positive definite".  A solver that reports it, with the
+    # memory its analysis estimated (iparm 15-17, in KB), stands in for a
+    # machine without the memory.
+    pardiso = pytest.importorskip("pypardiso.pardiso_wrapper")
+    if not _have_pardiso():
+        pytest.skip("pypardiso (the fast extra) not installed")
+
+    def short_of_memory(self, A):
+        self.iparm[14], self.iparm[15], self.iparm[16] = 3_000_000, 100, 2_500_000
+        raise pardiso.PyPardisoError(-2)
+
+    monkeypatch.setattr(pardiso.PyPardisoSolver, "factorize", short_of_memory)
+    A = _laplacian(2)
+    with pytest.raises(MemoryError, match=r"tutte: out of memory: PARDISO could not "
+                       r"allocate the factorisation of the [\d,]+ x [\d,]+ system "
+                       r"\([\d,]+ nonzeros; it needs about 2\.9 GB\)"):
+        _sparse.spd_solver(A, step="tutte", backend="pardiso")
+
+    def zero_pivot(self, A):
+        raise pardiso.PyPardisoError(-4)
+
+    monkeypatch.setattr(pardiso.PyPardisoSolver, "factorize", zero_pivot)
+    with pytest.raises(errors.MethodError, match="not positive definite"):
+        _sparse.spd_solver(A, step="tutte", backend="pardiso")
+
+    def overflow(self, A):
+        raise pardiso.PyPardisoError(-8)
+
+    monkeypatch.setattr(pardiso.PyPardisoSolver, "factorize", overflow)
+    with pytest.raises(errors.MethodError, match="error -8, 32-bit integer overflow"):
+        _sparse.spd_solver(A, step="tutte", backend="pardiso")

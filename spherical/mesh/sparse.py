@@ -25,13 +25,15 @@ import scipy.sparse.linalg as spla
 
 from . import errors
 
-__all__ = ["spd_solver", "lu_solver", "SPDSequence"]
+__all__ = ["spd_solver", "lu_solver", "SPDSequence", "memory_error", "PARDISO_ERRORS"]
 
 
 def lu_solver(A, *, step="sparse solve"):
     """SuperLU factorisation of a square sparse matrix; returns ``solve(b)``."""
     try:
         lu = spla.splu(sp.csc_matrix(A), permc_spec="COLAMD")
+    except MemoryError as exc:
+        raise memory_error(step, A.shape[0], A.nnz, "SuperLU") from exc
     except RuntimeError as exc:
         raise errors.MethodError(
             f"{step}: sparse LU factorisation of the {A.shape[0]} x {A.shape[1]} "
@@ -57,6 +59,8 @@ def _small_spd_solver(A, step):
     try:
         lu = spla.splu(full, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                        options={"SymmetricMode": True})
+    except MemoryError as exc:
+        raise memory_error(step, n, full.nnz, "SuperLU") from exc
     except RuntimeError as exc:
         raise errors.MethodError(
             f"{step}: sparse factorisation of the {n} x {n} system failed "
@@ -82,6 +86,84 @@ def _not_spd(step, n, exc):
     )
 
 
+#: What PARDISO's error codes mean (MKL reference, ``pardiso`` ``error``).
+PARDISO_ERRORS = {
+    -1: "input inconsistent",
+    -2: "not enough memory",
+    -3: "reordering problem",
+    -4: "zero pivot: the matrix is not positive definite",
+    -5: "unclassified internal error",
+    -6: "reordering failed",
+    -7: "diagonal matrix is singular",
+    -8: "32-bit integer overflow (the factor is too large for PARDISO's "
+        "32-bit interface)",
+    -9: "not enough memory for the out-of-core solver",
+    -10: "error opening out-of-core files",
+    -11: "read/write error with out-of-core files",
+}
+
+
+def _gigabytes(kb):
+    return f"{kb / 2**20:.1f} GB" if kb >= 2**17 else f"{kb / 2**10:.0f} MB"
+
+
+def memory_error(step, n, nnz, solver, *, needed_kb=None, detail=None):
+    """The MemoryError of a sparse factorisation that ran out of memory.
+
+    Parameters
+    ----------
+    step : str
+        The method step that factored.
+    n, nnz : int
+        Unknowns and stored nonzeros of the system.
+    solver : str
+        ``"PARDISO"``, ``"CHOLMOD"`` or ``"SuperLU"``.
+    needed_kb : int, optional
+        The solver's own estimate of the memory the factorisation needs (KB).
+    detail : str, optional
+        The solver's message.
+
+    Returns
+    -------
+    MemoryError
+        Saying so: ``"tutte_map: solve: out of memory: PARDISO could not
+        allocate the factorisation of the 1,050,002 x 1,050,002 system (7.3M
+        nonzeros; it needs about 2.4 GB)"``.
+    """
+    need = f"; it needs about {_gigabytes(needed_kb)}" if needed_kb else ""
+    more = f" ({detail})" if detail else ""
+    return MemoryError(
+        f"{step}: out of memory: {solver} could not allocate the factorisation "
+        f"of the {n:,} x {n:,} system ({nnz:,} nonzeros{need}){more}")
+
+
+def _pardiso_failure(step, U, solver, exc):
+    """The exception to raise for a PARDISO error: out of memory as a
+    MemoryError, a zero pivot as 'not positive definite', the rest named."""
+    n, nnz = U.shape[0], U.nnz
+    code = getattr(exc, "value", None)
+    if code in (-2, -9):
+        iparm = getattr(solver, "iparm", None)
+        needed = None
+        if iparm is not None and len(iparm) > 16:
+            # peak of the analysis, or permanent + factorisation memory (KB)
+            needed = int(max(iparm[14], iparm[15] + iparm[16])) or None
+        return memory_error(step, n, nnz, "PARDISO", needed_kb=needed,
+                            detail=f"PARDISO error {code}")
+    if code in (-4, -7) or not isinstance(code, int):
+        return _not_spd(step, n, exc)
+    what = PARDISO_ERRORS.get(code, "unknown error")
+    return errors.MethodError(
+        f"{step}: PARDISO failed on the {n:,} x {n:,} system: error {code}, {what}")
+
+
+def _cholmod_failure(step, n, nnz, exc):
+    """CHOLMOD's (cholespy's) error: out of memory said as such."""
+    if isinstance(exc, MemoryError) or "memory" in str(exc).lower():
+        return memory_error(step, n, nnz, "CHOLMOD", detail=str(exc) or None)
+    return _not_spd(step, n, exc)
+
+
 class _PardisoFactor:
     """A PARDISO factorisation (real SPD, upper triangle in CSR) that frees
     MKL's memory for it when it is garbage collected."""
@@ -89,16 +171,24 @@ class _PardisoFactor:
     def __init__(self, solver, U):
         self._solver, self._U = solver, U
 
+    step = "sparse solve"
+
     def __call__(self, b):
+        from pypardiso.pardiso_wrapper import PyPardisoError
+
         b = np.asarray(b, dtype=np.float64)
-        if b.ndim == 1:
-            return self._solver.solve(self._U, np.ascontiguousarray(b))
-        # one right-hand side at a time: PARDISO's multi-RHS solve is several
-        # times slower per column (477k unknowns: 0.6 s for two, 0.13 s for one)
-        X = np.empty_like(b)
-        for j in range(b.shape[1]):
-            X[:, j] = self._solver.solve(self._U, np.ascontiguousarray(b[:, j]))
-        return X
+        try:
+            if b.ndim == 1:
+                return self._solver.solve(self._U, np.ascontiguousarray(b))
+            # one right-hand side at a time: PARDISO's multi-RHS solve is several
+            # times slower per column (477k unknowns: 0.6 s for two, 0.13 s for
+            # one)
+            X = np.empty_like(b)
+            for j in range(b.shape[1]):
+                X[:, j] = self._solver.solve(self._U, np.ascontiguousarray(b[:, j]))
+            return X
+        except PyPardisoError as exc:
+            raise _pardiso_failure(self.step, self._U, self._solver, exc) from exc
 
     def __del__(self):
         try:
@@ -150,14 +240,16 @@ def _pardiso_solver(C, step):
         solver = PyPardisoSolver(mtype=2)  # real symmetric positive definite
     except (ImportError, OSError):
         return None
-    n = C.shape[0]
     U = _upper_csr(C)
     try:
         solver.factorize(U)
     except (PyPardisoError, ValueError) as exc:
+        failure = _pardiso_failure(step, U, solver, exc)
         solver.free_memory(everything=True)
-        raise _not_spd(step, n, exc) from exc
-    return _PardisoFactor(solver, U)
+        raise failure from exc
+    factor = _PardisoFactor(solver, U)
+    factor.step = step
+    return factor
 
 
 def _cholmod_solver(C, step):
@@ -171,8 +263,8 @@ def _cholmod_solver(C, step):
     try:
         solver = CholeskySolverD(n, C.indptr.astype(np.int32), C.indices.astype(np.int32),
                                  C.data.astype(np.float64), MatrixType.CSC)
-    except (RuntimeError, ValueError) as exc:
-        raise _not_spd(step, n, exc) from exc
+    except (RuntimeError, ValueError, MemoryError) as exc:
+        raise _cholmod_failure(step, n, C.nnz, exc) from exc
 
     def solve(b):
         b = np.asarray(b, dtype=np.float64)
@@ -201,7 +293,9 @@ def spd_solver(A, *, step="sparse solve", backend=None):
     (see the module docstring).  PARDISO falls back to CHOLMOD when pypardiso
     is not installed; ``solve.backend`` names the solver that factored.
     Raises :class:`~spherical.mesh.errors.MethodError` naming ``step`` when the
-    matrix is not positive definite.
+    matrix is not positive definite, and ``MemoryError`` (:func:`memory_error`:
+    the step, the system's size and, from PARDISO, the memory it needs) when
+    the factorisation runs out of memory, PARDISO's error -2 included.
     """
     n = A.shape[0]
     if backend is None:
@@ -284,12 +378,14 @@ class SPDSequence:
             solver.set_phase(phase)
             solver._call_pardiso(U, np.zeros((n, 1)))
         except (PyPardisoError, ValueError) as exc:
+            failure = _pardiso_failure(self.step, U, solver, exc)
             self._free(slot)
-            raise _not_spd(self.step, n, exc) from exc
+            raise failure from exc
         # what pypardiso's solve compares the matrix with (phase 33, no refactor)
         solver.factorized_A = (solver._hash_csr_matrix(U)
                                if U.nnz > solver.size_limit_storage else U.copy())
         solve = _SharedPardisoFactor(solver, U)
+        solve.step = self.step
         solve.backend = "pardiso"
         return solve
 
