@@ -515,8 +515,7 @@ def test_option_errors(tmp_path, monkeypatch, capsys):
     (tmp_path / "file.txt").write_text("x")
     with pytest.raises(NotADirectoryError, match="is a file"):
         batch(m, tmp_path / "file.txt")
-    with pytest.raises(SystemExit):
-        main([str(m), "-o", str(out), "--workers", "0"])
+    assert main([str(m), "-o", str(out), "--workers", "0"]) == 2
     monkeypatch.setitem(sys.modules, "distributed", None)  # not installed
     with pytest.raises(ClusterUnavailable, match=r"pip install 'spherical\[cluster\]'"):
         batch(m, out, cluster="local:2")

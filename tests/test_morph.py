@@ -115,11 +115,12 @@ def test_cli_morph(tmp_path, monkeypatch, capsys):
     rep = json.loads((out / "morph.json").read_text())
     assert rep["frames"] == 3 and len(rep["residuals"]) == 4
     assert (tmp_path / "m.gif").stat().st_size > 1000
-    with pytest.raises(SystemExit) as exc:  # argparse rejects it: status 2
-        _run(["morph", str(tmp_path / "a.ply"), str(tmp_path / "b.ply"),
-              "--frames", "1", "-o", str(out)], monkeypatch)
-    assert exc.value.code == 2
-    assert "at least 2 frames" in capsys.readouterr().err
+    # argparse rejects it: status 2, one line
+    assert _run(["morph", str(tmp_path / "a.ply"), str(tmp_path / "b.ply"),
+                 "--frames", "1", "-o", str(out)], monkeypatch) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+    assert "at least 2 frames" in err[0]
     rc = _run(["morph", str(tmp_path / "a.ply"), str(tmp_path / "b.ply"),
                "-o", str(out), "--gif", str(tmp_path / "m.mp4")], monkeypatch)
     assert rc == 2 and "must end in .gif" in capsys.readouterr().err

@@ -13,8 +13,7 @@ from spherical.mesh.validate import validate_mesh
 
 
 def test_remesh_is_registered_by_entry_point(capsys):
-    with pytest.raises(SystemExit):
-        main(["--help"])
+    assert main(["--help"]) == 0
     assert "remesh" in capsys.readouterr().out
 
 

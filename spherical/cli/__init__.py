@@ -212,7 +212,10 @@ def _run(build, argv):
     try:
         try:
             parser = build()
-            args = parser.parse_args(argv)
+            try:
+                args = parser.parse_args(argv)
+            except SystemExit as exc:  # --help (0), or a bad option (2, one line)
+                return exc.code if isinstance(exc.code, int) else EXIT_INPUT
             args.argv = list(sys.argv[1:] if argv is None else argv)
             if getattr(args, "func", None) is None:
                 parser.print_help(sys.stderr)
