@@ -421,3 +421,19 @@ def test_auto_decision_keeps_a_large_star_shaped_mesh():
     a = kernel_module.kernel(check, decide=True)
     b = kernel_module.kernel(check)
     assert a.relative_inradius == pytest.approx(b.relative_inradius)
+
+
+def test_an_lp_with_numerical_difficulties_is_solved_again():
+    # a 42-vertex CSG union found by the property tests: HiGHS at the kernel's
+    # tight tolerances stopped with 'model status Unknown' (numerical
+    # difficulties), which made `auto` fail with a MethodError; the LP is
+    # solved again at HiGHS's own tolerances, and auto gives way on a kernel
+    # failure as on an empty kernel
+    from pathlib import Path
+
+    from spherical.maps.parameterize import parameterize
+
+    V, F = read_mesh(Path(__file__).with_name("data") / "kernel_lp_retry.obj")
+    r = kernel_map(V, F)
+    assert r.flipped == 0 and r.collapsed == 0
+    assert parameterize(V, F).bijective

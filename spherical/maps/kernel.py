@@ -182,6 +182,10 @@ def _chebyshev(N, d, x0, *, stop_at_zero=False):
             cost, A_ub=A, b_ub=d[active], bounds=bounds, method="highs",
             options=_HIGHS_OPTIONS,
         )
+        if res.status == 4:  # numerical difficulties at the tight tolerances:
+            # once more at HiGHS's own (a 42-vertex CSG union needed it)
+            res = linprog(cost, A_ub=A, b_ub=d[active], bounds=bounds,
+                          method="highs")
         if res.status != 0:
             raise errors.MethodError(
                 "kernel: the Chebyshev-centre linear program failed "

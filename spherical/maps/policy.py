@@ -81,7 +81,8 @@ POLICY = {
         # refutation (decide) stops at the first sample of planes that
         # already shows the kernel is empty
         Step("kernel", "the kernel map", {"decide": True},
-             gives_way_on=("NotStarShaped",), not_applicable="not star-shaped",
+             gives_way_on=("NotStarShaped", "MethodError"),
+             not_applicable="not star-shaped or no kernel found",
              kept="star-shaped: kernel inradius "
                   "{r.details.relative_inradius:.3g} of the bounding-box diagonal"),
         # positive and symmetric weights: an embedding by Tutte's theorem,
