@@ -387,6 +387,11 @@ def read_mesh(path):
     except MemoryError as exc:
         raise MemoryError(f"out of memory reading {path} "
                           f"({path.stat().st_size:,} bytes)") from exc
+    if V.ndim != 2 or V.shape[1] != 3 or F.ndim != 2 or F.shape[1] != 3:
+        raise MeshReadError(
+            f"cannot read {path} as a triangle mesh: its positions have shape "
+            f"{V.shape} and its faces {F.shape}, expected (n, 3) and (m, 3)"
+        )
     if len(V) == 0 or len(F) == 0:
         raise MeshReadError(
             f"cannot read {path} as a triangle mesh: it has {len(V)} vertices "

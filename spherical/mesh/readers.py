@@ -620,7 +620,7 @@ def read_off(path):
             raise _fail(path, "the OFF file ends after its keyword (no counts)")
         lineno, rest = body[0]
         body = body[1:]
-    if len(rest) not in (2, 3) or not all(_INT.match(w) for w in rest):
+    if len(rest) not in (2, 3) or not all(w.isdigit() for w in rest):
         raise _fail(path, f"line {lineno}: expected the counts 'VERTICES FACES "
                     f"EDGES', found {_show(b' '.join(rest))}")
     nv, nf = int(rest[0]), int(rest[1])
