@@ -2,10 +2,34 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
+
+try:
+    from hypothesis import HealthCheck, settings
+except ImportError:  # pragma: no cover - hypothesis is in the test extra
+    settings = None
+
+# Hypothesis profiles for the property and fuzz tests: "ci" (the default, a
+# few minutes' budget for the whole suite on two cores; derandomized, so a
+# run is reproducible and leaves no example database behind) and "long" (on
+# request: SPHERICAL_HYPOTHESIS=long, or pytest --hypothesis-profile=long;
+# random, with the example database so failures are replayed).
+#: Examples per property test in each profile.
+HYPOTHESIS_EXAMPLES = {"ci": 25, "long": 1000}
+if settings is not None:
+    _quiet = [HealthCheck.too_slow, HealthCheck.data_too_large,
+              HealthCheck.filter_too_much]
+    settings.register_profile("ci", max_examples=HYPOTHESIS_EXAMPLES["ci"],
+                              deadline=None, derandomize=True, database=None,
+                              suppress_health_check=_quiet, print_blob=True)
+    settings.register_profile("long", max_examples=HYPOTHESIS_EXAMPLES["long"],
+                              deadline=None, suppress_health_check=_quiet,
+                              print_blob=True)
+    settings.load_profile(os.environ.get("SPHERICAL_HYPOTHESIS", "ci"))
 
 HERE = Path(__file__).resolve().parent
 DATA = HERE / "data"
