@@ -5,6 +5,7 @@ worker deaths are simulated inside the workers by the per-mesh job of
 ``tests/batch_faults.py``, given to the batch through its ``mapper``.
 """
 
+import contextlib
 import importlib
 import json
 import os
@@ -203,6 +204,21 @@ def _start(args, **kw):
                             text=True, start_new_session=True, **kw)
 
 
+@contextlib.contextmanager
+def ended(proc):
+    """Run the block; then make sure ``proc`` and its children have ended
+    (a failed test leaves no batch behind)."""
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            if sys.platform.startswith("linux"):
+                for p in child_pids(proc.pid):
+                    os.kill(p, signal.SIGKILL)
+            proc.kill()
+            proc.communicate()
+
+
 def test_ctrl_c_keeps_finished_results_and_resumes(tmp_path):
     d = tmp_path / "m"
     d.mkdir()
@@ -212,8 +228,7 @@ def test_ctrl_c_keeps_finished_results_and_resumes(tmp_path):
     blob(d / "zz_hang.ply", 30, subdivisions=1)  # sorted last: mapped last
     out = tmp_path / "out"
     # the batch command (spherical.cli.batch.main) with the job that hangs
-    proc = _start([d, "-o", out, "--workers", "1", "-q"])
-    try:
+    with ended(_start([d, "-o", out, "--workers", "1", "-q"])) as proc:
         # the event: the job has started hanging (its marker exists), so the
         # three others are done (one worker, largest first, equal sizes: the
         # order does not matter, the hanging one is the last still running)
@@ -223,10 +238,6 @@ def test_ctrl_c_keeps_finished_results_and_resumes(tmp_path):
         proc.send_signal(signal.SIGINT)
         # the hanging worker is stopped, not waited for (it sleeps 600 s)
         _, err = proc.communicate(timeout=300)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
     assert proc.returncode == 130
     assert "interrupted" in err and "resume" in err and "Traceback" not in err
     summary = json.loads((out / "summary.json").read_text())
@@ -254,8 +265,7 @@ def test_kill_9_of_the_parent_ends_every_worker_and_closes_the_pipe(tmp_path):
     d.mkdir()
     blob(d / "a_hang.ply", 40, subdivisions=1)
     blob(d / "b_hang.ply", 41, subdivisions=1)
-    proc = _start([d, "-o", tmp_path / "out", "--workers", "2", "-q"])
-    try:
+    with ended(_start([d, "-o", tmp_path / "out", "--workers", "2", "-q"])) as proc:
         wait_until(lambda: (d / ".a_hang.ply.tried").exists()
                    and (d / ".b_hang.ply.tried").exists(),
                    "both workers busy", proc=proc)
@@ -270,11 +280,6 @@ def test_kill_9_of_the_parent_ends_every_worker_and_closes_the_pipe(tmp_path):
         wait_until(lambda: not any(alive(p) for p in family),
                    "the batch's processes to end")
         assert proc.stdout.read() == ""  # end of file: no one holds the pipe
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        for p in child_pids(proc.pid):
-            os.kill(p, signal.SIGKILL)
 
 
 def _sig_caught(pid, sig):
@@ -305,7 +310,7 @@ def test_ctrl_c_at_any_moment_exits_130_without_a_traceback(tmp_path, moment):
     else:
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 text=True, start_new_session=True)
-    try:
+    with ended(proc):
         if moment == "imports":
             # the command's own code runs: its start-up handler is in place,
             # the imports of the command follow
@@ -321,10 +326,6 @@ def test_ctrl_c_at_any_moment_exits_130_without_a_traceback(tmp_path, moment):
         family = child_pids(proc.pid)
         os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal does
         _, err = proc.communicate(timeout=300)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     lines = err.strip().splitlines()
@@ -342,8 +343,7 @@ def test_two_batches_on_one_folder_never_corrupt_it(tmp_path, capsys):
         blob(d / f"{n}.ply", 70 + i, subdivisions=1)
     blob(d / "w_waits.ply", 75, subdivisions=1)
     out = tmp_path / "out"
-    first = _start([d, "-o", out, "--workers", "1", "-q"])
-    try:
+    with ended(_start([d, "-o", out, "--workers", "1", "-q"])) as first:
         wait_until(lambda: (d / ".w_waits.ply.waiting").exists(),
                    "the first batch in the middle of its work", proc=first)
         # the second batch, at once, on the same folder: it stops, naming the
@@ -359,10 +359,6 @@ def test_two_batches_on_one_folder_never_corrupt_it(tmp_path, capsys):
             batch(d, out, workers=1)
         (d / ".w_waits.ply.release").touch()
         _, ferr = first.communicate(timeout=300)
-    finally:
-        if first.poll() is None:
-            first.kill()
-            first.communicate()
     assert first.returncode == 0, ferr
     summary = json.loads((out / "summary.json").read_text())
     assert {r["name"]: r["status"] for r in summary["rows"]} == dict.fromkeys(

@@ -85,6 +85,32 @@ def _face_array(path, faces, n, where, base=0):
     return F
 
 
+def _point(path, lineno, values):
+    """The first three of ``values`` (bytes tokens) as a vertex of line
+    ``lineno``, or a MeshReadError saying why they are not one."""
+    if len(values) < 3:
+        raise _fail(path, f"line {lineno} has a vertex with {len(values)} "
+                    "coordinates, expected 3")
+    try:
+        return float(values[0]), float(values[1]), float(values[2])
+    except ValueError:
+        raise _fail(path, f"line {lineno} is not a vertex: "
+                    f"{_show(b' '.join(values[:3]))} holds a value that is not a "
+                    "number") from None
+
+
+def _line_faces(path, polys, lines, n, base=0):
+    """The triangles of the polygons ``polys`` read from ``lines``, checked
+    against ``n`` vertices (messages name the line and count from ``base``)."""
+    if all(len(p) == 3 for p in polys):
+        tris, tri_line = polys, lines
+    else:
+        tris = _fan(polys)
+        tri_line = [ln for ln, p in zip(lines, polys) for _ in range(len(p) - 2)]
+    return _face_array(path, tris, n, lambda i: f"the face at line {tri_line[i]}",
+                       base=base)
+
+
 # --- OBJ ---------------------------------------------------------------------------
 
 
@@ -213,15 +239,7 @@ def read_obj(path):
             continue
         key = tokens[0]
         if key == b"v":
-            if len(tokens) < 4:
-                raise _fail(path, f"line {lineno} has a vertex with "
-                            f"{len(tokens) - 1} coordinates, expected 3")
-            try:
-                verts.append((float(tokens[1]), float(tokens[2]), float(tokens[3])))
-            except ValueError:
-                raise _fail(path, f"line {lineno} is not a vertex: "
-                            f"{_show(b' '.join(tokens[:4]))} holds a value that is "
-                            "not a number") from None
+            verts.append(_point(path, lineno, tokens[1:]))
         elif key == b"f":
             if len(tokens) < 4:
                 raise _fail(path, f"line {lineno} has a face with {len(tokens) - 1} "
@@ -230,14 +248,7 @@ def read_obj(path):
             polys.append([_obj_corner(path, lineno, t, n_before) for t in tokens[1:]])
             where.append(lineno)
     V = np.asarray(verts, dtype=np.float64).reshape(-1, 3)
-    if all(len(p) == 3 for p in polys):
-        tris, tri_line = polys, where
-    else:
-        tris = _fan(polys)
-        tri_line = [ln for ln, p in zip(where, polys) for _ in range(len(p) - 2)]
-    F = _face_array(path, tris, len(V),
-                    lambda i: f"the face at line {tri_line[i]}", base=1)
-    return V, F
+    return V, _line_faces(path, polys, where, len(V), base=1)
 
 
 # --- PLY ---------------------------------------------------------------------------
@@ -635,17 +646,7 @@ def read_off(path):
         raise _fail(path, f"{len(body) - nv - nf} lines follow the {nf} faces the "
                     f"OFF header declares, first at line {ln}: the counts do not "
                     "match the data")
-    verts = []
-    for ln, w in body[:nv]:
-        if len(w) < 3:
-            raise _fail(path, f"line {ln} has a vertex with {len(w)} coordinates, "
-                        "expected 3")
-        try:
-            verts.append((float(w[0]), float(w[1]), float(w[2])))
-        except ValueError:
-            raise _fail(path, f"line {ln} is not a vertex: "
-                        f"{_show(b' '.join(w[:3]))} holds a value that is not a "
-                        "number") from None
+    verts = [_point(path, ln, w) for ln, w in body[:nv]]
     polys, where = [], []
     for ln, w in body[nv:]:
         if not _INT.match(w[0]):
@@ -665,10 +666,7 @@ def read_off(path):
         polys.append([int(t) for t in w[1:k + 1]])
         where.append(ln)
     V = np.asarray(verts, dtype=np.float64).reshape(-1, 3)
-    tri_line = [ln for ln, p in zip(where, polys) for _ in range(len(p) - 2)]
-    F = _face_array(path, _fan(polys), len(V),
-                    lambda i: f"the face at line {tri_line[i]}")
-    return V, F
+    return V, _line_faces(path, polys, where, len(V))
 
 
 # --- STL ---------------------------------------------------------------------------
@@ -734,12 +732,7 @@ def _stl_ascii(path, data):
             if len(w) != 4:
                 raise _fail(path, f"line {lineno}: a vertex needs 3 coordinates, "
                             f"found {len(w) - 1}")
-            try:
-                corners.append((float(w[1]), float(w[2]), float(w[3])))
-            except ValueError:
-                raise _fail(path, f"line {lineno} is not a vertex: "
-                            f"{_show(raw.strip())} holds a value that is not a "
-                            "number") from None
+            corners.append(_point(path, lineno, w[1:]))
             k += 1
         elif key == b"endfacet":
             if not in_facet or k != 3:
