@@ -304,3 +304,87 @@ def test_sphere_command_bases_are_the_icosphere_bases():
     from spherical.mesh.icosphere import BASES as ICOSPHERE_BASES
 
     assert set(BASES) == set(ICOSPHERE_BASES)
+
+
+@pytest.mark.parametrize("module", ["spherical.mesh.io", "spherical.mesh.validate",
+                                    "spherical.cli.common",
+                                    "spherical.cli.folder_lock"])
+def test_the_examples_of_the_write_path_run(module):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(module),
+                             optionflags=doctest.ELLIPSIS)
+    assert result.attempted and not result.failed
+
+
+def test_a_transaction_commits_in_order_and_rolls_back_on_failure(tmp_path):
+    from spherical.mesh.io import output_transaction, remove_pending, temporary_name
+
+    a, b = tmp_path / "a.txt", tmp_path / "b.txt"
+    b.write_text("old")
+    with output_transaction():
+        with atomic_output(a) as tmp:
+            tmp.write_text("A")
+        with output_transaction():  # nested: commits into the outer one
+            with atomic_output(b) as tmp:
+                tmp.write_text("B")
+        assert not a.exists() and b.read_text() == "old"  # nothing renamed yet
+        assert len(list(tmp_path.glob("*.part"))) == 2
+    assert a.read_text() == "A" and b.read_text() == "B"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]
+    with pytest.raises(KeyboardInterrupt):
+        with output_transaction():
+            with atomic_output(tmp_path / "c.txt") as tmp:
+                tmp.write_text("C")
+            raise KeyboardInterrupt
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]
+    # a rename that fails at the end takes the transaction's new files with it
+    (tmp_path / "d.txt").mkdir()
+    with pytest.raises(OSError) as info:
+        with output_transaction():
+            with atomic_output(tmp_path / "new.txt") as tmp:
+                tmp.write_text("N")
+            with atomic_output(tmp_path / "d.txt") as tmp:
+                tmp.write_text("D")
+    assert info.value.filename == str(tmp_path / "d.txt")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt", "d.txt"]
+    # what a signal handler removes: the temporaries being written
+    with atomic_output(tmp_path / "e.txt") as tmp:
+        tmp.write_text("E")
+        assert remove_pending() == 1 and not tmp.exists()
+        tmp.write_text("E again")
+    assert (tmp_path / "e.txt").read_text() == "E again"
+    assert temporary_name(a) != temporary_name(a)  # never shared
+
+
+def test_writes_go_through_a_symbolic_link(tmp_path):
+    target = tmp_path / "real" / "m.ply"
+    target.parent.mkdir()
+    link = tmp_path / "m.ply"
+    link.symlink_to(target)
+    V, F = icosphere(1)
+    write_mesh(link, V, F)
+    assert link.is_symlink() and np.array_equal(read_mesh(target)[1], F)
+
+
+@pytest.mark.skipif(not hasattr(__import__("signal"), "pthread_sigmask"),
+                    reason="POSIX signal masks")
+def test_processes_created_with_signals_blocked_never_see_ctrl_c():
+    import signal
+
+    from spherical.cli.lifetime import StopFlag, signals_blocked
+
+    code = ("import signal; print(signal.getsignal(signal.SIGINT) is "
+            "signal.SIG_IGN)")
+    with StopFlag([signal.SIGINT]) as stop:
+        with signals_blocked():
+            child = subprocess.run([sys.executable, "-c", code],
+                                   capture_output=True, text=True)
+            signal.raise_signal(signal.SIGINT)  # a Ctrl-C meanwhile: kept
+            assert not stop.is_set()
+        assert stop.is_set()  # delivered when the block ends, to the handler
+        with pytest.raises(KeyboardInterrupt):
+            stop.check()
+    assert child.stdout.strip() == "True"  # the child started with it ignored
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

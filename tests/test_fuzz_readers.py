@@ -15,7 +15,6 @@ The number of examples is the Hypothesis profile's (``tests/conftest.py``).
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
