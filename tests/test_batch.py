@@ -370,6 +370,29 @@ def test_two_batches_on_one_folder_never_corrupt_it(tmp_path, capsys):
     assert not list(out.glob("*.part")) and not (out / LOCK_NAME).exists()
 
 
+@pytest.mark.skipif(not hasattr(signal, "SIGHUP"), reason="POSIX signals")
+def test_a_batch_started_with_nohup_keeps_ignoring_sighup(tmp_path):
+    d = tmp_path / "m"
+    d.mkdir()
+    blob(d / "a.ply", 85, subdivisions=1)
+    blob(d / "w_waits.ply", 86, subdivisions=1)
+    out = tmp_path / "out"
+
+    def nohup():  # what `nohup spherical batch ...` does
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
+
+    with ended(_start([d, "-o", out, "--workers", "1", "-q"],
+                      preexec_fn=nohup)) as proc:
+        wait_until(lambda: (d / ".w_waits.ply.waiting").exists(), "a busy worker",
+                   proc=proc)
+        os.killpg(proc.pid, signal.SIGHUP)  # the terminal goes away
+        (d / ".w_waits.ply.release").touch()
+        _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    rows = json.loads((out / "summary.json").read_text())["rows"]
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+
+
 def test_a_lock_left_by_a_dead_batch_is_taken_over(tmp_path):
     d = tmp_path / "m"
     d.mkdir()

@@ -53,7 +53,9 @@ def _starting_the_command():
 # (tests, notebooks) or by a worker process, nothing is changed.
 if _starting_the_command():
     for _name in ("SIGINT", "SIGTERM", "SIGHUP"):
-        if hasattr(signal, _name):
+        # a signal the caller ignores (nohup, a background job) stays ignored
+        if hasattr(signal, _name) and signal.getsignal(
+                getattr(signal, _name)) is not signal.SIG_IGN:
             signal.signal(getattr(signal, _name), _interrupted_at_start)
 
 import importlib  # noqa: E402
@@ -111,7 +113,8 @@ def _stop(signum, frame):
     so that the clean-up it starts (removing partial outputs, stopping
     workers) runs to its end."""
     for sig in STOP_SIGNALS:
-        signal.signal(sig, signal.SIG_IGN)
+        if signal.getsignal(sig) is _stop:
+            signal.signal(sig, signal.SIG_IGN)
     raise KeyboardInterrupt
 
 
@@ -122,6 +125,8 @@ def _catch_stop_signals():
         return None
     previous = {}
     for sig in STOP_SIGNALS:
+        if signal.getsignal(sig) is signal.SIG_IGN:
+            continue  # ignored by the caller (nohup, a background job): kept so
         try:
             previous[sig] = signal.signal(sig, _stop)
         except (OSError, ValueError):  # pragma: no cover - not settable here

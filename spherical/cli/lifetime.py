@@ -80,6 +80,8 @@ class StopFlag:
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
             for sig in self.signals:
+                if signal.getsignal(sig) is signal.SIG_IGN:
+                    continue  # ignored by the caller (nohup): stays ignored
                 try:
                     self._previous[sig] = signal.signal(sig, self._handler)
                 except (OSError, ValueError):  # pragma: no cover
