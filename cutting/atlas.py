@@ -13,8 +13,8 @@ import numpy as np
 
 from spherical.mesh.validate import check_arrays, check_indices, check_values
 
-__all__ = ["Atlas", "uv_signed_area", "uv_distortion", "boundary_crossings",
-           "orient2d", "crossing_pairs", "flat_triangles"]
+__all__ = ["Atlas", "uv_signed_area", "uv_distortion", "uv_face_distortion",
+           "boundary_crossings", "orient2d", "crossing_pairs", "flat_triangles"]
 
 
 @dataclass
@@ -133,25 +133,78 @@ def uv_distortion(V, F, uv):
         Bad arrays (:func:`spherical.mesh.validate.check_arrays`), or ``uv``
         not (m, 3, 2) finite numbers.
     """
-    V, F = check_arrays(V, F)
-    uv = check_values(uv, (len(F), 3, 2), name="uv", what="face")
-    P, dbl = flat_triangles(V, F)
-    A3 = 0.5 * dbl
-    Q = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], axis=2)  # (m,2,2)
-    A2 = 0.5 * uv_signed_area(uv)
-    ok = (A2 > 0) & (A3 > 0)
-    scale = np.sqrt(A3[ok].sum() / A2[ok].sum()) if ok.any() else 1.0
-    J = scale * Q[ok] @ np.linalg.inv(P[ok])
-    s = np.linalg.svd(J, compute_uv=False)
-    s1, s2 = s[:, 0], np.maximum(s[:, 1], 1e-300)
-    w = A3[ok] / A3[ok].sum()
-    conf = 0.5 * (s1 / s2 + s2 / s1)
-    det = s1 * s2
+    conformal, log_ratio, _, A3 = _face_measures(V, F, uv)
+    ok = np.isfinite(conformal)
+    w = A3[ok] / A3[ok].sum() if ok.any() else A3[ok]
+    conf = conformal[ok]
+    det = np.exp(log_ratio[ok])  # of the Jacobian of the chart scaled to the mesh's area
     return {
         "conformal": float((w * conf).sum()),
         "area": float((w * 0.5 * (det + 1.0 / det)).sum()),
         "max_conformal": float(conf.max()) if len(conf) else float("nan"),
     }
+
+
+def _face_measures(V, F, uv):
+    """Per face: conformal distortion, log area ratio (NaN where undefined),
+    flipped, 3D area (the arrays checked first)."""
+    V, F = check_arrays(V, F)
+    uv = check_values(uv, (len(F), 3, 2), name="uv", what="face")
+    P, dbl = flat_triangles(V, F)
+    A2 = 0.5 * uv_signed_area(uv)
+    A3 = 0.5 * dbl
+    flipped = ~(A2 > 0)
+    ok = ~flipped & (A3 > 0) & np.isfinite(P).all(axis=(1, 2))
+    conformal = np.full(len(A2), np.nan)
+    log_ratio = np.full(len(A2), np.nan)
+    if ok.any():
+        Q = np.stack([uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]], axis=2)  # (m,2,2)
+        s = np.linalg.svd(Q[ok] @ np.linalg.inv(P[ok]), compute_uv=False)
+        s2 = np.maximum(s[:, 1], 1e-300)
+        conformal[ok] = 0.5 * (s[:, 0] / s2 + s2 / s[:, 0])
+        scale = A3[ok].sum() / A2[ok].sum()
+        log_ratio[ok] = np.log(scale * A2[ok] / A3[ok])
+    return conformal, log_ratio, flipped, A3
+
+
+def uv_face_distortion(V, F, uv):
+    """Per-face distortion of a chart (3D triangle -> (u, v) triangle).
+
+    The per-face values whose weighted means :func:`uv_distortion` gives.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+    F : (m, 3) array_like of int
+    uv : (m, 3, 2) array_like of float
+        Per-corner (u, v).
+
+    Returns
+    -------
+    conformal : (m,) numpy float64 array
+        ``0.5 (s1/s2 + s2/s1)``; NaN on flipped, collapsed or degenerate faces.
+    log_area_ratio : (m,) numpy float64 array
+        ``log`` of the (u, v) area over the 3D area, after scaling the chart
+        to the mesh's total area (0: the face keeps its share of the area);
+        NaN where ``conformal`` is.
+    flipped : (m,) numpy bool array
+        Signed (u, v) area ``<= 0``.
+
+    Raises
+    ------
+    MeshError
+        As :func:`uv_distortion`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    >>> K, L, flipped = uv_face_distortion(V, [[0, 1, 2]], [[[0, 0], [2, 0], [0, 1]]])
+    >>> round(float(K[0]), 6), round(float(L[0]), 6), bool(flipped[0])
+    (1.25, 0.0, False)
+    """
+    conformal, log_ratio, flipped, _ = _face_measures(V, F, uv)
+    return conformal, log_ratio, flipped
 
 
 def flat_triangles(V, F):
@@ -186,8 +239,6 @@ def flat_triangles(V, F):
     Examples
     --------
     >>> import numpy as np
-
-from spherical.mesh.validate import check_arrays, check_indices, check_values
     >>> V = np.array([[0.0, 0, 0], [0, 2, 0], [0, 0, 1]])
     >>> P, dbl = flat_triangles(V, [[0, 1, 2]])
     >>> P[0].round(12).tolist(), dbl.tolist()
@@ -280,8 +331,6 @@ def crossing_pairs(P, Q, E):
     Examples
     --------
     >>> import numpy as np
-
-from spherical.mesh.validate import check_arrays, check_indices, check_values
     >>> P = np.array([[0.0, 0.0], [0.0, 1.0], [5.0, 5.0]])
     >>> Q = np.array([[1.0, 1.0], [1.0, 0.0], [6.0, 5.0]])
     >>> crossing_pairs(P, Q, np.array([[0, 1], [2, 3], [4, 5]])).tolist()

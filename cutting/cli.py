@@ -17,34 +17,7 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ["register", "run_uv", "uv_picture"]
-
-
-def uv_picture(atlas, path, *, size=1024):
-    """Draw the (u, v) triangles of an atlas into a picture (white background).
-
-    Parameters
-    ----------
-    atlas : Atlas
-    path : str or os.PathLike
-        Output ``.png`` (or another suffix of
-        :data:`spherical.mesh.io.IMAGE_FORMATS`), written atomically.
-    size : int, default: 1024
-        Width and height in pixels; ``v = 1`` is the top row.
-    """
-    import numpy as np
-    from PIL import Image, ImageDraw
-
-    from spherical.mesh.io import write_image
-
-    img = Image.new("RGB", (size, size), (255, 255, 255))
-    draw = ImageDraw.Draw(img)
-    P = np.empty_like(atlas.uv)
-    P[..., 0] = atlas.uv[..., 0] * (size - 1)
-    P[..., 1] = (1.0 - atlas.uv[..., 1]) * (size - 1)
-    for tri in P.reshape(-1, 6).tolist():  # one polygon per face (drawing)
-        draw.polygon(tri, outline=(40, 90, 200))
-    write_image(path, img)
+__all__ = ["register", "run_uv"]
 
 
 def _read_image(path):
@@ -71,14 +44,7 @@ def run_uv(args):
     together (:func:`spherical.mesh.io.output_transaction`), or none.
     """
     from spherical import errors
-    from spherical.cli.common import (
-        JSON_SUFFIXES,
-        CommandError,
-        about,
-        check_outputs,
-        write_json,
-    )
-    from spherical.maps.registry import method_names
+    from spherical.cli.common import JSON_SUFFIXES, about, check_outputs, write_json
     from spherical.mesh.io import IMAGE_FORMATS, output_transaction, read_mesh
 
     from . import checkerboard, disk_atlas, latlong_atlas, write_glb, write_obj_with_uv
@@ -88,17 +54,15 @@ def run_uv(args):
         [("output", args.output, (".obj", ".glb")),
          ("--picture", args.picture, tuple(IMAGE_FORMATS)),
          ("--report", args.report, JSON_SUFFIXES)], [mesh, args.texture])
-    if args.method not in method_names():
-        raise CommandError(f"unknown --method {args.method!r}; choose one of "
-                           + ", ".join(method_names()))
     image = _read_image(args.texture) if args.texture else None
 
     V, F = read_mesh(mesh)
     with about(f"cutting {mesh.name} ({len(V):,} vertices, {len(F):,} faces)"):
         if args.layout == "latlong":
-            from spherical.maps.parameterize import parameterize
+            from spherical.maps.parameterize import map_for_job
 
-            smap = parameterize(V, F, method=args.method)
+            # the uv job's map (balanced) unless --method names another
+            smap = map_for_job((V, F), "uv", method=args.method)
             if not smap.bijective:
                 raise errors.MeshError(
                     f"the {smap.method} map of {mesh.name} is not bijective "
@@ -131,7 +95,9 @@ def run_uv(args):
         else:
             write_glb(out, atlas, image if image is not None else checkerboard())
         if picture is not None:
-            uv_picture(atlas, picture)
+            from .picture import uv_picture
+
+            uv_picture(atlas, picture, title=mesh.name)
         if report_path is not None:
             write_json(report_path, summary)
     if not args.quiet:
@@ -148,6 +114,8 @@ def run_uv(args):
 
 def register(sub):
     """Add the ``uv`` sub-parser to ``spherical``'s sub-parsers."""
+    from spherical.maps.registry import JOBS, method_names
+
     p = sub.add_parser(
         "uv",
         help="cut a mesh open and write a (u, v) atlas (OBJ with vt, or GLB)",
@@ -158,8 +126,9 @@ def register(sub):
     )
     p.add_argument("mesh", help="mesh file (OBJ, PLY, OFF, STL, GLB)")
     p.add_argument("--layout", choices=("latlong", "disk"), default="latlong")
-    p.add_argument("--method", default="auto",
-                   help="spherical method for --layout latlong (default: auto)")
+    p.add_argument("--method", default=None, choices=method_names(),
+                   help=f"spherical method for --layout latlong (default: "
+                   f"{JOBS['uv'].method}, the uv job's map: {JOBS['uv'].why})")
     p.add_argument("--rotate", action="store_true",
                    help="latlong: put the seam where the mesh has the least area")
     p.add_argument("-o", "--output", required=True,

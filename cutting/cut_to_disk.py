@@ -42,6 +42,9 @@ def angle_defect(V, F):
         Bad arrays (:func:`spherical.mesh.validate.check_arrays`: shape, dtype,
         index range, NaN).
     """
+    # by hand: igl.gaussian_curvature gives these sums to 4e-15 and is 1.8
+    # times faster, but the seam ranks them and its last bits change the seam,
+    # for 0.1 s of a cut that takes seconds
     V, F = check_arrays(V, F)
     ang = np.empty(F.shape)
     for c in range(3):  # three corners, vectorised over faces

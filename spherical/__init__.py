@@ -23,12 +23,15 @@ globals().update({name: getattr(_errors, name) for name in _errors.EXCEPTIONS})
 
 _EXPORTS = {
     "errors": "spherical.mesh.errors",
+    "shapes": "spherical.mesh.shapes",
     # mesh
     "MeshCheck": "spherical.mesh.validate",
     "prepare": "spherical.mesh.validate",
     "check_arrays": "spherical.mesh.validate",
     "mesh_info": "spherical.mesh.validate",
     "validate_mesh": "spherical.mesh.validate",
+    "clean_mesh": "spherical.mesh.clean",
+    "CleanResult": "spherical.mesh.clean",
     "boundary_loop": "spherical.mesh.boundary",
     "map_to_circle": "spherical.mesh.boundary",
     "map_to_polygon": "spherical.mesh.boundary",
@@ -66,6 +69,7 @@ _EXPORTS = {
     "SphericalMap": "spherical.maps.result",
     "available_methods": "spherical.maps.registry",
     "parameterize": "spherical.maps.parameterize",
+    "map_for_job": "spherical.maps.parameterize",
     "Kernel": "spherical.maps.kernel",
     "is_star_shaped": "spherical.maps.kernel",
     "kernel": "spherical.maps.kernel",
@@ -76,6 +80,7 @@ _EXPORTS = {
     "split_hemispheres": "spherical.maps.hemispheres",
     "conformal_map": "spherical.maps.conformal",
     "progressive_map": "spherical.maps.progressive",
+    "balanced_map": "spherical.maps.balanced",
     "SCHEDULES": "spherical.maps.relax",
     "relax_map": "spherical.maps.relax",
     "refine_area": "spherical.maps.refine_area",

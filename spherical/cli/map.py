@@ -34,6 +34,7 @@ def run(args):
     a failure at any point leaves none of them.
     """
     from ..maps.parameterize import parameterize
+    from ..mesh.formats import output_format
     from ..mesh.io import (
         IMAGE_FORMATS,
         WRITE_SUFFIXES,
@@ -43,10 +44,14 @@ def run(args):
     )
 
     mesh = Path(args.mesh) if args.mesh is not None else bundled_mesh()
-    out = (Path(args.output) if args.output is not None
-           else default_output(mesh, "_sphere.ply"))
+    if args.output is not None:
+        # lh.NAME (FreeSurfer), .gii.gz and meshio's formats: no plain suffix
+        known = output_format(args.output, builtin=WRITE_SUFFIXES) is not None
+        out, suffixes = Path(args.output), None if known else WRITE_SUFFIXES
+    else:
+        out, suffixes = default_output(mesh, "_sphere.ply"), WRITE_SUFFIXES
     out, report_path, picture = check_outputs(
-        [("output", out, WRITE_SUFFIXES), ("--report", args.report, JSON_SUFFIXES),
+        [("output", out, suffixes), ("--report", args.report, JSON_SUFFIXES),
          ("--picture", args.picture, tuple(IMAGE_FORMATS))], [mesh])
     V, F = read_mesh(mesh)
     with about(f"mapping {mesh.name} ({len(V):,} vertices, {len(F):,} faces)"):
@@ -68,7 +73,7 @@ def run(args):
             from ..maps.picture import render_map
 
             render_map(result.V, result.F, result.S, picture,
-                       orientation=result.orientation,
+                       orientation=result.orientation, seconds=result.seconds,
                        title=f"{mesh.name}: {result.method}")
             report["picture"] = str(picture)
         if report_path is not None:

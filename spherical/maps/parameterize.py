@@ -12,11 +12,13 @@ from __future__ import annotations
 import inspect
 import time
 
+from ..mesh.clean import prepare_clean
 from ..mesh.validate import prepare
-from .registry import AUTO, available_methods, get_method
+from .registry import AUTO, available_methods, get_method, job_map
 from .result import SphericalMap
 
-__all__ = ["SphericalMap", "parameterize", "available_methods", "REFINEMENTS"]
+__all__ = ["SphericalMap", "parameterize", "map_for_job", "available_methods",
+           "REFINEMENTS"]
 
 #: The refinements :func:`parameterize` can apply after the method.
 REFINEMENTS = {
@@ -40,7 +42,7 @@ def _refiner(name):
 
 
 def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
-                 **options):
+                 clean=False, **options):
     """Map a closed genus-0 mesh onto the unit sphere.
 
     Parameters
@@ -59,9 +61,19 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
         orientation; ``"isometric"``: towards an isometry, lowering the
         conformal and the area distortion together
         (:func:`spherical.refine_isometric`, flip-safe too).  Both need a
-        bijective map (and raise otherwise).
+        bijective map (and raise otherwise); from a map whose parts are
+        crushed (largest area ratio above
+        :data:`spherical.maps.policy.CRUSHED`) both start from the balanced
+        map instead, as the reason says.
     progress : bool, default: False
         Show a progress bar for methods that iterate.
+    clean : bool, default: False
+        First drop the vertices that belong to no face and merge exactly
+        coincident vertices (:func:`spherical.mesh.clean.clean_mesh`), and
+        nothing else; the result's ``V``, ``F`` and ``S`` are then those of
+        the cleaned mesh, ``result.options["clean"]`` holds the counts
+        (``dropped``, ``merged``) and the ``index`` from input to output
+        vertices (-1 for dropped), and a warning says what was done.
     **options
         Passed to the method (see its function, e.g.
         :func:`spherical.tutte_map`); ``auto`` takes none.
@@ -111,20 +123,78 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
             raise ValueError(
                 f"method {method!r} takes no option {', '.join(map(repr, unknown))}; "
                 f"its options are: {', '.join(known)}")
-    from .policy import run
+    from .policy import refinement_start, run
 
     t0 = time.perf_counter()
-    check = prepare(mesh, F)
+    if clean:
+        check, cleaning = prepare_clean(mesh, F)
+    else:
+        check, cleaning = prepare(mesh, F), None
     t_valid = time.perf_counter() - t0
     result = run(method, check, options, progress=progress, started=t0)
     if refine is not None:
+        # a map with crushed parts gives way to the balanced map first
+        result = refinement_start(result, check, refine, progress=progress)
         ref = _refiner(refine)(check, S=result.S, progress=progress)
         result.S = ref.S
         result.flipped, result.collapsed = ref.flipped, ref.collapsed
         result.refinement = ref.details
         result.warnings = result.warnings + [w for w in ref.warnings
                                              if w not in result.warnings]
+    if cleaning is not None:
+        result.options["clean"] = cleaning.as_dict()
+        if cleaning.changed:
+            result.warnings = [cleaning.summary()] + result.warnings
     result.validation_seconds = t_valid
     result.seconds = time.perf_counter() - t0
     result._report = None  # the fields changed: report anew
+    return result
+
+
+def map_for_job(mesh, job, F=None, *, method=None, refine=None, progress=False,
+                **options):
+    """The map a job uses: the job's default (:data:`spherical.maps.registry.JOBS`)
+    unless ``method`` (and ``refine``) name another.
+
+    Parameters
+    ----------
+    mesh, F
+        As :func:`parameterize`.
+    job : str
+        ``"map"``, ``"batch"``, ``"remesh"``, ``"uv"``, ``"correspond"`` or
+        ``"morph"``.
+    method : str, optional
+        Override the job's method (then ``refine`` is taken as given, None
+        meaning none).
+    refine : {None, "area", "isometric"}, optional
+        Override the job's refinement.
+    progress : bool, default: False
+    **options
+        Passed to the method.
+
+    Returns
+    -------
+    SphericalMap
+        Its ``reason`` starts with why the job uses that map.
+
+    Examples
+    --------
+    >>> from spherical import icosphere
+    >>> from spherical.maps.parameterize import map_for_job
+    >>> r = map_for_job(icosphere(2), "remesh")
+    >>> r.method, r.reason.split(":")[0]
+    ('balanced', 'remesh uses the balanced map by default')
+    """
+    spec = job_map(job)
+    if method is None:
+        method = spec.method
+        if refine is None:
+            refine = spec.refine
+        why = f"{job} uses the {method} map by default: {spec.why}"
+    else:
+        why = f"{job} uses the {method} map, as asked"
+    result = parameterize(mesh, F, method=method, refine=refine, progress=progress,
+                          **options)
+    result.reason = f"{why}; {result.reason}" if result.reason else why
+    result._report = None
     return result

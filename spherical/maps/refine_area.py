@@ -21,7 +21,7 @@ circle span a chordal triangle whose area stays about ``L^3 / 16`` (its
 sagitta) however close to the great circle they get, and the spherical
 triangle can pass through zero and flip while its chordal area barely
 changes.  ``log |N|`` alone is then no barrier: on the progressive map of
-the corpus scorpion, 12,508 faces had ``det / |N| < 0.5`` (long slivers
+a shape with many long thin legs, 12,508 faces had ``det / |N| < 0.5`` (long slivers
 along great circles, edges up to 0.9 rad against a median of 0.03) and the
 Newton steps of a chordal-only energy pushed them through zero at step
 lengths down to 3e-5, so the flip-safe line search froze the refinement
@@ -42,7 +42,7 @@ tangential displacement of all vertices at once, ``(H + mu R) u = -g``:
   6 x 6 face block projected onto its positive eigenvalues.  The second
   derivative of ``det`` is what sees a step that keeps the linearised area of
   a sliver right but shears it through zero; without it the step length on
-  the scorpion stayed at 1/64.
+  the many-legged shape stayed at 1/64.
 * a face whose linearised oriented area the step drives below
   ``1 - _STIFFEN`` of its value has its Gauss-Newton weight raised (by the
   square of the overshoot, remembered and halved on later steps), the
@@ -60,7 +60,7 @@ tangential displacement of all vertices at once, ``(H + mu R) u = -g``:
   by orders of magnitude (the protrusions of a Tutte map) do not dominate
   the step; when that step does not go downhill for the true energy (a few
   far-off faces can outweigh the clip, as on the progressive map of the
-  corpus bumpy, which then stalled at 0.48), the exact gradient is used.
+  radially bumpy sphere, which then stalled at 0.48), the exact gradient is used.
 * after a step of length at least 1/2 the factorisation serves the next
   step too (at most ``reuse`` steps): the model was good.
 
@@ -71,7 +71,7 @@ the first did at least a quarter of the global step's work): the vertices of
 one independent set (no two in a face; about 7 sets) move at once, each by a
 Newton step of the energy of its own star with backtracking.  Within a star
 ``det`` and ``N`` are affine in the moving vertex, so these moves are exact
-where the global linearisation is poorest (around slivers); on the scorpion
+where the global linearisation is poorest (around slivers); on the many-legged shape
 the first sweep took 18% off the energy where the global step took 2%.
 Every accepted state has every face positively oriented, so the result is
 bijective by construction, and the energy decreases at every step.
@@ -94,6 +94,7 @@ import scipy.sparse as sp
 from ..mesh import errors
 from ..mesh.geometry import cross, double_areas
 from ..mesh.sparse import SPDSequence
+from ..mesh.topology import vertex_colouring
 from ..sphere.metrics import collapsed_mask, distortion_summary, triple_products
 from ..sphere.mobius import mobius_normalize
 from ..sphere.tangent import tangent_basis
@@ -251,7 +252,7 @@ class _System:
         rem = (entry - 4 * vptr[v]) % (2 * length[v])
         s = vptr[v] + rem // 2
         self.indices = (2 * (vkeys[s] % n) + rem % 2).astype(np.int32)
-        self.classes = _colour_classes(F, n, self.ei, self.ej) if sweeps else []
+        self.classes = vertex_colouring(F, n, self.ei, self.ej) if sweeps else []
         self.factors = None
 
     def laplacian(self, t1, t2):
@@ -273,54 +274,6 @@ class _System:
             self.factors = SPDSequence(step="area refinement")
         H = sp.csr_matrix((data, self.indices, self.indptr), shape=(nd, nd))
         return self.factors.factor(H, slot)
-
-
-def _colour_classes(F, n, ei, ej):
-    """Independent sets of vertices (no two in one face) covering all vertices.
-
-    Jones-Plassmann colouring: in each round the uncoloured vertices whose
-    random priority beats all their uncoloured neighbours' take the smallest
-    colour none of their neighbours has (a bit mask per vertex), so a colour
-    is reused across rounds and there are few classes (about 7 on the
-    corpus).  Each class comes with its corners: the incident faces ``f``,
-    the class-local vertex of each corner and the two other vertices.
-    """
-    prio = np.random.default_rng(0).random(n)
-    colour = np.full(n, -1, dtype=np.int64)
-    used = np.zeros(n, dtype=np.int64)  # bit c: a neighbour has colour c
-    bits = 62  # colours kept in the mask; a vertex that finds them all taken
-    full = (1 << bits) - 1  # (degree > 62) gets a colour of its own round
-    left = np.ones(n, dtype=bool)
-    rounds = 0
-    while left.any():
-        nb = np.full(n, -1.0)
-        live = left[ej]
-        np.maximum.at(nb, ei[live], prio[ej[live]])
-        pick = np.flatnonzero(left & (prio > nb))
-        u = used[pick] & full
-        free = ~u & (u + 1)  # lowest zero bit
-        c = np.log2(np.maximum(free, 1).astype(np.float64)).astype(np.int64)
-        colour[pick] = np.where(u == full, bits + rounds, c)
-        left[pick] = False
-        new = np.zeros(n, dtype=bool)
-        new[pick[colour[pick] < bits]] = True
-        sel = new[ej]
-        np.bitwise_or.at(used, ei[sel], np.left_shift(1, colour[ej[sel]]))
-        rounds += 1
-    fv = F.ravel()
-    order = np.argsort(fv, kind="stable")
-    f_of, k_of = order // 3, order % 3
-    start = np.searchsorted(fv[order], np.arange(n + 1))
-    classes = []
-    for c in np.unique(colour):
-        C = np.flatnonzero(colour == c)
-        cnt = start[C + 1] - start[C]
-        first = np.repeat(start[C] - np.concatenate([[0], np.cumsum(cnt)[:-1]]), cnt)
-        idx = first + np.arange(cnt.sum())
-        f, k = f_of[idx], k_of[idx]
-        classes.append((C, f, np.repeat(np.arange(len(C)), cnt),
-                        F[f, (k + 1) % 3], F[f, (k + 2) % 3]))
-    return classes
 
 
 def _face_terms(system, st, w, t1, t2, mult, gradient_only=False):
@@ -426,8 +379,9 @@ def _line_search(st, D, F, w, log_w, margin):
     stays above its floor and the energy decreases.  All vertices take the
     same ``t``: holding back the vertices of the faces that would fall below
     their floor (the first version did) shears their neighbours, which then
-    fall below theirs -- on the Tutte map of the bunny 65 such faces became
-    189 after the per-vertex halvings, on the progressive map of the scorpion
+    fall below theirs -- on the Tutte map of a scanned animal 65 such faces
+    became 189 after the per-vertex halvings, on the progressive map of the
+    many-legged shape
     they froze most of the mesh.
     """
     floor = _floor(st.det, margin)
