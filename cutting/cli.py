@@ -21,61 +21,60 @@ __all__ = ["register", "run_uv"]
 
 
 def _read_image(path):
+    """The texture image as an RGB array, or a CommandError saying why not."""
     import numpy as np
-    from PIL import Image
+    from PIL import Image, UnidentifiedImageError
 
-    with Image.open(os.fspath(path)) as im:
-        return np.asarray(im.convert("RGB"))
+    from spherical.cli.common import CommandError
+
+    if not Path(path).is_file():
+        raise CommandError(f"cannot read --texture {path}: no such file")
+    try:
+        with Image.open(os.fspath(path)) as im:
+            return np.asarray(im.convert("RGB"))
+    except (UnidentifiedImageError, OSError, ValueError) as exc:
+        raise CommandError(f"cannot read --texture {path}: not an image Pillow can "
+                           f"read ({type(exc).__name__}: {exc})") from exc
 
 
 def run_uv(args):
-    """Run ``spherical uv`` on parsed arguments; returns the exit status."""
+    """Run ``spherical uv`` on parsed arguments; returns the exit status.
+
+    Every output is checked before any work and all of them are written
+    together (:func:`spherical.mesh.io.output_transaction`), or none.
+    """
     from spherical import errors
-    from spherical.cli.common import write_json
-    from spherical.mesh.io import read_mesh
+    from spherical.cli.common import JSON_SUFFIXES, about, check_outputs, write_json
+    from spherical.mesh.io import IMAGE_FORMATS, output_transaction, read_mesh
 
     from . import checkerboard, disk_atlas, latlong_atlas, write_glb, write_obj_with_uv
 
     mesh = Path(args.mesh)
-    out = Path(args.output)
-    suffix = out.suffix.lower()
-    if suffix not in (".obj", ".glb"):
-        raise errors.MeshError(f"output {out} must end in .obj or .glb")
-    if out.exists() and out.resolve() == mesh.resolve():
-        raise errors.MeshError(f"output {out} is the input file; name another output")
-    for extra in (args.picture, args.report):
-        if extra is not None and not Path(extra).resolve().parent.exists():
-            raise errors.MeshError(f"cannot write {extra}: its folder does not exist")
-    if not out.resolve().parent.exists():
-        raise errors.MeshError(f"cannot write {out}: its folder does not exist")
+    out, picture, report_path = check_outputs(
+        [("output", args.output, (".obj", ".glb")),
+         ("--picture", args.picture, tuple(IMAGE_FORMATS)),
+         ("--report", args.report, JSON_SUFFIXES)], [mesh, args.texture])
     image = _read_image(args.texture) if args.texture else None
 
     V, F = read_mesh(mesh)
-    if args.layout == "latlong":
-        from spherical.maps.parameterize import map_for_job
+    with about(f"cutting {mesh.name} ({len(V):,} vertices, {len(F):,} faces)"):
+        if args.layout == "latlong":
+            from spherical.maps.parameterize import map_for_job
 
-        # the uv job's map (balanced) unless --method names another
-        smap = map_for_job((V, F), "uv", method=args.method)
-        if not smap.bijective:
-            raise errors.MeshError(
-                f"the {smap.method} map of {mesh.name} is not bijective "
-                f"({smap.flipped} flipped faces); a latlong atlas needs a "
-                "bijective map: try another "
-                "--method or --layout disk"
-            )
-        atlas = latlong_atlas(V, F, smap.S, rotate=args.rotate)
-        method = smap.method
-    else:
-        atlas = disk_atlas(V, F)
-        method = atlas.report["init"]
-    if suffix == ".obj":
-        write_obj_with_uv(out, V, F, atlas.uv)
-    else:
-        write_glb(out, atlas, image if image is not None else checkerboard())
-    if args.picture:
-        from .picture import uv_picture
-
-        uv_picture(atlas, args.picture, title=mesh.name)
+            # the uv job's map (balanced) unless --method names another
+            smap = map_for_job((V, F), "uv", method=args.method)
+            if not smap.bijective:
+                raise errors.MeshError(
+                    f"the {smap.method} map of {mesh.name} is not bijective "
+                    f"({smap.flipped} flipped faces); a latlong atlas needs a "
+                    "bijective map: try another "
+                    "--method or --layout disk"
+                )
+            atlas = latlong_atlas(V, F, smap.S, rotate=args.rotate)
+            method = smap.method
+        else:
+            atlas = disk_atlas(V, F)
+            method = atlas.report["init"]
     r = atlas.report
     summary = {
         "input": str(mesh),
@@ -90,8 +89,17 @@ def run_uv(args):
         "distortion": r["distortion"],
         "seconds": float(r["seconds"]),
     }
-    if args.report:
-        write_json(args.report, summary)
+    with output_transaction():
+        if out.suffix.lower() == ".obj":
+            write_obj_with_uv(out, V, F, atlas.uv)
+        else:
+            write_glb(out, atlas, image if image is not None else checkerboard())
+        if picture is not None:
+            from .picture import uv_picture
+
+            uv_picture(atlas, picture, title=mesh.name)
+        if report_path is not None:
+            write_json(report_path, summary)
     if not args.quiet:
         print(
             f"{mesh.name}: {atlas.layout} atlas ({method}) -> {out}: "
@@ -127,7 +135,8 @@ def register(sub):
                    help="output .obj (v, vt, f v/vt) or .glb (textured)")
     p.add_argument("--texture", default=None,
                    help="image for the .glb texture (default: a checkerboard)")
-    p.add_argument("--picture", default=None, help="write a PNG of the (u, v) layout")
-    p.add_argument("--report", default=None, help="write a JSON summary")
+    p.add_argument("--picture", default=None,
+                   help="write a picture (.png, .jpg, ...) of the (u, v) layout")
+    p.add_argument("--report", default=None, help="write a JSON summary (.json)")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=run_uv)

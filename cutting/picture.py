@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from spherical.mesh.io import write_image
 from spherical.mesh.objects import to_polydata
 from spherical.mesh.render import add_log_scalars, log_annotations, offscreen_plotter
 from spherical.mesh.topology import unique_edges
@@ -42,7 +43,8 @@ def uv_picture(atlas, path, *, size=700, title=None):
     atlas : Atlas
         From :func:`cutting.latlong_atlas` or :func:`cutting.disk_atlas`.
     path : str or os.PathLike
-        Output ``.png``.
+        Output ``.png`` (or another suffix of
+        :data:`spherical.mesh.io.IMAGE_FORMATS`), written atomically.
     size : int, default: 700
         Height of the picture in pixels (each of its two panels is 1.5 times
         as wide, the colour bar beside the chart).
@@ -104,7 +106,8 @@ def uv_picture(atlas, path, *, size=700, title=None):
         plotter.subplot(0, 0)
         plotter.add_text(figures if title is None else f"{title}\n{figures}",
                          position="upper_left", font_size=11, color="black")
-        plotter.screenshot(str(path))
+        image = plotter.screenshot(return_img=True)
     finally:
         plotter.close()
+    write_image(path, image)
     return path

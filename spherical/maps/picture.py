@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..mesh.io import write_image
 from ..mesh.objects import to_polydata
 from ..mesh.render import (
     add_log_scalars,
@@ -90,7 +91,8 @@ def render_map(V, F, S, path, *, orientation=1, title=None, seconds=None,
     S : (n, 3) array_like of float
         The spherical map.
     path : str or os.PathLike
-        Output PNG.
+        Output picture (``.png``, ``.jpg``, ...: a suffix of
+        :data:`spherical.mesh.io.IMAGE_FORMATS`), written atomically.
     orientation : int, default: 1
         +1 for outward faces, -1 for inward (as the map's report says).
     title : str, optional
@@ -194,9 +196,10 @@ def render_map(V, F, S, path, *, orientation=1, title=None, seconds=None,
         plotter.subplot(0, 0)
         plotter.add_text(_figures(title, summary, seconds), position="upper_left",
                          font_size=11, color="black")
-        plotter.screenshot(str(path))
+        image = plotter.screenshot(return_img=True)
     finally:
         plotter.close()
+    write_image(path, image)
     return path
 
 

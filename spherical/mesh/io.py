@@ -1,14 +1,19 @@
 """Reading and writing meshes and spherical maps.
 
-Meshes are read through trimesh with ``process=False`` so that the vertex order
-and the faces are exactly those of the file (no merging, no re-ordering, OBJ
-texture coordinates do not split vertices).  Every error of the loader is
-turned into a :class:`~spherical.mesh.errors.MeshReadError` naming the file.
+OBJ, PLY, OFF and STL are read by the strict readers of
+:mod:`spherical.mesh.readers`, GLB and glTF by trimesh with ``process=False``
+after their container is checked, so that the vertex order and the faces are
+exactly those of the file (no merging, no re-ordering, OBJ texture
+coordinates do not split vertices).  Every problem of a file is a
+:class:`~spherical.mesh.errors.MeshReadError` naming the file and saying what
+is wrong where.
 """
 
 from __future__ import annotations
 
+import itertools
 import os
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -16,14 +21,19 @@ import numpy as np
 
 from . import formats
 from .errors import MeshReadError
+from .readers import check_gltf, read_obj, read_off, read_ply, read_stl
 
 __all__ = ["read_mesh", "write_mesh", "read_map", "bundled_mesh", "jsonable",
-           "atomic_output", "MESH_SUFFIXES", "WRITE_SUFFIXES"]
+           "atomic_output", "output_transaction", "OutputTransaction",
+           "temporary_name", "remove_pending", "write_image", "IMAGE_FORMATS",
+           "MESH_SUFFIXES", "WRITE_SUFFIXES"]
 
 MESH_SUFFIXES = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
 _OWN_SUFFIXES = MESH_SUFFIXES
 # the formats read through nibabel, pyvista and meshio (spherical.mesh.formats)
 MESH_SUFFIXES += formats.READ_SUFFIXES
+
+_READERS = {".obj": read_obj, ".ply": read_ply, ".off": read_off}
 
 #: The suffixes :func:`write_mesh` writes.
 WRITE_SUFFIXES = (".ply", ".obj", ".npz")
@@ -31,19 +41,65 @@ _OWN_WRITE = WRITE_SUFFIXES
 WRITE_SUFFIXES += formats.WRITE_SUFFIXES
 
 
+# the temporary files this process is writing, for a signal handler that
+# must remove them before the process ends (remove_pending)
+_PENDING = set()
+_LOCAL = threading.local()
+_COUNTER = itertools.count()
+
+
+def temporary_name(path):
+    """The temporary file :func:`atomic_output` writes ``path`` under.
+
+    ``NAME.PID-K.part`` in the same folder (so the final rename stays on one
+    file system): unique to this process and this write, so two processes,
+    or two writes of one process, writing the same output never share a
+    temporary file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    path = Path(os.fspath(path))
+    return path.with_name(f"{path.name}.{os.getpid()}-{next(_COUNTER)}.part")
+
+
+def _named(exc, path):
+    """``exc`` (an OSError) as one naming ``path`` rather than a temporary."""
+    if exc.filename == os.fspath(path):
+        return exc
+    if exc.errno is None:
+        return type(exc)(f"cannot write {path}: {exc}")
+    return type(exc)(exc.errno, exc.strerror, os.fspath(path))
+
+
+def _discard(tmp):
+    try:
+        os.remove(tmp)
+    except OSError:  # never created, or already gone
+        pass
+    _PENDING.discard(tmp)
+
+
 @contextmanager
 def atomic_output(path):
     """Write a file under a temporary name and give it its name when complete.
 
-    The context yields ``path`` with ``.part`` appended, in the same folder
-    (so the final rename stays on one file system).  When the block ends
-    normally the temporary file is renamed onto ``path`` (:func:`os.replace`,
-    atomic on POSIX and Windows), so ``path`` is never seen half written and
-    an older file of that name stays whole until the new one is complete.
-    When the block raises (any exception, ``KeyboardInterrupt`` included)
-    the temporary file is removed and the exception propagates; an
-    ``OSError`` is raised again naming ``path`` rather than the temporary
-    file.
+    The context yields a temporary name in the same folder
+    (:func:`temporary_name`).  When the block ends normally the temporary
+    file is renamed onto ``path`` (:func:`os.replace`, atomic on POSIX and
+    Windows), so ``path`` is never seen half written and an older file of
+    that name stays whole until the new one is complete; inside an
+    :func:`output_transaction` the rename waits for the transaction to
+    succeed.  When the block raises (any exception, ``KeyboardInterrupt``
+    included) the temporary file is removed and the exception propagates; an
+    ``OSError`` (a full disk, a file size limit, a folder in the way) is
+    raised again naming ``path`` rather than the temporary file.  A symbolic
+    link is written through: its target gets the content.
 
     Parameters
     ----------
@@ -53,8 +109,8 @@ def atomic_output(path):
     Yields
     ------
     tmp : pathlib.Path
-        Where to write: ``path`` with ``.part`` appended.  Writers that pick
-        the format from the suffix must be told the format.
+        Where to write (its suffix is ``.part``: writers that pick the format
+        from the suffix must be told the format).
 
     Raises
     ------
@@ -71,68 +127,203 @@ def atomic_output(path):
     ('complete', False)
     """
     path = Path(os.fspath(path))
-    tmp = path.with_name(path.name + ".part")
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
+    tmp = temporary_name(path)
+    _PENDING.add(tmp)
+    transaction = _current_transaction()
     try:
         yield tmp
-        os.replace(tmp, path)
+        if transaction is not None:
+            transaction.add(tmp, path)
+        else:
+            os.replace(tmp, path)
+            _PENDING.discard(tmp)
     except BaseException as exc:
-        try:
-            os.remove(tmp)
-        except OSError:  # never created, or already gone
-            pass
-        if isinstance(exc, OSError) and exc.filename != os.fspath(path):
-            if exc.errno is None:
-                raise type(exc)(f"cannot write {path}: {exc}") from exc
-            raise type(exc)(exc.errno, exc.strerror, os.fspath(path)) from exc
+        _discard(tmp)
+        if isinstance(exc, OSError):
+            named = _named(exc, path)
+            if named is not exc:
+                raise named from exc
         raise
 
 
-def _load_obj_positions(path):
-    """Read ``v`` and ``f`` lines of an OBJ file, keeping position indices.
+class OutputTransaction:
+    """Outputs written together: all of them get their names, or none does.
 
-    trimesh's OBJ loader, even with ``process=False``, splits vertices where
-    texture coordinates differ; this reader keeps the file's own vertex list.
-    Polygons are fan-triangulated.
+    Made by :func:`output_transaction`; every :func:`atomic_output` inside
+    it registers its complete temporary file here instead of renaming it.
     """
-    verts = []
-    faces = []
-    with open(path, "r", errors="replace") as fh:
-        for lineno, line in enumerate(fh, 1):
-            if line.startswith("v "):
-                parts = line.split()
-                if len(parts) < 4:
-                    raise MeshReadError(
-                        f"cannot read {path}: line {lineno} has a vertex with "
-                        f"{len(parts) - 1} coordinates, expected 3"
-                    )
+
+    def __init__(self):
+        self.files = []  # (temporary, path, path existed before)
+
+    def add(self, tmp, path):
+        """Register a complete temporary file ``tmp`` for ``path``."""
+        self.files.append((tmp, path, os.path.lexists(path)))
+
+    def commit(self):
+        """Rename every temporary file onto its path, in the order written.
+
+        Raises
+        ------
+        OSError
+            A rename failed (naming the output): the temporary files left
+            are removed, and so are the outputs this transaction created.
+        """
+        done = []
+        try:
+            for tmp, path, existed in self.files:
                 try:
-                    verts.append([float(parts[1]), float(parts[2]), float(parts[3])])
-                except ValueError as exc:
-                    raise MeshReadError(
-                        f"cannot read {path}: line {lineno} is not a vertex "
-                        f"({line.strip()[:60]!r})"
-                    ) from exc
-            elif line.startswith("f "):
-                parts = line.split()[1:]
-                try:
-                    idx = [int(p.split("/")[0]) for p in parts]
-                except ValueError as exc:
-                    raise MeshReadError(
-                        f"cannot read {path}: line {lineno} is not a face "
-                        f"({line.strip()[:60]!r})"
-                    ) from exc
-                if len(idx) < 3:
-                    raise MeshReadError(
-                        f"cannot read {path}: line {lineno} has a face with "
-                        f"{len(idx)} vertices"
-                    )
-                # OBJ indices are 1-based; negative ones count from the end
-                idx = [i - 1 if i > 0 else len(verts) + i for i in idx]
-                for k in range(1, len(idx) - 1):
-                    faces.append((idx[0], idx[k], idx[k + 1]))
-    V = np.asarray(verts, dtype=np.float64).reshape(-1, 3)
-    F = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    return V, F
+                    os.replace(tmp, path)
+                except OSError as exc:
+                    raise _named(exc, path) from exc
+                _PENDING.discard(tmp)
+                done.append((path, existed))
+        except BaseException:
+            for path, existed in done:
+                if not existed:
+                    _discard(path)
+            self.rollback()
+            raise
+        self.files = []
+
+    def rollback(self):
+        """Remove every temporary file not yet renamed."""
+        for tmp, _, _ in self.files:
+            _discard(tmp)
+        self.files = []
+
+
+def _current_transaction():
+    stack = getattr(_LOCAL, "transactions", None)
+    return stack[-1] if stack else None
+
+
+@contextmanager
+def output_transaction():
+    """Make the outputs written inside the block appear together, or not at all.
+
+    Every :func:`atomic_output` inside the block (whoever calls it:
+    :func:`write_mesh`, a JSON report, a picture) writes its temporary file
+    and waits; when the block ends normally every file is renamed onto its
+    name in the order written, and when it raises (any exception, Ctrl-C
+    included) every temporary file is removed, so a command that fails half
+    way (its report folder is read-only, the disk fills up, a signal stops
+    it) leaves no output behind and overwrites none.  Transactions nest: an
+    inner one commits into the outer one.
+
+    Yields
+    ------
+    OutputTransaction
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> try:
+    ...     with output_transaction():
+    ...         with atomic_output(d / "a.txt") as tmp:
+    ...             _ = tmp.write_text("first")
+    ...         raise RuntimeError("the second output failed")
+    ... except RuntimeError:
+    ...     pass
+    >>> sorted(p.name for p in d.iterdir())
+    []
+    """
+    outer = _current_transaction()
+    t = OutputTransaction()
+    stack = getattr(_LOCAL, "transactions", None)
+    if stack is None:
+        stack = _LOCAL.transactions = []
+    stack.append(t)
+    try:
+        yield t
+    except BaseException:
+        stack.pop()
+        t.rollback()
+        raise
+    stack.pop()
+    if outer is not None:
+        outer.files.extend(t.files)
+        t.files = []
+    else:
+        t.commit()
+
+
+def remove_pending():
+    """Remove the temporary files this process is writing; returns how many.
+
+    For a signal handler or a watchdog that ends the process at once
+    (``os._exit``) and must leave no partial output behind.
+    """
+    count = 0
+    for tmp in list(_PENDING):
+        try:
+            os.remove(tmp)
+            count += 1
+        except OSError:
+            pass
+        _PENDING.discard(tmp)
+    return count
+
+
+#: The picture formats :func:`write_image` writes, by suffix (Pillow names).
+IMAGE_FORMATS = {".png": "PNG", ".jpg": "JPEG", ".jpeg": "JPEG", ".bmp": "BMP",
+                 ".tif": "TIFF", ".tiff": "TIFF", ".gif": "GIF"}
+
+
+def write_image(path, image, **options):
+    """Write a picture atomically, its format from the suffix.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A suffix of :data:`IMAGE_FORMATS`.
+    image : (h, w, 3) or (h, w, 4) numpy uint8 array or PIL.Image.Image
+    **options
+        Passed to ``PIL.Image.Image.save``.
+
+    Raises
+    ------
+    ValueError
+        Unknown suffix.
+    """
+    from PIL import Image
+
+    path = Path(os.fspath(path))
+    fmt = IMAGE_FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise ValueError(f"cannot write {path}: unknown picture format "
+                         f"{path.suffix!r}; use " + ", ".join(IMAGE_FORMATS))
+    img = image if isinstance(image, Image.Image) else Image.fromarray(
+        np.asarray(image))
+    if fmt == "JPEG" and img.mode == "RGBA":
+        img = img.convert("RGB")
+    with atomic_output(path) as tmp:
+        img.save(tmp, format=fmt, **options)
+    return path
+
+
+def _load_trimesh(path):
+    """A GLB or glTF file through trimesh (its container already checked)."""
+    import trimesh
+
+    try:
+        loaded = trimesh.load(str(path), process=False, force="mesh")
+    except Exception as exc:  # the loaders raise many kinds of exception
+        raise MeshReadError(
+            f"cannot read {path}: the {path.suffix.lower()[1:]} file is not a valid "
+            f"triangle mesh (the glTF loader stopped with {type(exc).__name__}: "
+            f"{str(exc)[:200]})"
+        ) from exc
+    if not isinstance(loaded, trimesh.Trimesh):
+        raise MeshReadError(
+            f"cannot read {path}: it holds a {type(loaded).__name__}, "
+            "not a triangle mesh"
+        )
+    return (np.asarray(loaded.vertices, dtype=np.float64),
+            np.asarray(loaded.faces, dtype=np.int64))
 
 
 def _merge_exact(V, F):
@@ -192,32 +383,27 @@ def read_mesh(path):
         )
     if path.stat().st_size == 0:
         raise MeshReadError(f"cannot read {path}: the file is empty")
-    if suffix == ".obj":
-        try:
-            V, F = _load_obj_positions(path)
-        except MeshReadError:
-            raise
-        except (OSError, UnicodeDecodeError) as exc:
-            raise MeshReadError(f"cannot read {path}: {exc}") from exc
-    else:
-        import trimesh
-
-        try:
-            loaded = trimesh.load(str(path), process=False, force="mesh")
-        except Exception as exc:  # the loaders raise many kinds of exception
-            raise MeshReadError(
-                f"cannot read {path} as a triangle mesh: "
-                f"{type(exc).__name__}: {exc}"
-            ) from exc
-        if not isinstance(loaded, trimesh.Trimesh):
-            raise MeshReadError(
-                f"cannot read {path}: it holds a {type(loaded).__name__}, "
-                "not a triangle mesh"
-            )
-        V = np.asarray(loaded.vertices, dtype=np.float64)
-        F = np.asarray(loaded.faces, dtype=np.int64)
-        if suffix == ".stl" and len(V):
-            V, F = _merge_exact(V, F)
+    try:
+        if suffix in _READERS:
+            V, F = _READERS[suffix](path)
+        elif suffix == ".stl":
+            P = read_stl(path)
+            V, F = _merge_exact(P, np.arange(len(P), dtype=np.int64).reshape(-1, 3))
+        else:
+            check_gltf(path)
+            V, F = _load_trimesh(path)
+    except MeshReadError:
+        raise
+    except OSError as exc:
+        raise MeshReadError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    except MemoryError as exc:
+        raise MemoryError(f"out of memory reading {path} "
+                          f"({path.stat().st_size:,} bytes)") from exc
+    if V.ndim != 2 or V.shape[1] != 3 or F.ndim != 2 or F.shape[1] != 3:
+        raise MeshReadError(
+            f"cannot read {path} as a triangle mesh: its positions have shape "
+            f"{V.shape} and its faces {F.shape}, expected (n, 3) and (m, 3)"
+        )
     if len(V) == 0 or len(F) == 0:
         raise MeshReadError(
             f"cannot read {path} as a triangle mesh: it has {len(V)} vertices "
@@ -328,19 +514,63 @@ def write_mesh(path, V, F, S=None, *, overwrite=True, format=None):
 def read_map(path):
     """Read a spherical map written by :func:`write_mesh` as NPZ.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An ``.npz`` file with arrays ``V`` (n, 3), ``F`` (m, 3) of integers
+        and, optionally, ``S`` (n, 3).
+
     Returns
     -------
     V, F, S : numpy arrays
-        ``S`` is None when the file holds no map.
+        float64, int64, float64; ``S`` is None when the file holds no map.
+
+    Raises
+    ------
+    MeshReadError
+        The file is missing, a folder, not an NPZ archive (or a damaged one),
+        lacks ``V`` or ``F``, holds objects rather than numbers, or holds
+        arrays of the wrong shape or type.
     """
+    import zipfile
+
     path = Path(os.fspath(path))
+    if not path.exists():
+        raise MeshReadError(f"cannot read {path}: no such file")
+    if path.is_dir():
+        raise MeshReadError(f"cannot read {path}: it is a folder, not a map file")
+    what = f"cannot read {path} as a spherical map"
     try:
-        with np.load(path) as data:
-            V = np.asarray(data["V"], dtype=np.float64)
-            F = np.asarray(data["F"], dtype=np.int64)
-            S = np.asarray(data["S"], dtype=np.float64) if "S" in data else None
-    except (OSError, KeyError, ValueError) as exc:
-        raise MeshReadError(f"cannot read {path} as a spherical map: {exc}") from exc
+        with np.load(path, allow_pickle=False) as data:
+            if not hasattr(data, "files"):
+                raise MeshReadError(f"{what}: it is a single .npy array, not an "
+                                    "NPZ archive of V, F and S")
+            missing = [k for k in ("V", "F") if k not in data.files]
+            if missing:
+                raise MeshReadError(
+                    f"{what}: it has no array {' or '.join(missing)} (it holds "
+                    f"{', '.join(data.files) or 'nothing'}); write maps with "
+                    "`spherical map -o OUT.npz`")
+            arrays = {k: data[k] for k in ("V", "F", "S") if k in data.files}
+    except MeshReadError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise MeshReadError(f"{what}: not a complete NPZ archive "
+                            f"({type(exc).__name__}: {exc})") from exc
+    for k, a in arrays.items():
+        kind = "iu" if k == "F" else "fiu"
+        if a.ndim != 2 or a.shape[1] != 3 or a.dtype.kind not in kind:
+            raise MeshReadError(
+                f"{what}: array {k} has shape {a.shape} and dtype {a.dtype}, "
+                f"expected (n, 3) {'integers' if k == 'F' else 'numbers'}")
+    V = np.asarray(arrays["V"], dtype=np.float64)
+    F = np.asarray(arrays["F"], dtype=np.int64)
+    S = arrays.get("S")
+    if S is not None:
+        if len(S) != len(V):
+            raise MeshReadError(f"{what}: S has {len(S)} rows and V {len(V)}; the "
+                                "map needs one point per vertex")
+        S = np.asarray(S, dtype=np.float64)
     return V, F, S
 
 

@@ -25,10 +25,180 @@ from .errors import SHOW, first_indices
 
 __all__ = ["check_arrays", "check_sphere_points", "check_orientation", "mesh_info",
            "validate_mesh", "diagnose", "Diagnosis", "prepare", "MeshCheck",
-           "HalfEdges"]
+           "HalfEdges", "COORDINATE_RANGE", "check_values", "check_indices"]
+
+#: The coordinates float64 geometry handles: the largest absolute coordinate
+#: must be at most ``COORDINATE_RANGE[1]`` and the extent of a mesh (its
+#: largest bounding-box side), when not zero, at least
+#: ``COORDINATE_RANGE[0]``.  Face areas are squares of lengths and their
+#: norms pass through fourth powers, which leave float64's range (about
+#: 1e-308 to 1e308) beyond these bounds.
+COORDINATE_RANGE = (1e-75, 1e75)
 
 
+def _check_range(V):
+    """Raise :class:`~spherical.mesh.errors.CoordinateRangeError` when the
+    coordinates of the finite array ``V`` leave :data:`COORDINATE_RANGE`
+    (measured without forming any square)."""
+    lo, hi = COORDINATE_RANGE
+    big = np.abs(V).max(axis=1)
+    top = float(big.max())
+    if top > hi:
+        bad = np.flatnonzero(big > hi)
+        raise errors.CoordinateRangeError(
+            f"coordinates too large for float64 geometry: {len(bad)} vertices "
+            f"have a coordinate beyond {hi:.0e} (largest {top:.3g}), first at "
+            f"vertices {first_indices(bad)}; areas would overflow: scale the "
+            f"mesh down (e.g. V / {top:.0e}; every map is scale-invariant) and "
+            "move it near the origin",
+            indices=bad[:SHOW],
+        )
+    extent = float((V.max(axis=0) - V.min(axis=0)).max())
+    if 0.0 < extent < lo:
+        raise errors.CoordinateRangeError(
+            f"coordinates too small for float64 geometry: the mesh spans "
+            f"{extent:.3g}, below {lo:.0e}; areas would underflow to zero: scale "
+            f"it up (e.g. V * {1.0 / extent:.0e}; every map is scale-invariant)",
+        )
 
+
+def _shape_text(shape):
+    return "(" + ", ".join("..." if d is Ellipsis else "k" if d is None else str(d)
+                           for d in shape) + ("," if len(shape) == 1 else "") + ")"
+
+
+def _shape_ok(actual, shape):
+    if shape and shape[0] is Ellipsis:
+        tail = shape[1:]
+        return len(actual) >= len(tail) and all(
+            d is None or a == d for a, d in zip(actual[len(actual) - len(tail):],
+                                                tail))
+    return len(actual) == len(shape) and all(
+        d is None or a == d for a, d in zip(actual, shape))
+
+
+def _as_array(A, name):
+    try:
+        return np.asarray(A)
+    except Exception as exc:  # ragged lists and the like
+        raise errors.ArrayShapeError(
+            f"{name} must be an array: could not convert it ({exc})") from exc
+
+
+def check_values(A, shape, *, name, finite=True, what="row"):
+    """Check an array of real numbers and return a float64 copy.
+
+    Parameters
+    ----------
+    A : array_like
+    shape : tuple of int, None or Ellipsis
+        The shape required: an int fixes an axis, None lets it have any
+        length, a leading Ellipsis allows any leading axes (``(..., 2)``).
+    name : str
+        How messages call the array.
+    finite : bool, default: True
+        Refuse NaN and infinite values.
+    what : str, default: "row"
+        What a row (first axis) is, for the message (``"face"``, ``"vertex"``).
+
+    Returns
+    -------
+    numpy float64 array
+        A C-contiguous copy (the caller's array is never modified).
+
+    Raises
+    ------
+    ArrayShapeError
+        Not real numbers (strings, objects, booleans) or not of ``shape``.
+    NonFiniteError
+        With ``finite``, a NaN or infinite value (the message gives the first
+        row).
+
+    Examples
+    --------
+    >>> check_values([[0, 1], [2, 3]], (None, 2), name="UV").dtype
+    dtype('float64')
+    """
+    a = _as_array(A, name)
+    if a.dtype.kind not in "fiu" or a.dtype == bool:
+        raise errors.ArrayShapeError(
+            f"{name} must hold real numbers, found dtype {a.dtype}; pass a "
+            f"{_shape_text(shape)} float64 array")
+    if not _shape_ok(a.shape, shape):
+        tail = (f" (a last axis of length {shape[-1]})"
+                if shape and shape[0] is Ellipsis else "")
+        raise errors.ArrayShapeError(
+            f"{name} must have shape {_shape_text(shape)}{tail}, found {a.shape}")
+    out = np.array(a, dtype=np.float64, order="C", copy=True)
+    if finite and out.size:
+        rows = out.reshape(len(out), -1) if out.ndim > 1 else out[:, None]
+        bad = np.flatnonzero(~np.isfinite(rows).all(axis=1))
+        if len(bad):
+            plural = "vertices" if what == "vertex" else what + "s"
+            raise errors.NonFiniteError(
+                f"{name} has NaN or infinite values in {len(bad)} "
+                f"{what if len(bad) == 1 else plural}, first at {what} "
+                f"{first_indices(bad)}; remove or repair them",
+                indices=bad[:SHOW])
+    return out
+
+
+def check_indices(I, n, shape, *, name, what="vertices"):
+    """Check an array of indices into ``n`` items and return an int64 copy.
+
+    Parameters
+    ----------
+    I : array_like of int
+    n : int or None
+        The number of items indexed (None: any index >= 0).
+    shape : tuple of int, None or Ellipsis
+        As in :func:`check_values`.
+    name : str
+        How messages call the array.
+    what : str, default: "vertices"
+        What the indices count, for the message.
+
+    Returns
+    -------
+    numpy int64 array
+
+    Raises
+    ------
+    ArrayShapeError
+        Not integers or not of ``shape``.
+    FaceIndexError
+        An index is negative or not less than ``n`` (the message gives the
+        first offending rows).
+
+    Examples
+    --------
+    >>> check_indices([[0, 1]], 3, (None, 2), name="edges").tolist()
+    [[0, 1]]
+    """
+    a = _as_array(I, name)
+    if a.size == 0 and a.dtype.kind == "f":
+        a = a.astype(np.int64)  # an empty list is an empty index array
+    if a.dtype.kind not in "iu" or a.dtype == bool:
+        raise errors.ArrayShapeError(
+            f"{name} must hold integers, found dtype {a.dtype}; pass a "
+            f"{_shape_text(shape)} int64 array")
+    if not _shape_ok(a.shape, shape):
+        raise errors.ArrayShapeError(
+            f"{name} must have shape {_shape_text(shape)}, found {a.shape}")
+    out = np.array(a, dtype=np.int64, order="C", copy=True)
+    if out.size:
+        rows = out.reshape(len(out), -1) if out.ndim > 1 else out[:, None]
+        wrong = (rows < 0) if n is None else ((rows < 0) | (rows >= n))
+        bad = np.flatnonzero(wrong.any(axis=1))
+        if len(bad):
+            span = "below 0" if n is None else f"outside 0..{n - 1}"
+            raise errors.FaceIndexError(
+                f"index out of range: {len(bad)} rows of {name} refer to {what} "
+                f"{span}, first at rows {first_indices(bad)} "
+                f"({name}[{int(bad[0])}] = {out[bad[0]].tolist()}); check that "
+                f"{name} is 0-based and matches its {what}",
+                indices=bad[:SHOW])
+    return out
 
 
 def check_arrays(V, F):
@@ -58,6 +228,9 @@ def check_arrays(V, F):
         A face index is negative or not less than ``n``.
     NonFiniteError
         A coordinate is NaN or infinite.
+    CoordinateRangeError
+        Coordinates beyond :data:`COORDINATE_RANGE` (a subclass of
+        NonFiniteError: areas would not be finite).
     """
     try:
         Va = np.asarray(V)
@@ -111,6 +284,7 @@ def check_arrays(V, F):
             "remove or repair them",
             indices=badv[:SHOW],
         )
+    _check_range(Vc)
     return Vc, Fc
 
 
@@ -239,7 +413,9 @@ class MeshCheck:
         Copy of the faces, as given.
     orientation : int
         +1 when the faces are wound counter-clockwise seen from outside
-        (positive signed volume), -1 when they are wound inward.
+        (positive signed volume), -1 when they are wound inward; +1 too, with
+        a warning, for a flat mesh (no enclosed volume: the winding cannot be
+        told, the faces are taken as given).
     signed_volume : float
         Signed volume of the faces as given.
     n_edges : int
@@ -247,7 +423,8 @@ class MeshCheck:
     bbox_diagonal : float
         Length of the bounding-box diagonal.
     warnings : list of str
-        Things a user should know that are not errors (inward winding).
+        Things a user should know that are not errors (inward winding, a
+        flat mesh).
     halfedges : HalfEdges or None
         The half-edges of ``F`` grouped by the check, for methods to reuse
         (None on a check built by hand).
@@ -272,15 +449,26 @@ class MeshCheck:
         return self.F if self.orientation > 0 else self.F[:, ::-1].copy()
 
 
-def _signed_volume(V, F, normals=None):
+#: A closed mesh whose signed volume is below this fraction of the sum of
+#: its tetrahedra's absolute volumes encloses nothing (it is flat, within
+#: rounding): its winding cannot be told from the geometry.
+FLAT_VOLUME = 1e-11
+
+
+def _signed_volume(V, F, normals=None, *, absolute=False):
     """Signed volume enclosed by the faces; ``normals``: ``(b - a) x (c - a)``
     per face when the caller has them (``(a - o) . ((b - a) x (c - a))`` is
-    the tetrahedron ``(o, a, b, c)``'s determinant)."""
+    the tetrahedron ``(o, a, b, c)``'s determinant).  With ``absolute``, also
+    the sum of the tetrahedra's absolute volumes."""
     a = V[F[:, 0]]
     if normals is None:
         normals = face_normals(V, F)
     center = V.mean(axis=0)
-    return float(np.einsum("ij,ij->i", a - center, normals).sum() / 6.0)
+    t = np.einsum("ij,ij->i", a - center, normals)
+    vol = float(t.sum() / 6.0)
+    if absolute:
+        return vol, float(np.abs(t).sum() / 6.0)
+    return vol
 
 
 def _geometry(V, F, rep, info, problems, zero_area_tol):
@@ -303,10 +491,11 @@ def _geometry(V, F, rep, info, problems, zero_area_tol):
             zero,
         ))
 
-    vol = _signed_volume(V, F, normals)
+    vol, total = _signed_volume(V, F, normals, absolute=True)
     info["signed_volume"] = vol
     # an open mesh gets the sign of its volume too (about its centroid)
     info["orientation"] = ("inconsistent" if info["inconsistent_edges"]
+                           else "flat" if abs(vol) <= FLAT_VOLUME * total
                            else "outward" if vol > 0 else "inward")
 
 
@@ -602,7 +791,8 @@ def mesh_info(V, F):
         ``boundary_loops``, ``boundary_edges``, ``manifold``,
         ``non_manifold_edges``, ``non_manifold_vertices``, ``components``,
         ``euler``, ``genus`` (None unless closed, manifold and connected),
-        ``orientation`` ('outward', 'inward' or 'inconsistent'),
+        ``orientation`` ('outward', 'inward', 'flat': no enclosed volume, so
+        the winding cannot be told, or 'inconsistent'),
         ``signed_volume``, ``degenerate_faces``, ``zero_area_faces``,
         ``duplicate_faces``, ``unreferenced_vertices``, ``bbox_diagonal`` and
         ``problems``: a list of ``{"error": class name, "message": str}``.
@@ -731,9 +921,17 @@ def _check_from(V, F, info):
             if others:
                 msg += f" (also found: {', '.join(others)})"
         raise cls(msg, indices=None if idx is None else np.asarray(idx)[:SHOW])
-    orientation = 1 if info["signed_volume"] > 0 else -1
+    flat = info["orientation"] == "flat"
+    orientation = 1 if flat or info["signed_volume"] > 0 else -1
     warnings = []
-    if orientation < 0:
+    if flat:
+        warnings.append(
+            "the mesh encloses no volume (it is flat: signed volume "
+            f"{info['signed_volume']:.3g}, zero within rounding), so its winding "
+            "cannot be told from the geometry; the faces are taken as wound "
+            "outward and flips are counted relative to that winding"
+        )
+    elif orientation < 0:
         warnings.append(
             "faces are wound inward (negative signed volume); the map keeps the "
             "faces as given and flips are counted relative to that winding"
