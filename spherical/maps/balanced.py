@@ -69,7 +69,8 @@ class BalancedDetails(Details):
         sweeps, and after the last pass over them
         (:func:`settle_extremes`).
     history : list of float
-        The energy of the full mesh after each final sweep (not in the report).
+        The energy of the full mesh after each final sweep: the start's
+        less each sweep's decrease (not in the report).
     """
 
     levels: int
@@ -221,7 +222,8 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
         Faces of a closed, manifold, genus-0 mesh (outward or inward wound).
     sweeps : int, default: 40
         Gauss-Seidel sweeps after each coarse level (levels holding more than
-        an eighth of the faces get a third of them, at least 2).
+        an eighth of the faces get a third of them, at least 2, and stop
+        early once a sweep gains less than ``tol``).
     tol : float, default: 1e-3
         The full mesh's sweeps stop when the energy gained less than this
         fraction per sweep over the last five.
@@ -276,8 +278,8 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
             f"area_weight must be a positive number, found {area_weight!r}")
     V, F = check.V, check.F_outward
     n, m = len(V), len(F)
-    H, Fc, alive = build_hierarchy(V, F)
     rank = geometric_order(V, F)  # the sweeps' order: geometry, not numbering
+    H, Fc, alive = build_hierarchy(V, F, order=rank)
     t_h = time.perf_counter() - t0
     bar = None
     if progress:
@@ -313,9 +315,15 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
             Xl = st.X[verts]
             Xl /= np.linalg.norm(Xl, axis=1)[:, None]
             if not st.final:
+                # a fine level stops early once a sweep gains less than tol
+                E = energy(Xl)[0] if movable is not None and tol > 0 else None
                 for _ in range(_level_sweeps(sweeps, len(Fa) / m)):
                     local.sweep(Xl)
                     total += 1
+                    if E is not None:
+                        E -= local.gained
+                        if local.gained < tol * E:
+                            break
                 st.X[verts] = Xl
                 continue
             E = energy(Xl)[0]
@@ -325,7 +333,7 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
             for k in range(max_sweeps):
                 moved = local.sweep(Xl)
                 total += 1
-                E = energy(Xl)[0]
+                E -= local.gained  # what the sweep took off: no evaluation
                 hist.append(E)
                 if bar is not None:
                     bar.update(1)
@@ -338,7 +346,8 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
                     stopped = "tolerance"
                     break
             details.final_sweeps = len(hist) - 1
-            details.energy, details.stopped, details.history = E, stopped, hist
+            details.energy = energy(Xl)[0]
+            details.stopped, details.history = stopped, hist
             st.X[verts] = Xl
             S = st.X
             details.extreme_faces, details.extreme_left = settle_extremes(

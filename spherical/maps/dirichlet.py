@@ -195,13 +195,24 @@ class LocalSweeps:
         if priority is None:
             priority = np.bincount(F.ravel(), np.repeat(energy.A, 3), n)
         if _greedy is not None:
-            # greedy colouring in the priority's order (compiled, one pass)
-            E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+            # greedy colouring in the priority's order (compiled, one pass),
+            # of the movable vertices only: the others keep no colour
+            faces = np.arange(len(F))
+            if movable is not None:
+                mov = np.asarray(movable, dtype=bool)
+                faces = np.flatnonzero(mov[F].any(axis=1))
+            Fm = F[faces]
+            E = np.concatenate([Fm[:, [0, 1]], Fm[:, [1, 2]], Fm[:, [2, 0]]])
             E = np.concatenate([E, E[:, ::-1]])
             E = E[np.argsort(E[:, 0], kind="stable")]
             indptr = np.searchsorted(E[:, 0], np.arange(n + 1))
-            order = np.lexsort((np.arange(n), np.asarray(priority, dtype=np.float64)))
-            groups = colour_classes(F, n, _greedy(indptr, E[:, 1].copy(), order[::-1].copy()))
+            order = np.lexsort((np.arange(n), np.asarray(priority, dtype=np.float64)))[::-1]
+            if movable is not None:
+                order = order[mov[order]]
+            colour = _greedy(indptr, E[:, 1].copy(), order.copy())
+            groups = [(vs, faces[f], loc, b, c) for vs, f, loc, b, c
+                      in colour_classes(Fm, n, colour) if colour[vs[0]] >= 0]
+            movable = None  # every class holds movable vertices only
         else:
             groups = vertex_colouring(F, n, priority=priority)
         for vs, f, loc, b, c in groups:
@@ -242,18 +253,23 @@ class LocalSweeps:
 
     def sweep(self, X, *, halvings=12, compiled=None):
         """One sweep over every colour class; moves ``X`` in place and
-        returns the number of vertices that moved.  ``compiled``: use the
-        compiled sweep (default: when numba is available) or the numpy one
-        (the same steps, for checking)."""
+        returns the number of vertices that moved; ``self.gained`` is then
+        what the sweep lowered the energy by (the sum of the moved stars'
+        decreases: each face is in the star of at most one vertex of a
+        class).  ``compiled``: use the compiled sweep (default: when numba
+        is available) or the numpy one (the same steps, for checking)."""
         if compiled is None:
             compiled = _kernel is not None
+        moved, self.gained = 0, 0.0
         if compiled:
             A, w = self.energy.A, self.energy.weight
             al = float(self.energy.area_weight)
-            return sum(int(_kernel(X, vs, np.searchsorted(loc, np.arange(len(vs) + 1)),
-                                   f, b, c, cab, cac, cbc, A, w, al, halvings, _GAIN))
-                       for vs, f, loc, b, c, cab, cac, cbc in self.classes)
-        moved = 0
+            for vs, f, loc, b, c, cab, cac, cbc in self.classes:
+                k, g = _kernel(X, vs, np.searchsorted(loc, np.arange(len(vs) + 1)),
+                               f, b, c, cab, cac, cbc, A, w, al, halvings, _GAIN)
+                moved += int(k)
+                self.gained += float(g)
+            return moved
         for vs, f, loc, b, c, cab, cac, cbc in self.classes:
             k = len(vs)
             a0 = X[vs]
@@ -296,6 +312,7 @@ class LocalSweeps:
                 E2 = np.bincount(ls, e2, k)  # infinite where a face flipped
                 ok = todo & (E2 < E0 * (1.0 - _GAIN))
                 new[ok] = cand[ok]
+                self.gained += float(np.sum(E0[ok] - E2[ok]))
                 todo &= ~ok
                 if not todo.any():
                     break
@@ -310,8 +327,10 @@ def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, al, halvings, gain)
     """The per-vertex Newton steps of one colour class, compiled: the same
     arithmetic as the numpy path of :meth:`LocalSweeps.sweep`, vertex by
     vertex (the vertices of a class share no face, so each may move at
-    once).  Returns the number of vertices that moved."""
+    once).  Returns the number of vertices that moved and the energy they
+    took off."""
     moved = 0
+    gained = 0.0
     for i in range(len(vs)):
         v = vs[i]
         a0, a1, a2 = X[v, 0], X[v, 1], X[v, 2]
@@ -402,9 +421,10 @@ def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, al, halvings, gain)
             if E2 < E0 * (1.0 - gain):
                 X[v, 0], X[v, 1], X[v, 2] = p0, p1, p2
                 moved += 1
+                gained += E0 - E2
                 break
             t *= 0.5
-    return moved
+    return moved, gained
 
 
 def _greedy_colouring(indptr, indices, order):

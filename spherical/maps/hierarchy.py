@@ -184,7 +184,7 @@ def _mis_rounds(cand, rank, A, rounds=4):
 
 
 def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
-                    progress=None):
+                    progress=None, order=None):
     """Coarsen ``(V, F)`` to a tetrahedron by levels of half-edge collapses.
 
     Parameters
@@ -201,6 +201,8 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
         Verify that every level is a closed 2-manifold (slower; for tests).
     progress : tqdm bar or None
         Updated with the number of vertices removed per level.
+    order : (n,) numpy int64 array, optional
+        :func:`geometric_order` of ``(V, F)``, when the caller has it.
 
     Returns
     -------
@@ -238,7 +240,8 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
     n_act = int(active.sum())
     levels = []
     dmax, tmax = max_degree, max_target_degree
-    order = geometric_order(V, F, scale)  # rank of each vertex
+    if order is None:
+        order = geometric_order(V, F, scale)  # rank of each vertex
     while n_act > 4:
         fa = np.flatnonzero(alive)
         Fa = Fc[fa]
