@@ -15,6 +15,7 @@ from spherical.maps.balanced import (
     settle_extremes,
 )
 from spherical.maps.dirichlet import LocalSweeps, SymmetricDirichlet
+from spherical.maps.hierarchy import build_hierarchy, geometric_order
 from spherical.mesh.shapes import creature
 from spherical.sphere.mobius import mobius_transform
 
@@ -143,6 +144,48 @@ def test_the_compiled_sweep_makes_the_numpy_sweeps_steps(area_weight):
     for _ in range(5):
         assert sweeps.sweep(Xa, compiled=True) == sweeps.sweep(Xb, compiled=False)
     np.testing.assert_allclose(Xa, Xb, atol=1e-12)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_sweep_reports_what_it_took_off_the_energy(compiled):
+    # the stars of one colour class share no face, so the moved vertices'
+    # decreases add up to the energy's (the level loop trusts this)
+    V, F = spherical.icosphere(3)
+    X = mobius_transform(V, [0.2, -0.1, 0.7])
+    en = SymmetricDirichlet(V, F, area_weight=1.5)
+    sweeps = LocalSweeps(en, len(V))
+    for _ in range(3):
+        E0 = en(X)[0]
+        sweeps.sweep(X, compiled=compiled)
+        assert sweeps.gained > 0
+        assert E0 - en(X)[0] == pytest.approx(sweeps.gained, rel=1e-9)
+
+
+def test_sweeps_move_only_the_movable_vertices_in_independent_classes():
+    V, F = spherical.icosphere(3)
+    X = mobius_transform(V, [0.0, 0.5, 0.5])
+    movable = V[:, 2] > 0.3  # a cap
+    sweeps = LocalSweeps(SymmetricDirichlet(V, F), len(V), movable)
+    vs = np.concatenate([c[0] for c in sweeps.classes])
+    assert np.array_equal(np.sort(vs), np.flatnonzero(movable))
+    for c in sweeps.classes:
+        inside = np.zeros(len(V), dtype=bool)
+        inside[c[0]] = True
+        assert inside[F].sum(axis=1).max() == 1  # no face holds two
+    Y = X.copy()
+    for _ in range(3):
+        sweeps.sweep(Y)
+    assert np.array_equal(Y[~movable], X[~movable]) and not np.allclose(Y, X)
+
+
+def test_the_hierarchy_takes_the_geometric_order_it_would_compute(small_creature):
+    V, F = small_creature
+    H0, F0, a0 = build_hierarchy(V, F)
+    H1, F1, a1 = build_hierarchy(V, F, order=geometric_order(V, F))
+    assert len(H0.levels) == len(H1.levels)
+    assert all(np.array_equal(x.removed, y.removed) and np.array_equal(x.target, y.target)
+               for x, y in zip(H0.levels, H1.levels))
+    assert np.array_equal(F0, F1) and np.array_equal(a0, a1)
 
 
 def test_the_energy_gradient_with_an_area_weight():
