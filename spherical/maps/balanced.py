@@ -21,6 +21,22 @@ of the area it stands for, or a well-shaped triangle); elsewhere its rest
 shape is the equilateral triangle of that area.  The full mesh uses its own
 triangles.  The limbs are thus unrolled at the coarse levels, where it is
 cheap, and the fine levels only settle the details.
+
+What no map can do: a very long thin protrusion has both distortions
+large at once.  A ring around it separates the surface, so its image is a
+closed curve around the image of everything beyond it, at least
+``sqrt(A (4 pi - A))`` long (the spherical isoperimetric inequality, ``A``
+that image's area); by Cauchy-Schwarz along the ring, the segment next to
+a ring of length ``c`` with area ratio ``rho`` (the surface scaled to area
+``4 pi``) has a mean conformal distortion of at least ``l^2 / (c^2 rho)``
+for an image of length ``l``.  The protrusion is therefore best laid out as
+a band around the sphere, its rings along latitude circles, and its middle
+either stretched around or shrunk; a meandering layout with small
+cross-sections would not be a bijection (a small ring cannot enclose the
+rest of the protrusion).  For a coiled chain of forty beads with narrow
+necks (a ring-to-ring conformal modulus of about 30) the bound alone is a
+conformal mean of 12 at a mean ``|log area ratio|`` of 1.4, and of 16 at
+0.8.
 """
 
 from __future__ import annotations
