@@ -196,12 +196,23 @@ def test_killed_worker_is_retried_once_then_recorded(tmp_path):
 SCRIPT = Path(__file__).with_name("batch_faults.py")
 
 
-def _start(args, **kw):
+def _as_from_a_terminal():
+    """Start a command as a terminal does, with Ctrl-C's signal at its default.
+
+    A shell starts background jobs with SIGINT ignored, and the batch rightly
+    keeps an ignored signal ignored; so a suite run in the background (``pytest
+    &``, a CI runner) would otherwise give its batches a Ctrl-C they cannot see.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def _start(args, *, preexec_fn=_as_from_a_terminal, **kw):
     """The batch command with the misbehaving job (batch_faults.py), started
     in a session of its own (a terminal's Ctrl-C reaches its whole group)."""
     return subprocess.Popen([sys.executable, str(SCRIPT), *map(str, args)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True, **kw)
+                            text=True, start_new_session=True,
+                            preexec_fn=preexec_fn, **kw)
 
 
 @contextlib.contextmanager
@@ -309,7 +320,8 @@ def test_ctrl_c_at_any_moment_exits_130_without_a_traceback(tmp_path, moment):
         proc = _start([d, "-o", out, "--workers", "2", "-q"])
     else:
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                text=True, start_new_session=True)
+                                text=True, start_new_session=True,
+                                preexec_fn=_as_from_a_terminal)
     with ended(proc):
         if moment == "imports":
             # the command's own code runs: its start-up handler is in place,
@@ -379,6 +391,7 @@ def test_a_batch_started_with_nohup_keeps_ignoring_sighup(tmp_path):
     out = tmp_path / "out"
 
     def nohup():  # what `nohup spherical batch ...` does
+        _as_from_a_terminal()
         signal.signal(signal.SIGHUP, signal.SIG_IGN)
 
     with ended(_start([d, "-o", out, "--workers", "1", "-q"],

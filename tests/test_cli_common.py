@@ -377,14 +377,20 @@ def test_processes_created_with_signals_blocked_never_see_ctrl_c():
 
     code = ("import signal; print(signal.getsignal(signal.SIGINT) is "
             "signal.SIG_IGN)")
-    with StopFlag([signal.SIGINT]) as stop:
-        with signals_blocked():
-            child = subprocess.run([sys.executable, "-c", code],
-                                   capture_output=True, text=True)
-            signal.raise_signal(signal.SIGINT)  # a Ctrl-C meanwhile: kept
-            assert not stop.is_set()
-        assert stop.is_set()  # delivered when the block ends, to the handler
-        with pytest.raises(KeyboardInterrupt):
-            stop.check()
-    assert child.stdout.strip() == "True"  # the child started with it ignored
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # as in a terminal: a suite run in the background starts with SIGINT
+    # ignored, which StopFlag rightly keeps ignored
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with StopFlag([signal.SIGINT]) as stop:
+            with signals_blocked():
+                child = subprocess.run([sys.executable, "-c", code],
+                                       capture_output=True, text=True)
+                signal.raise_signal(signal.SIGINT)  # a Ctrl-C meanwhile: kept
+                assert not stop.is_set()
+            assert stop.is_set()  # delivered when the block ends, to the handler
+            with pytest.raises(KeyboardInterrupt):
+                stop.check()
+        assert child.stdout.strip() == "True"  # the child started with it ignored
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, before)
