@@ -22,7 +22,8 @@ param_mod = importlib.import_module("spherical.maps.parameterize")
 
 def test_map_without_mesh_uses_bundled_mesh_and_never_overwrites(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    assert main(["map", "-q"]) == 0
+    assert main(["map"]) == 0
+    assert "wrote: blob_sphere.ply" in capsys.readouterr().err
     out = tmp_path / "blob_sphere.ply"
     S, F = read_mesh(out)
     V, F0 = read_mesh(spherical.bundled_mesh())
@@ -30,9 +31,16 @@ def test_map_without_mesh_uses_bundled_mesh_and_never_overwrites(tmp_path, monke
     assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-12)
     assert independent_flips(S, F) == 0
     before = out.read_bytes()
-    assert main(["map", "-q"]) == 0
+    # a default name that exists is an error (no .1, .2 piling up) ...
+    assert main(["map", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: the default output blob_sphere.ply exists")
     assert out.read_bytes() == before
-    assert (tmp_path / "blob_sphere.1.ply").exists()
+    assert not (tmp_path / "blob_sphere.1.ply").exists()
+    # ... unless --force
+    out.write_bytes(b"x")
+    assert main(["map", "-q", "--force"]) == 0
+    assert read_mesh(out)[0].shape == S.shape
 
 
 def test_map_kernel_report_and_npz(tmp_path, corpus):
@@ -139,10 +147,14 @@ def test_info_reports_inward_winding(corpus, capsys):
 
 
 def test_info_json_bad_and_star(corpus, capsys):
-    assert main(["info", str(corpus("bad/torus_genus1.obj")), "--json"]) == 0
-    info = json.loads(capsys.readouterr().out)
+    # an invalid mesh: the report, then exit status 2 and one error line
+    assert main(["info", str(corpus("bad/torus_genus1.obj")), "--json"]) == 2
+    captured = capsys.readouterr()
+    info = json.loads(captured.out)
     assert info["genus"] == 1 and info["problems"][0]["error"] == "GenusError"
-    assert info["star_shaped"] is None
+    assert info["star_shaped"] is None and info["valid"] is False
+    assert captured.err.startswith("error: ") and "GenusError" in captured.err
+    assert len(captured.err.splitlines()) == 1
     assert main(["info", str(corpus("good/bumpy.off")), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["star_shaped"] is True and info["star_margin"] > 0

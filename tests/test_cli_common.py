@@ -69,15 +69,16 @@ def test_check_folder(tmp_path):
     assert check_folder(tmp_path / "out", create=True).is_dir()  # exists: fine
 
 
-def test_default_output_never_names_an_existing_file(tmp_path, monkeypatch):
+def test_default_output_is_relative_and_an_existing_one_is_an_error(tmp_path,
+                                                                     monkeypatch):
     monkeypatch.chdir(tmp_path)
     first = default_output("meshes/blob.off", "_sphere.ply")
-    assert first == tmp_path / "blob_sphere.ply"
+    assert first == Path("blob_sphere.ply")  # as the user would type it
     first.write_text("x")
-    second = default_output("blob.off", "_sphere.ply")
-    assert second == tmp_path / "blob_sphere.1.ply"
-    second.write_text("x")
-    assert fresh_output(first) == tmp_path / "blob_sphere.2.ply"
+    with pytest.raises(CommandError, match="blob_sphere.ply exists.*--force"):
+        default_output("blob.off", "_sphere.ply")
+    assert default_output("blob.off", "_sphere.ply", force=True) == first
+    assert fresh_output(first) == Path("blob_sphere.1.ply")
     assert default_output("b.obj", ".json", folder=tmp_path / "x") == (
         tmp_path / "x" / "b.json")
 

@@ -289,7 +289,7 @@ def test_given_center_must_be_a_point(center, err, match):
 def test_knight_is_not_star_shaped(corpus):
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     with pytest.raises(errors.NotStarShaped, match=r"not star-shaped.*0\.324 of the "
-                       r"bounding-box diagonal outside.*--method tutte") as info:
+                       r"bounding-box diagonal outside.*method='tutte'") as info:
         kernel_map(V, F)
     assert info.value.inradius == pytest.approx(-0.324, abs=1e-3)
     with pytest.raises(errors.NotStarShaped, match="not star-shaped"):

@@ -37,6 +37,22 @@ __all__ = [
     "fresh_output",
     "default_output",
     "write_json",
+    "REFINEMENTS",
+    "add_output",
+    "add_method",
+    "add_refine",
+    "add_quiet",
+    "add_report",
+    "add_force",
+    "add_clean",
+    "add_format",
+    "OUTPUT_FORMATS",
+    "job_refine",
+    "wrote",
+    "check_format",
+    "step",
+    "command_words",
+    "print_warnings",
 ]
 
 #: The suffixes of a JSON report (``--report``).
@@ -269,8 +285,8 @@ def fresh_output(path):
         k += 1
 
 
-def default_output(mesh, tail, *, folder=None):
-    """The output a command writes when it is given none: never an existing file.
+def default_output(mesh, tail, *, folder=None, force=False):
+    """The output a command writes when it is given none.
 
     Parameters
     ----------
@@ -279,16 +295,28 @@ def default_output(mesh, tail, *, folder=None):
     tail : str
         What follows the input's stem, suffix included (``"_sphere.ply"``).
     folder : str or os.PathLike, optional
-        Where (default: the current folder).
+        Where (default: the current folder; the name is then relative, as
+        the user would type it).
+    force : bool, default: False
+        Name the file even when it exists (``--force``: it is written over).
 
     Returns
     -------
     pathlib.Path
-        ``folder / (stem + tail)``, or the first free name after it (see
-        :func:`fresh_output`).
+        ``folder / (stem + tail)``.
+
+    Raises
+    ------
+    CommandError
+        The file exists and ``force`` is false: a default name never piles
+        up ``.1``, ``.2`` copies and never writes over a file unasked.
     """
-    folder = Path.cwd() if folder is None else Path(folder)
-    return fresh_output(folder / f"{Path(mesh).stem}{tail}")
+    name = f"{Path(mesh).stem}{tail}"
+    path = Path(name) if folder is None else Path(folder) / name
+    if not force and os.path.lexists(path):
+        raise CommandError(f"the default output {path} exists; give -o OUT, or "
+                           "--force to write over it")
+    return path
 
 
 def write_json(path, data, *, indent=2):
@@ -428,3 +456,286 @@ class ArgumentParser(argparse.ArgumentParser):
     def error(self, message):
         self.exit(EXIT_INPUT, f"error: {self.prog}: {error_line(message)} "
                   f"(see {self.prog} --help)\n")
+
+
+# --- the grammar: one definition of every flag that subcommands share --------
+
+#: The values of ``--refine``: ``"none"`` or a ``refine`` of
+#: :func:`spherical.parameterize`.
+REFINEMENTS = ("none", "area", "isometric")
+
+#: The values of ``--format`` (``format=`` of :func:`spherical.mesh.io.write_mesh`):
+#: write this format whatever the output's name says.
+OUTPUT_FORMATS = ("ply", "obj", "npz", "gifti", "freesurfer", "vtk")
+
+
+def add_output(p, *, what, default=None, metavar="OUT"):
+    """``-o/--output OUT``: where the command writes its result.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    what : str
+        What the output is (``"output .ply, .obj or .npz"``).
+    default : str, optional
+        How the default name is made (``"MESH_sphere.ply"``); None: ``-o``
+        is required.
+    metavar : str, default: "OUT"
+    """
+    if default is None:
+        p.add_argument("-o", "--output", required=True, metavar=metavar,
+                       help=f"{what} (required)")
+    else:
+        p.add_argument("-o", "--output", default=None, metavar=metavar,
+                       help=f"{what} (default: {default} in the current folder; "
+                       "an existing file is an error unless --force)")
+
+
+def add_method(p, job, *, what="the spherical map"):
+    """``--method NAME``: the spherical map, checked against the method names,
+    the job's default (:data:`spherical.maps.registry.JOBS`) shown.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    job : str
+        The job (a key of :data:`spherical.maps.registry.JOBS`).
+    what : str, default: "the spherical map"
+        What the method makes (``"the spherical map for --layout latlong"``).
+    """
+    from ..maps.registry import JOBS, method_names
+
+    spec = JOBS[job]
+    p.add_argument("--method", default=None, choices=method_names(),
+                   metavar="NAME",
+                   help=f"{what}: one of {', '.join(method_names())} (default: "
+                   f"{spec.method}, the {job} job's map: {spec.why})")
+
+
+def job_refine(job):
+    """The ``--refine`` value of ``job`` by default (``"none"`` or a name)."""
+    from ..maps.registry import JOBS
+
+    return JOBS[job].refine or "none"
+
+
+def add_refine(p, job):
+    """``--refine none|area|isometric``: the refinement after the map, the
+    job's default shown.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    job : str
+        The job (a key of :data:`spherical.maps.registry.JOBS`).
+    """
+    p.add_argument("--refine", choices=REFINEMENTS, default=None,
+                   help="then refine the map: 'area' moves vertices towards "
+                   "equal areas, 'isometric' towards an isometry (lower "
+                   "conformal and area distortion together), both with "
+                   "flip-safe steps from a bijective map (default: "
+                   f"{job_refine(job)}, the {job} job's refinement)")
+
+
+def add_quiet(p):
+    """``-q/--quiet``: no progress, summary or list of written files on
+    stderr and stdout; errors and warnings still go to stderr."""
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress, summary line or list of written files "
+                   "(errors and warnings are still printed)")
+
+
+def add_report(p, *, what="the report"):
+    """``--report FILE.json``: write the command's report as JSON.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    what : str, default: "the report"
+    """
+    p.add_argument("--report", default=None, metavar="JSON",
+                   help=f"write {what} as JSON (.json); paths in it are as "
+                   "given on the command line")
+
+
+def add_force(p, *, extra=""):
+    """``--force``: write over outputs that exist.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    extra : str, default: ""
+        What else it means in this command (batch: redo up-to-date meshes).
+    """
+    p.add_argument("--force", action="store_true",
+                   help="write over outputs that exist" + (f" ({extra})"
+                                                           if extra else ""))
+
+
+def add_clean(p):
+    """``--clean``: drop unreferenced vertices and merge exactly coincident
+    ones before anything else (:func:`spherical.clean_mesh`)."""
+    p.add_argument("--clean", action="store_true",
+                   help="first drop vertices that belong to no face and merge "
+                   "exactly coincident vertices, nothing else (the report says "
+                   "how many)")
+
+
+def add_format(p, *, default=None):
+    """``--format NAME``: the output format whatever the output's name says.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+    default : str, optional
+        The default format (None: from the output's name).
+    """
+    p.add_argument("--format", default=default, choices=OUTPUT_FORMATS,
+                   help="output format, whatever the output's name says, e.g. "
+                   "freesurfer for lh.sphere-style files (default: "
+                   + (default if default is not None else "from the output's "
+                      "name") + ")")
+
+
+def check_format(path, format):
+    """The ``format=`` of :func:`spherical.mesh.io.write_mesh` for ``--format``.
+
+    Parameters
+    ----------
+    path : path-like
+        The output.
+    format : str or None
+        The value of ``--format``.
+
+    Returns
+    -------
+    str or None
+        None for ``ply``, ``obj`` and ``npz`` (picked by the suffix) and for
+        no ``--format``; else ``format``.
+
+    Raises
+    ------
+    CommandError
+        ``--format ply``, ``obj`` or ``npz`` and the output has another suffix.
+    """
+    if format in ("ply", "obj", "npz"):
+        if Path(path).suffix.lower() != f".{format}":
+            raise CommandError(f"--format {format} writes .{format} files; name "
+                               f"the output NAME.{format}, found {path}")
+        return None
+    return format
+
+
+def wrote(paths, *, quiet=False):
+    """Say on stderr which files the command wrote, one ``wrote: PATH`` line
+    each, the paths as the user gave them.
+
+    Parameters
+    ----------
+    paths : sequence of path-like or None
+        None entries (outputs not asked for) are skipped.
+    quiet : bool, default: False
+        Say nothing (``-q``).
+    """
+    import sys
+
+    if quiet:
+        return
+    for path in paths:
+        if path is not None:
+            print(f"wrote: {path}", file=sys.stderr)
+
+
+@contextmanager
+def step(what, *, quiet=False, after=1.0):
+    """Show that a step is running when it takes more than ``after`` seconds.
+
+    A step that ends sooner prints nothing; a longer one prints ``WHAT ...``
+    on stderr once ``after`` seconds have passed and ``WHAT: done in T s``
+    when it ends.
+
+    Parameters
+    ----------
+    what : str
+        The step (``"mapping horse.ply (48,485 vertices)"``).
+    quiet : bool, default: False
+        Print nothing (``-q``).
+    after : float, default: 1.0
+    """
+    import sys
+    import threading
+    import time
+
+    if quiet:
+        yield
+        return
+    shown = threading.Event()
+
+    def show():
+        shown.set()
+        print(f"{what} ...", file=sys.stderr, flush=True)
+
+    timer = threading.Timer(after, show)
+    timer.daemon = True
+    t0 = time.perf_counter()
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
+        if shown.is_set():
+            print(f"{what}: done in {time.perf_counter() - t0:.1f} s",
+                  file=sys.stderr, flush=True)
+
+
+# the Python keyword arguments that messages name, and the flags that mean them
+_KEYWORDS = (
+    (r"parameterize\(\.\.\., clean=True\)", "--clean"),
+    (r"\bclean=True", "--clean"),
+    (r"method=['\"]([\w-]+)['\"]", r"--method \1"),
+    (r"refine=['\"]([\w-]+)['\"]", r"--refine \1"),
+    (r"landmarks=\(la, lb\)", "--landmarks LA LB"),
+    (r"align=['\"]([\w-]+)['\"]", r"--align \1"),
+)
+
+
+def command_words(text):
+    """A library message in the command line's words: keyword arguments
+    (``clean=True``, ``method='tutte'``) become the flags that set them
+    (``--clean``, ``--method tutte``).
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> command_words("drop them (clean=True)")
+    'drop them (--clean)'
+    >>> command_words("use a bijective method such as method='tutte'")
+    'use a bijective method such as --method tutte'
+    """
+    import re
+
+    for pattern, flag in _KEYWORDS:
+        text = re.sub(pattern, flag, text)
+    return text
+
+
+def print_warnings(messages):
+    """Print warnings on stderr, one ``warning: ...`` line each, in the
+    command line's words (:func:`command_words`).
+
+    Parameters
+    ----------
+    messages : iterable of str or warnings.WarningMessage
+    """
+    import sys
+
+    for m in messages:
+        text = str(getattr(m, "message", m))
+        print(f"warning: {error_line(command_words(text))}", file=sys.stderr)

@@ -5,22 +5,36 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..maps.registry import method_names
 from .common import (
     EXIT_NOT_BIJECTIVE,
     EXIT_OK,
     JSON_SUFFIXES,
+    REFINEMENTS,
     about,
+    add_clean,
+    add_force,
+    add_format,
+    add_method,
+    add_output,
+    add_quiet,
+    add_refine,
+    add_report,
+    check_format,
     check_outputs,
     default_output,
+    job_refine,
+    print_warnings,
+    step,
     write_json,
+    wrote,
 )
 
 __all__ = ["register", "run", "REFINEMENTS"]
 
-#: The values of ``--refine`` (``"none"`` or a ``refine`` of
-#: :func:`spherical.parameterize`); ``remesh`` takes the same.
-REFINEMENTS = ("none", "area", "isometric")
+#: The default output name's tail for each ``--format`` (freesurfer: no suffix).
+_DEFAULT_TAIL = {"obj": "_sphere.obj", "npz": "_sphere.npz",
+                 "gifti": "_sphere.gii", "vtk": "_sphere.vtk",
+                 "freesurfer": "_sphere"}
 
 
 def run(args):
@@ -34,6 +48,7 @@ def run(args):
     a failure at any point leaves none of them.
     """
     from ..maps.parameterize import parameterize
+    from ..maps.registry import JOBS
     from ..mesh.formats import output_format
     from ..mesh.io import (
         IMAGE_FORMATS,
@@ -46,19 +61,29 @@ def run(args):
     mesh = Path(args.mesh) if args.mesh is not None else bundled_mesh()
     if args.output is not None:
         # lh.NAME (FreeSurfer), .gii.gz and meshio's formats: no plain suffix
-        known = output_format(args.output, builtin=WRITE_SUFFIXES) is not None
+        known = (args.format is not None or output_format(
+            args.output, builtin=WRITE_SUFFIXES) is not None)
         out, suffixes = Path(args.output), None if known else WRITE_SUFFIXES
     else:
-        out, suffixes = default_output(mesh, "_sphere.ply"), WRITE_SUFFIXES
+        out = default_output(mesh, _DEFAULT_TAIL.get(args.format, "_sphere.ply"),
+                             force=args.force)
+        suffixes = None
     out, report_path, picture = check_outputs(
         [("output", out, suffixes), ("--report", args.report, JSON_SUFFIXES),
          ("--picture", args.picture, tuple(IMAGE_FORMATS))], [mesh])
-    V, F = read_mesh(mesh)
-    with about(f"mapping {mesh.name} ({len(V):,} vertices, {len(F):,} faces)"):
-        result = parameterize(V, F, method=args.method, progress=not args.quiet,
-                              refine=None if args.refine == "none" else args.refine)
+    fmt = check_format(out, args.format)
+    with step(f"reading {mesh.name}", quiet=args.quiet):
+        V, F = read_mesh(mesh)
+    method = args.method or JOBS["map"].method
+    refine = args.refine or job_refine("map")
+    with about(f"mapping {mesh.name} ({len(V):,} vertices, {len(F):,} faces)"), \
+            step(f"mapping {mesh.name} ({len(V):,} vertices, {len(F):,} faces)",
+                 quiet=args.quiet):
+        result = parameterize(V, F, method=method, progress=not args.quiet,
+                              refine=None if refine == "none" else refine,
+                              clean=args.clean)
     report = dict(result.report())
-    report["input"] = str(mesh)
+    report["input"] = str(mesh) if args.mesh is None else args.mesh
     if args.require_bijective and not result.bijective:
         print(
             f"error: the map is not bijective ({result.flipped} flipped, "
@@ -67,19 +92,21 @@ def run(args):
         )
         return EXIT_NOT_BIJECTIVE
     with output_transaction():
-        result.save(out)
+        result.save(out, format=fmt)
         report["output"] = str(out)
         if picture is not None:
             from ..maps.picture import render_map
 
-            render_map(result.V, result.F, result.S, picture,
-                       orientation=result.orientation, seconds=result.seconds,
-                       title=f"{mesh.name}: {result.method}")
+            with step(f"drawing {picture}", quiet=args.quiet):
+                render_map(result.V, result.F, result.S, picture,
+                           orientation=result.orientation, seconds=result.seconds,
+                           title=f"{mesh.name}: {result.method}")
             report["picture"] = str(picture)
         if report_path is not None:
+            report["report"] = str(report_path)
             write_json(report_path, report)
-    for w in report["warnings"]:
-        print(f"warning: {w}", file=sys.stderr)
+    print_warnings(report["warnings"])
+    wrote([out, picture, report_path], quiet=args.quiet)
     if not args.quiet:
         d = report["distortion"]
         print(
@@ -102,24 +129,20 @@ def register(sub):
     )
     p.add_argument("mesh", nargs="?", default=None,
                    help="mesh file (default: the bundled blob)")
-    p.add_argument("--method", default="auto", choices=method_names(),
-                   help="method (default: auto)")
-    p.add_argument("-o", "--output", default=None,
-                   help="output .ply, .obj or .npz (default: MESH_sphere.ply "
-                   "in the current folder, never overwriting a file)")
-    p.add_argument("--refine", choices=REFINEMENTS, default="none",
-                   help="'area': then move vertices towards equal areas with "
-                   "flip-safe steps; 'isometric': towards an isometry (lower "
-                   "conformal and area distortion together); both need a "
-                   "bijective map")
-    p.add_argument("--report", default=None, help="write the report as JSON (.json)")
+    add_output(p, what="the sphere mesh (.ply, .obj, .npz with V, F and S, "
+               ".gii, .vtk, lh.NAME ...)", default="MESH_sphere.ply")
+    add_format(p)
+    add_method(p, "map")
+    add_refine(p, "map")
+    add_clean(p)
+    add_report(p)
+    add_force(p)
     p.add_argument("--picture", default=None,
                    help="write a picture of the mesh and its sphere (.png, .jpg, "
                    ".bmp or .tif)")
     p.add_argument("--require-bijective", action="store_true",
                    help="exit with status 3, writing nothing, if the map has "
                    "flipped or collapsed faces")
-    p.add_argument("-q", "--quiet", action="store_true",
-                   help="no progress bar or summary line")
+    add_quiet(p)
     p.set_defaults(func=run)
     return p

@@ -1,10 +1,24 @@
-"""``spherical sphere [--kind icosphere|uv] ... -o OUT``: write a generated sphere."""
+"""``spherical sphere [--kind icosphere|uv] ... [-o OUT]``: write a generated sphere."""
 
 from __future__ import annotations
 
-from .common import EXIT_OK, check_output, whole_number
+import argparse
+import re
 
-__all__ = ["register", "run", "KINDS", "BASES", "MAX_SUBDIVISIONS", "MAX_VERTICES"]
+from .common import (
+    EXIT_OK,
+    add_force,
+    add_format,
+    add_output,
+    add_quiet,
+    check_format,
+    check_output,
+    whole_number,
+    wrote,
+)
+
+__all__ = ["register", "run", "KINDS", "BASES", "MAX_SUBDIVISIONS", "MAX_VERTICES",
+           "uv_grid"]
 
 #: The values of ``--kind``.
 KINDS = ("icosphere", "uv")
@@ -20,19 +34,71 @@ MAX_SUBDIVISIONS = 10
 MAX_VERTICES = 2**31 - 1
 
 
+def uv_grid(text):
+    """``--grid uv:ROWSxCOLS`` (the spelling ``remesh --grid`` takes too).
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    (rows, cols) : tuple of int
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not ``uv:ROWSxCOLS`` with at least 2 rows and 3 columns.
+
+    Examples
+    --------
+    >>> uv_grid("uv:16x32")
+    (16, 32)
+    """
+    m = re.fullmatch(r"uv:(\d+)x(\d+)", text)
+    if not m:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not uv:ROWSxCOLS (e.g. uv:16x32)")
+    rows, cols = int(m.group(1)), int(m.group(2))
+    if rows < 2 or cols < 3:
+        raise argparse.ArgumentTypeError(
+            f"a UV grid needs at least 2 rows (latitude bands) and 3 columns "
+            f"(longitude segments), got {rows}x{cols}")
+    return rows, cols
+
+
 def run(args):
     """Write the icosphere or UV sphere ``args`` describe; returns 0."""
     from ..mesh.io import WRITE_SUFFIXES, write_mesh
-    from .common import CommandError, about
+    from .common import CommandError, about, default_output
 
-    out = check_output(args.output, [], suffixes=WRITE_SUFFIXES)
+    if args.grid is not None:
+        if args.rows is not None or args.cols is not None:
+            raise CommandError("give --grid uv:ROWSxCOLS or --rows/--cols, not both")
+        args.kind = "uv"
+        args.rows, args.cols = args.grid
+    args.rows = 16 if args.rows is None else args.rows
+    args.cols = 32 if args.cols is None else args.cols
+    if args.output is None:
+        tail = {None: ".ply", "ply": ".ply", "obj": ".obj", "npz": ".npz",
+                "gifti": ".gii", "vtk": ".vtk", "freesurfer": ""}[args.format]
+        name = ("uv_sphere" if args.kind == "uv" else "icosphere")
+        out = check_output(default_output(name, tail, force=args.force), [])
+    else:
+        known = args.format is not None and args.format not in ("ply", "obj", "npz")
+        out = check_output(args.output, [],
+                           suffixes=None if known else WRITE_SUFFIXES)
+    fmt = check_format(out, args.format)
     if args.kind == "uv" and args.rows * args.cols > MAX_VERTICES:
-        raise CommandError(f"--rows {args.rows} --cols {args.cols} give more than "
+        raise CommandError(f"--grid uv:{args.rows}x{args.cols} gives more than "
                            f"{MAX_VERTICES:,} vertices; use fewer")
     with about(f"making the {args.kind} sphere"):
         V, F = _sphere(args)
-    write_mesh(out, V, F, V if out.suffix.lower() == ".npz" else None)
-    print(f"{args.kind}: {len(V)} vertices, {len(F)} faces -> {out}")
+    write_mesh(out, V, F, V if out.suffix.lower() == ".npz" and fmt is None
+               else None, format=fmt)
+    if not args.quiet:
+        print(f"{args.kind}: {len(V)} vertices, {len(F)} faces -> {out}")
+    wrote([out], quiet=args.quiet)
     return EXIT_OK
 
 
@@ -50,16 +116,27 @@ def register(sub):
     """Add the ``sphere`` sub-parser to ``sub`` (the sub-parsers of
     :func:`spherical.cli.build_parser`) and return it."""
     p = sub.add_parser("sphere", help="write an icosphere or a UV sphere")
-    p.add_argument("--kind", choices=KINDS, default="icosphere")
+    p.add_argument("--kind", choices=KINDS, default="icosphere",
+                   help="icosphere (subdivided solid) or uv (latitude/longitude "
+                   "grid) (default: icosphere; --grid uv:... implies uv)")
     p.add_argument("--subdivisions", type=whole_number(0, MAX_SUBDIVISIONS),
                    default=3, help=f"icosphere subdivisions, 0 to {MAX_SUBDIVISIONS} "
                    "(default: 3)")
     p.add_argument("--base", default="icosahedron", choices=BASES,
                    help="icosphere base solid (default: icosahedron)")
-    p.add_argument("--rows", type=whole_number(2), default=16,
-                   help="UV sphere latitude bands, at least 2 (default: 16)")
-    p.add_argument("--cols", type=whole_number(3), default=32,
-                   help="UV sphere longitude segments, at least 3 (default: 32)")
-    p.add_argument("-o", "--output", required=True, help="output .ply/.obj/.npz")
+    p.add_argument("--grid", type=uv_grid, default=None, metavar="uv:ROWSxCOLS",
+                   help="UV sphere of ROWS latitude bands (at least 2) and COLS "
+                   "longitude segments (at least 3), as remesh --grid spells it "
+                   "(default: uv:16x32)")
+    # the old spelling of --grid, kept working
+    p.add_argument("--rows", type=whole_number(2), default=None,
+                   help=argparse.SUPPRESS)
+    p.add_argument("--cols", type=whole_number(3), default=None,
+                   help=argparse.SUPPRESS)
+    add_output(p, what="the sphere mesh (.ply, .obj, .npz, .gii, .vtk, ...)",
+               default="icosphere.ply or uv_sphere.ply")
+    add_format(p)
+    add_force(p)
+    add_quiet(p)
     p.set_defaults(func=run)
     return p

@@ -326,7 +326,7 @@ def _not_star_error(r, worst, *, bound=False):
         "mesh is not star-shaped: no point sees every face from inside (the "
         f"best point is {'at least ' if bound else ''}{-r:.3g} of the "
         "bounding-box diagonal outside some face "
-        f"plane{where}); use a bijective method such as --method tutte",
+        f"plane{where}); use a bijective method such as method='tutte'",
         indices=np.asarray(worst[:5], dtype=np.int64),
         inradius=float(r),
     )
@@ -337,7 +337,7 @@ def _thin_error(r, min_inradius, worst):
         "mesh kernel is too thin for a safe radial projection: the kernel's "
         f"inradius is {r:.3g} of the bounding-box diagonal, below the safe "
         f"margin min_inradius={min_inradius:g}; use a bijective method such "
-        "as --method tutte (or lower min_inradius)",
+        "as method='tutte' (or lower min_inradius)",
         indices=np.asarray(worst[:5], dtype=np.int64),
         inradius=float(r),
     )
@@ -612,7 +612,7 @@ def kernel_map(V, F=None, *, center=None, min_inradius=1e-6, decide=False):
             f"kernel_map: radial projection flipped {len(flipped)} faces, first "
             f"at faces {', '.join(str(int(i)) for i in flipped[:5])}: the centre "
             "is numerically too close to some face planes; use a bijective "
-            "method such as --method tutte"
+            "method such as method='tutte'"
         )
     if kern is None:
         details = KernelDetails(center=c.copy(), relative_inradius=None)

@@ -264,15 +264,25 @@ class SphericalMap:
             "options": jsonable(self.options),
         }
 
-    def save(self, path, *, overwrite=True):
-        """Write the map: PLY/OBJ hold the sphere as positions, NPZ holds V, F, S."""
+    def save(self, path, *, overwrite=True, format=None):
+        """Write the map: PLY/OBJ (and the other mesh formats) hold the sphere
+        as positions, NPZ holds V, F, S.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+        overwrite : bool, default: True
+        format : {None, "gifti", "freesurfer", "vtk", "meshio"}, default: None
+            Write this format whatever the name says
+            (:func:`spherical.mesh.io.write_mesh`); None: by the name.
+        """
         from ..mesh.io import write_mesh
 
         suffix = Path(os.fspath(path)).suffix.lower()
-        if suffix == ".npz":
+        if suffix == ".npz" and format is None:
             write_mesh(path, self.V, self.F, self.S, overwrite=overwrite)
         else:
-            write_mesh(path, self.S, self.F, overwrite=overwrite)
+            write_mesh(path, self.S, self.F, overwrite=overwrite, format=format)
 
     def _mesh_data(self, which):
         """Positions of ``which`` mesh, and the per-face and per-vertex data

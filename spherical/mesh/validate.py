@@ -557,8 +557,9 @@ def _sphere_fast_path(V, F, rep, info, zero_area_tol):
     return info
 
 
-#: How the advice of an error names the cleaning (spherical.mesh.clean).
-_CLEAN = "parameterize(..., clean=True), or spherical map --clean"
+#: How the advice of an error names the cleaning (spherical.mesh.clean); the
+#: command line says ``--clean`` (spherical.cli.common.command_words).
+_CLEAN = "parameterize(..., clean=True)"
 
 
 def _coincident(V, F, labels=None):
