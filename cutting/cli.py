@@ -44,25 +44,42 @@ def run_uv(args):
     together (:func:`spherical.mesh.io.output_transaction`), or none.
     """
     from spherical import errors
-    from spherical.cli.common import JSON_SUFFIXES, about, check_outputs, write_json
-    from spherical.mesh.io import IMAGE_FORMATS, output_transaction, read_mesh
+    from spherical.cli.common import (
+        JSON_SUFFIXES,
+        about,
+        check_outputs,
+        default_output,
+        print_warnings,
+        read_input,
+        step,
+        write_json,
+        wrote,
+    )
+    from spherical.mesh.io import IMAGE_FORMATS, output_transaction
 
     from . import checkerboard, disk_atlas, latlong_atlas, write_glb, write_obj_with_uv
 
     mesh = Path(args.mesh)
+    output = (args.output if args.output is not None
+              else default_output(mesh, "_uv.obj", force=args.force))
     out, picture, report_path = check_outputs(
-        [("output", args.output, (".obj", ".glb")),
+        [("output", output, (".obj", ".glb")),
          ("--picture", args.picture, tuple(IMAGE_FORMATS)),
          ("--report", args.report, JSON_SUFFIXES)], [mesh, args.texture])
     image = _read_image(args.texture) if args.texture else None
 
-    V, F = read_mesh(mesh)
-    with about(f"cutting {mesh.name} ({len(V):,} vertices, {len(F):,} faces)"):
+    V, F, cleaning = read_input(mesh, clean=args.clean, quiet=args.quiet)
+    size = f"{mesh.name} ({len(V):,} vertices, {len(F):,} faces)"
+    smap = None
+    with about(f"cutting {size}"):
         if args.layout == "latlong":
             from spherical.maps.parameterize import map_for_job
 
             # the uv job's map (balanced) unless --method names another
-            smap = map_for_job((V, F), "uv", method=args.method)
+            with step(f"mapping {size}", quiet=args.quiet):
+                smap = map_for_job((V, F), "uv", method=args.method,
+                                   refine=None if args.refine in (None, "none")
+                                   else args.refine, progress=not args.quiet)
             if not smap.bijective:
                 raise errors.MeshError(
                     f"the {smap.method} map of {mesh.name} is not bijective "
@@ -70,14 +87,19 @@ def run_uv(args):
                     "bijective map: try another "
                     "--method or --layout disk"
                 )
-            atlas = latlong_atlas(V, F, smap.S, rotate=args.rotate)
+            with step(f"cutting {size} along a meridian"
+                      + (" (--rotate: searching the seam)" if args.rotate else ""),
+                      quiet=args.quiet):
+                atlas = latlong_atlas(V, F, smap.S, rotate=args.rotate)
             method = smap.method
         else:
-            atlas = disk_atlas(V, F)
+            with step(f"cutting {size} to a disc and flattening it",
+                      quiet=args.quiet):
+                atlas = disk_atlas(V, F)
             method = atlas.report["init"]
     r = atlas.report
     summary = {
-        "input": str(mesh),
+        "input": args.mesh,
         "output": str(out),
         "layout": atlas.layout,
         "method": method,
@@ -89,6 +111,10 @@ def run_uv(args):
         "distortion": r["distortion"],
         "seconds": float(r["seconds"]),
     }
+    if smap is not None:
+        summary["map"] = smap.report()
+    if cleaning is not None:
+        summary["clean"] = cleaning
     with output_transaction():
         if out.suffix.lower() == ".obj":
             write_obj_with_uv(out, V, F, atlas.uv)
@@ -98,7 +124,9 @@ def run_uv(args):
             from .picture import uv_picture
 
             uv_picture(atlas, picture, title=mesh.name)
+            summary["picture"] = str(picture)
         if report_path is not None:
+            summary["report"] = str(report_path)
             write_json(report_path, summary)
     if not args.quiet:
         print(
@@ -107,14 +135,25 @@ def run_uv(args):
             f"seam {100 * r['relative_seam_length']:.2f}% of the edge length, "
             f"conformal {r['distortion']['conformal']:.3f}"
         )
+    if smap is not None:
+        print_warnings(smap.warnings)
     if r["flipped"]:
         print(f"warning: {r['flipped']} flipped (u, v) faces", file=sys.stderr)
+    wrote([out, picture, report_path], quiet=args.quiet)
     return 0
 
 
 def register(sub):
     """Add the ``uv`` sub-parser to ``spherical``'s sub-parsers."""
-    from spherical.maps.registry import JOBS, method_names
+    from spherical.cli.common import (
+        add_clean,
+        add_force,
+        add_method,
+        add_output,
+        add_quiet,
+        add_refine,
+        add_report,
+    )
 
     p = sub.add_parser(
         "uv",
@@ -124,19 +163,22 @@ def register(sub):
         "uses longitude / latitude with a seam along a meridian; 'disk' cuts "
         "it along a tree through its curvature peaks and flattens the disc.",
     )
-    p.add_argument("mesh", help="mesh file (OBJ, PLY, OFF, STL, GLB)")
-    p.add_argument("--layout", choices=("latlong", "disk"), default="latlong")
-    p.add_argument("--method", default=None, choices=method_names(),
-                   help=f"spherical method for --layout latlong (default: "
-                   f"{JOBS['uv'].method}, the uv job's map: {JOBS['uv'].why})")
+    p.add_argument("mesh", help="mesh file (OBJ, PLY, OFF, STL, GLB, ...)")
+    add_output(p, what="the atlas: .obj (v, vt, f v/vt) or .glb (textured)",
+               default="MESH_uv.obj")
+    p.add_argument("--layout", choices=("latlong", "disk"), default="latlong",
+                   help="latlong: longitude/latitude of the sphere map; disk: "
+                   "cut along a tree and flatten (default: latlong)")
+    add_method(p, "uv", what="the spherical map for --layout latlong")
+    add_refine(p, "uv")
+    add_clean(p)
     p.add_argument("--rotate", action="store_true",
                    help="latlong: put the seam where the mesh has the least area")
-    p.add_argument("-o", "--output", required=True,
-                   help="output .obj (v, vt, f v/vt) or .glb (textured)")
     p.add_argument("--texture", default=None,
                    help="image for the .glb texture (default: a checkerboard)")
     p.add_argument("--picture", default=None,
                    help="write a picture (.png, .jpg, ...) of the (u, v) layout")
-    p.add_argument("--report", default=None, help="write a JSON summary (.json)")
-    p.add_argument("-q", "--quiet", action="store_true")
+    add_report(p)
+    add_force(p)
+    add_quiet(p)
     p.set_defaults(func=run_uv)

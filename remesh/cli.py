@@ -73,9 +73,16 @@ def run(args):
         EXIT_OK,
         JSON_SUFFIXES,
         about,
+        check_format,
         check_outputs,
+        default_output,
+        print_warnings,
+        read_input,
+        step,
         write_json,
+        wrote,
     )
+    from spherical.mesh.formats import output_format
     from spherical.mesh.io import (
         IMAGE_FORMATS,
         WRITE_SUFFIXES,
@@ -84,36 +91,52 @@ def run(args):
     )
 
     mesh = Path(args.mesh)
-    out, report_path, picture = check_outputs(
-        [("output", args.output, WRITE_SUFFIXES),
-         ("--report", args.report, JSON_SUFFIXES),
-         ("--picture", args.picture, tuple(IMAGE_FORMATS))], [mesh])
     schemes = [x for x in (args.grid, args.delaunay, args.chart) if x is not None]
     if len(schemes) != 1:
         raise CommandError("give exactly one of --grid, --delaunay and --chart")
     grid = _parse_grid(args.grid) if args.grid is not None else None
     chart = _parse_chart(args.chart) if args.chart is not None else None
+    if args.output is not None:
+        known = (args.format is not None or output_format(
+            args.output, builtin=WRITE_SUFFIXES) is not None)
+        output, suffixes = args.output, None if known else WRITE_SUFFIXES
+    else:
+        output = default_output(mesh, "_remesh.ply", force=args.force)
+        suffixes = WRITE_SUFFIXES
+    out, report_path, picture = check_outputs(
+        [("output", output, suffixes),
+         ("--report", args.report, JSON_SUFFIXES),
+         ("--picture", args.picture, tuple(IMAGE_FORMATS))], [mesh])
+    fmt = check_format(out, args.format)
+    V, F, cleaning = read_input(mesh, clean=args.clean, quiet=args.quiet)
     with about(f"remeshing {mesh.name}"):
         if chart is not None and chart[0] == "disk":
-            V0, F0, r, info = _run_disk_chart(mesh, chart[1])
+            V0, F0, r, info = _run_disk_chart(V, F, chart[1], args)
             scheme = args.chart
         else:
-            V0, F0, r, info = _run_sphere(args, mesh, grid, chart)
+            V0, F0, r, info = _run_sphere(args, (V, F), grid, chart,
+                                          name=mesh.name)
             scheme = args.chart or args.grid or (
                 f"delaunay:{args.delaunay}:{args.sampling}")
-    S = r.sphere if out.suffix.lower() == ".npz" else None
-    report = {"input": str(mesh), "output": str(out), **info, "scheme": scheme,
+    S = r.sphere if out.suffix.lower() == ".npz" and fmt is None else None
+    report = {"input": args.mesh, "output": str(out), **info, "scheme": scheme,
               **r.report}
+    if cleaning is not None:
+        report["clean"] = cleaning
     report["warnings"] = quality_warnings(r.report, info.get("map"), args)
     with output_transaction():
-        write_mesh(out, r.V, r.F, S)
+        write_mesh(out, r.V, r.F, S, format=fmt)
         if picture is not None:
-            _picture(V0, F0, r, picture)
+            with step(f"drawing {picture}", quiet=args.quiet):
+                _picture(V0, F0, r, picture)
             report["picture"] = str(picture)
         if report_path is not None:
+            report["report"] = str(report_path)
             write_json(report_path, report)
-    for w in report["warnings"]:
-        print(f"warning: {w}", file=sys.stderr)
+    if info.get("map") is not None:
+        print_warnings(info["map"]["warnings"])
+    print_warnings(report["warnings"])
+    wrote([out, picture, report_path], quiet=args.quiet)
     if not args.quiet:
         print(
             f"{mesh.name} -> {out}: {r.report['vertices']} vertices, "
@@ -176,52 +199,58 @@ def quality_warnings(report, map_report, args):
     return out
 
 
-def _run_sphere(args, mesh, grid, chart):
+def _run_sphere(args, mesh, grid, chart, *, name):
     """Map to the sphere, then a sphere grid, Delaunay, or a latlong chart."""
+    from spherical.cli.common import step
+
     from .delaunay_remesh import delaunay_remesh
     from .grid_remesh import grid_remesh
     from .remeshing_map import remeshing_map
 
     refine = None if args.refine in (None, "none") else args.refine
     # the remesh job's map (the balanced map) unless --method names another
-    result = remeshing_map(mesh, method=args.method, refine=refine,
-                           progress=not args.quiet)
+    with step(f"mapping {name}", quiet=args.quiet):
+        result = remeshing_map(mesh, method=args.method, refine=refine,
+                               progress=not args.quiet)
     if not result.bijective:
         raise CommandError(
-            f"the {result.method} map of {mesh.name} is not bijective "
+            f"the {result.method} map of {name} is not bijective "
             f"({result.flipped} flipped faces); pull-back needs a bijective map: "
             "choose another --method"
         )
     info = {"map": result.report()}
-    if grid is not None:
-        r = grid_remesh(result.V, result.F, result.S, **grid,
-                        fix_normals=not args.no_repair)
-    elif chart is not None:
-        from cutting import latlong_atlas
-        from spherical.mesh.io import jsonable
-
-        from .chart_remesh import chart_remesh
-
-        atlas = latlong_atlas(result.V, result.F, result.S)
-        info["atlas"] = jsonable(atlas.report)
-        r = chart_remesh(result.V, result.F, atlas, **chart[1])
-    else:
-        r = delaunay_remesh(result.V, result.F, result.S, args.delaunay,
-                            sampling=args.sampling, seed=args.seed,
+    with step(f"remeshing {name}", quiet=args.quiet):
+        if grid is not None:
+            r = grid_remesh(result.V, result.F, result.S, **grid,
                             fix_normals=not args.no_repair)
+        elif chart is not None:
+            from cutting import latlong_atlas
+            from spherical.mesh.io import jsonable
+
+            from .chart_remesh import chart_remesh
+
+            atlas = latlong_atlas(result.V, result.F, result.S)
+            info["atlas"] = jsonable(atlas.report)
+            r = chart_remesh(result.V, result.F, atlas, **chart[1])
+        else:
+            r = delaunay_remesh(result.V, result.F, result.S, args.delaunay,
+                                sampling=args.sampling, seed=args.seed,
+                                fix_normals=not args.no_repair)
     return result.V, result.F, r, info
 
 
-def _run_disk_chart(mesh, options):
+def _run_disk_chart(V, F, options, args):
     """Cut to a disc, flatten (no spherical map needed), remesh the chart."""
     from cutting import disk_atlas
-    from spherical.mesh.io import jsonable, read_mesh
+    from spherical.cli.common import step
+    from spherical.mesh.io import jsonable
 
     from .chart_remesh import chart_remesh
 
-    V, F = read_mesh(mesh)
-    atlas = disk_atlas(V, F)
-    r = chart_remesh(V, F, atlas, **options)
+    with step("cutting the mesh to a disc and flattening it", quiet=args.quiet):
+        atlas = disk_atlas(V, F)
+    with step("remeshing the disc chart", quiet=args.quiet):
+        r = chart_remesh(V, F, atlas, **options)
     return V, F, r, {"atlas": jsonable(atlas.report)}
 
 
@@ -257,8 +286,16 @@ def _picture(V0, F0, r, path):
 def register(sub):
     """Add the ``remesh`` sub-parser to ``sub`` (the sub-parsers of
     :func:`spherical.cli.build_parser`) and return it."""
-    from spherical.cli.map import REFINEMENTS
-    from spherical.maps.registry import JOBS, method_names
+    from spherical.cli.common import (
+        add_clean,
+        add_force,
+        add_format,
+        add_method,
+        add_output,
+        add_quiet,
+        add_refine,
+        add_report,
+    )
 
     from .sample_sphere import SAMPLINGS  # numpy only
 
@@ -271,6 +308,9 @@ def register(sub):
         "latitude/longitude chart of the map) and weld its seam.",
     )
     p.add_argument("mesh", help="closed genus-0 mesh file")
+    add_output(p, what="the remeshed surface (.ply, .obj, .npz with the "
+               "sphere, .gii, .vtk, ...)", default="MESH_remesh.ply")
+    add_format(p)
     p.add_argument("--grid", default=None,
                    help="icosphere:K or uv:ROWSxCOLS connectivity")
     p.add_argument("--delaunay", type=whole_number(4, MAX_POINTS), default=None,
@@ -287,18 +327,14 @@ def register(sub):
     p.add_argument("--no-repair", action="store_true",
                    help="keep the sphere triangulation as it is: do not repair "
                    "faces whose normal opposes the surface (--grid, --delaunay)")
-    p.add_argument("--method", default=None, choices=method_names(),
-                   help=f"spherical map method (default: {JOBS['remesh'].method}, "
-                   f"the remesh job's map: {JOBS['remesh'].why})")
-    p.add_argument("--refine", choices=REFINEMENTS, default=None,
-                   help="refine the map before remeshing (spherical.parameterize's "
-                   "refine; default: none)")
-    p.add_argument("-o", "--output", required=True, help="output .ply/.obj/.npz")
-    p.add_argument("--report", default=None,
-                   help="write the quality report as JSON (.json)")
+    add_method(p, "remesh")
+    add_refine(p, "remesh")
+    add_clean(p)
+    add_report(p, what="the quality report")
     p.add_argument("--picture", default=None,
                    help="write a picture (.png, .jpg, ...), with wireframes")
-    p.add_argument("-q", "--quiet", action="store_true")
+    add_force(p)
+    add_quiet(p)
     p.set_defaults(func=run)
     return p
 

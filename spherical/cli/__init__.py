@@ -61,7 +61,6 @@ if _starting_the_command():
 import importlib  # noqa: E402
 import threading  # noqa: E402
 
-from .lifetime import STOP_SIGNALS  # noqa: E402
 from .common import (  # noqa: E402
     EXIT_BROKEN_PIPE,
     EXIT_INPUT,
@@ -70,9 +69,11 @@ from .common import (  # noqa: E402
     EXIT_OK,
     ArgumentParser,
     CommandError,
+    command_words,
     describe_os_error,
     error_line,
 )
+from .lifetime import STOP_SIGNALS  # noqa: E402
 
 __all__ = ["main", "build_parser", "run_command", "STOP_SIGNALS"]
 
@@ -227,7 +228,8 @@ def _run(build, argv):
                 return EXIT_INPUT
             return int(args.func(args) or EXIT_OK)
         except (errors.MeshError, CommandError) as exc:
-            print(f"error: {error_line(exc)}", file=sys.stderr)
+            # a library message names keyword arguments: say the flags
+            print(f"error: {error_line(command_words(str(exc)))}", file=sys.stderr)
             return EXIT_INPUT
         except MemoryError as exc:
             text = error_line(exc) or "an allocation failed"

@@ -49,6 +49,7 @@ __all__ = [
     "OUTPUT_FORMATS",
     "job_refine",
     "wrote",
+    "read_input",
     "check_format",
     "step",
     "command_words",
@@ -624,6 +625,44 @@ def check_format(path, format):
                                f"the output NAME.{format}, found {path}")
         return None
     return format
+
+
+def read_input(path, *, clean=False, quiet=False):
+    """Read a mesh the command was given, cleaned with ``--clean``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    clean : bool, default: False
+        Drop unreferenced vertices and merge exactly coincident ones
+        (:func:`spherical.mesh.clean.clean_mesh`); a ``warning:`` line says
+        what was done.
+    quiet : bool, default: False
+        No progress line (``-q``).
+
+    Returns
+    -------
+    V : (n, 3) numpy float64 array
+    F : (m, 3) numpy int64 array
+    cleaning : dict or None
+        With ``clean``: ``dropped``, ``merged``, ``vertices_in`` and
+        ``vertices_out`` (for the report).
+    """
+    import sys
+
+    from ..mesh.io import read_mesh
+
+    with step(f"reading {path}", quiet=quiet):
+        V, F = read_mesh(path)
+    if not clean:
+        return V, F, None
+    from ..mesh.clean import clean_mesh
+
+    c = clean_mesh(V, F)
+    if c.changed:
+        print(f"warning: {path}: {c.summary()}", file=sys.stderr)
+    info = {k: v for k, v in c.as_dict().items() if k != "index"}
+    return c.V, c.F, info
 
 
 def wrote(paths, *, quiet=False):
