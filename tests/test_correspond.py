@@ -129,9 +129,9 @@ def test_warp_ten_pairs_reports_residuals_zero_flips(corpus):
     assert c.residuals.mean() < rot.residuals.mean()
 
 
-def test_without_landmarks_overlays_as_is():
+def test_without_landmarks_align_none_overlays_as_is():
     V, F = icosphere(2)
-    c = correspond((V, F, V), (2 * V, F, V))
+    c = correspond((V, F, V), (2 * V, F, V), align="none")
     assert np.allclose(c.points, 2 * V)
     assert np.allclose(c.reverse_points, V)
     assert c.residuals.shape == (0,)
@@ -145,8 +145,35 @@ def test_given_spherical_map_is_used_as_is():
     assert np.allclose(c.points, 3 * V)
 
 
+def test_without_landmarks_a_rotated_renumbered_copy_corresponds(corpus):
+    # no landmarks: Moebius centring and a rotation fitted to the principal
+    # axes recover the rotation between the maps of a rotated copy, with a
+    # warning that landmarks would do better and the alignment in the report
+    V, F = read_mesh(corpus("good/spot.obj"))
+    Vb, Fb, inv, truth, R = _rigid_copy(V, F, seed=7)
+    with pytest.warns(UserWarning, match="landmark pairs give a better result"):
+        c = correspond((V, F), (Vb, Fb))
+    err = np.linalg.norm(c.points - Vb[inv], axis=1)
+    assert err.max() < 1e-6 * _diag(V)  # exact: measured 2e-15
+    al = c.report["alignment"]
+    assert al["method"] == "principal" and al["mobius_centred"] is True
+    assert np.allclose(np.asarray(al["rotation"]) @ np.asarray(al["rotation"]).T,
+                       np.eye(3))
+    assert "landmark" in c.report["warnings"][0]
+    assert c.report["flipped_a"] == 0 and c.report["bijective"]
+    # the overlay as it is gives no correspondence at all
+    raw = correspond((V, F), (Vb, Fb), align="none")
+    assert np.linalg.norm(raw.points - Vb[inv], axis=1).mean() > 0.1 * _diag(V)
+
+
 def test_correspond_errors(bumpy):
     V, F = icosphere(2)
+    with pytest.raises(TypeError, match=r"unknown keyword 'sigmaa'.*keywords are "
+                       r"landmarks, align, method, refine and.*sigma"):
+        correspond((V, F, V), (V, F, V), landmarks=([0, 1], [0, 1]), align="warp",
+                   sigmaa=1)
+    with pytest.raises(TypeError, match="unknown keyword 'foo'.*takes no options"):
+        correspond((V, F, V), (V, F, V), foo=1)
     with pytest.raises(errors.MeshError, match="needs landmarks"):
         correspond((V, F, V), (V, F, V), align="mobius")
     with pytest.raises(errors.ArrayShapeError, match="pair"):
@@ -310,3 +337,24 @@ def test_default_maps_of_a_rotated_renumbered_copy_correspond_exactly(corpus):
     assert c.report["method_a"] == c.report["method_b"] == "balanced"
     err = np.linalg.norm(c.points - Vb[inv], axis=1)
     assert err.mean() < 1e-4 * _diag(V)
+
+
+def test_cli_correspond_without_landmarks_warns_and_reports_the_alignment(
+        two_meshes, monkeypatch, capsys):
+    d, truth, V = two_meshes
+    monkeypatch.chdir(d)
+    # relative paths in, relative paths in the report, a default output name
+    rc = _run(["correspond", "a.ply", "b.ply", "--report", "c.json"], monkeypatch)
+    assert rc == 0
+    err = capsys.readouterr().err
+    assert "warning: no landmarks" in err and "--landmarks LA LB" in err
+    assert "wrote: a_b_correspond.npz" in err and "wrote: c.json" in err
+    z = np.load(d / "a_b_correspond.npz")
+    assert np.linalg.norm(z["points"] - truth, axis=1).max() / _diag(V) < 1e-4
+    rep = json.loads((d / "c.json").read_text())
+    assert rep["alignment"]["method"] == "principal"
+    assert rep["input_a"] == "a.ply" and rep["output"] == "a_b_correspond.npz"
+    # the default output exists now: an error unless --force
+    assert _run(["correspond", "a.ply", "b.ply", "-q"], monkeypatch) == 2
+    assert "exists" in capsys.readouterr().err
+    assert _run(["correspond", "a.ply", "b.ply", "-q", "--force"], monkeypatch) == 0

@@ -156,6 +156,9 @@ def test_cli_morph(tmp_path, monkeypatch, capsys):
     rep = json.loads((out / "morph.json").read_text())
     assert rep["frames"] == 3 and len(rep["residuals"]) == 4
     assert (tmp_path / "m.gif").stat().st_size > 1000
+    err = capsys.readouterr().err
+    assert f"wrote: {out / 'morph.json'}" in err and f"wrote: {tmp_path / 'm.gif'}" in err
+    assert rep["input_a"] == str(tmp_path / "a.ply")  # as given
     # argparse rejects it: status 2, one line
     assert _run(["morph", str(tmp_path / "a.ply"), str(tmp_path / "b.ply"),
                  "--frames", "1", "-o", str(out)], monkeypatch) == 2

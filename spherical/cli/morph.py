@@ -8,13 +8,25 @@ from pathlib import Path
 
 from .common import (
     EXIT_OK,
+    JSON_SUFFIXES,
+    CommandError,
     about,
+    add_force,
+    add_output,
+    add_report,
     check_folder,
     check_outputs,
+    step,
     whole_number,
     write_json,
+    wrote,
 )
-from .correspond import add_pair_arguments, run_correspondence, summary_line
+from .correspond import (
+    add_pair_arguments,
+    pair_report,
+    run_correspondence,
+    summary_line,
+)
 
 __all__ = ["register", "run", "frame_count"]
 
@@ -51,33 +63,46 @@ def run(args):
     ``morph.json`` and the GIF ``args`` ask for; returns 0.  The outputs are
     checked before any work and written together: a failure leaves none of
     them (and no output folder this run made)."""
-    from ..mesh.io import output_transaction, read_map, read_mesh
+    from ..mesh.io import output_transaction
     from ..pairs.morph import morph_frames
 
     inputs = [args.mesh_a, args.mesh_b, *(args.landmarks or ())]
-    outdir = check_folder(args.output)
-    (gif,) = check_outputs([("--gif", args.gif, (".gif",))], inputs)
+    if args.output is None:
+        folder = Path(f"{Path(args.mesh_a).stem}_{Path(args.mesh_b).stem}_morph")
+        if folder.exists() and not args.force:
+            raise CommandError(f"the default output folder {folder} exists; give "
+                               "-o DIR, or --force to write into it")
+    else:
+        folder = Path(args.output)
+    outdir = check_folder(folder)
+    gif, report_path = check_outputs([("--gif", args.gif, (".gif",)),
+                                      ("--report", args.report, JSON_SUFFIXES)],
+                                     inputs)
     with about(f"morphing {Path(args.mesh_a).name} into {Path(args.mesh_b).name}"):
         corr = run_correspondence(args)
-        A, B = (read_map(m)[:2] if Path(m).suffix.lower() == ".npz"
-                else read_mesh(m) for m in (args.mesh_a, args.mesh_b))
+        A, B = (m[:2] for m in corr.meshes)
         level = args.common
-        morph = morph_frames(A, B, corr, args.frames,
-                             connectivity="source" if level is None else "common",
-                             level=4 if level is None else level)
+        with step(f"making {args.frames} frames", quiet=args.quiet):
+            morph = morph_frames(A, B, corr, args.frames,
+                                 connectivity="source" if level is None
+                                 else "common",
+                                 level=4 if level is None else level)
     made = not outdir.exists()
     outdir.mkdir(exist_ok=True)
     try:
         with output_transaction():
             paths = morph.save_ply(outdir)
-            report = dict(corr.report)
-            report.update(morph.report, a=str(args.mesh_a), b=str(args.mesh_b),
-                          residuals=[float(x) for x in corr.residuals],
+            report = pair_report(args, corr)
+            report.update(morph.report, output=str(outdir),
                           frames_written=[p.name for p in paths])
             if gif is not None:
-                morph.save_gif(gif)
+                with step(f"drawing {gif}", quiet=args.quiet):
+                    morph.save_gif(gif)
                 report["gif"] = str(gif)
             write_json(outdir / "morph.json", report)
+            if report_path is not None:
+                report["report"] = str(report_path)
+                write_json(report_path, report)
     except BaseException:
         if made:
             try:
@@ -88,6 +113,8 @@ def run(args):
     if not args.quiet:
         print(summary_line(args, corr) + f"; {len(paths)} frames -> {outdir}"
               + (f", {args.gif}" if args.gif is not None else ""))
+    wrote([*(outdir / p.name for p in paths), outdir / "morph.json", gif,
+           report_path], quiet=args.quiet)
     return EXIT_OK
 
 
@@ -101,7 +128,7 @@ def register(sub):
         "morph from A to B as DIR/frame_000.ply ..., a JSON report "
         "DIR/morph.json and optionally an animated GIF.",
     )
-    add_pair_arguments(p)
+    add_pair_arguments(p, "morph")
     p.add_argument("--frames", type=frame_count, default=10,
                    help="number of frames, >= 2 (default: 10)")
     p.add_argument("--common", type=whole_number(0, 10), default=None,
@@ -109,8 +136,10 @@ def register(sub):
                    help="interpolate in a common connectivity: an icosphere of "
                    "LEVEL subdivisions pulled back through both maps (default: "
                    "A's connectivity)")
-    p.add_argument("-o", "--output", required=True, metavar="DIR",
-                   help="output folder (created if missing)")
+    add_output(p, what="the output folder, created if missing", metavar="DIR",
+               default="A_B_morph")
     p.add_argument("--gif", default=None, help="also write an animated GIF")
+    add_report(p, what="the report (also written as DIR/morph.json)")
+    add_force(p)
     p.set_defaults(func=run)
     return p

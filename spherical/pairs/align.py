@@ -9,7 +9,10 @@ that its landmarks land on B's, ``SB[lb]``:
   3 pairs and a least-squares fit for more (:class:`MobiusMap`);
 - :func:`align_warp`: a landmark-matching deformation of the sphere for many
   landmarks, built from small flip-checked steps, that keeps the map
-  bijective (:class:`Warp`).
+  bijective (:class:`Warp`);
+- :func:`align_principal`: without landmarks, Möbius centring of both maps
+  and a rotation fitted to the shapes' principal axes (a fallback: landmarks
+  give a better result).
 
 :func:`align_maps` runs one of them by name and returns an :class:`Alignment`.
 Residuals are the angles (radians) between each aligned landmark of A and its
@@ -30,12 +33,20 @@ __all__ = [
     "Warp",
     "align_maps",
     "align_mobius",
+    "align_principal",
     "align_rotation",
     "align_warp",
     "landmark_residuals",
 ]
 
 ALIGN_METHODS = ("none", "rotation", "mobius", "warp")
+
+#: What :func:`align_principal` says, as a warning, each time it is used.
+PRINCIPAL_WARNING = (
+    "no landmarks: A's map is aligned to B's by Moebius centring and a rotation "
+    "fitted to the shapes' principal axes, which is only as good as the shapes' "
+    "principal axes are distinct; landmark pairs give a better result (give "
+    "landmarks=(la, lb))")
 _RIDGE = 0.1  # ridge of the wide-kernel fits (smooth, not interpolating)
 _BACKTRACKS = 6
 _LEVEL_STEPS = 10  # at most this many steps on each wide kernel
@@ -887,3 +898,151 @@ def align_maps(SA, F, SB, la=None, lb=None, *, method="rotation", orientation=1,
         )
     return Alignment(method=method, S=S, residuals=res, flips=flips,
                      transform=transform, report=report)
+
+
+# --- without landmarks ----------------------------------------------------------
+
+
+def _frame(V, F):
+    """Vertex masses (3D area, summing to 1), the centred positions, their
+    RMS radius and the principal axes (columns, right-handed, largest
+    variance first) of a surface."""
+    from ..mesh.geometry import double_areas, vertex_masses
+
+    m = vertex_masses(F, len(V), double_areas(V, F))
+    m = m / m.sum()
+    X = V - m @ V
+    scale = float(np.sqrt(m @ np.einsum("ij,ij->i", X, X)))
+    w, E = np.linalg.eigh((X * m[:, None]).T @ X)
+    E = E[:, ::-1]
+    if np.linalg.det(E) < 0:
+        E[:, 2] = -E[:, 2]
+    return m, X, max(scale, np.finfo(float).tiny), E, w[::-1]
+
+
+def _proper_rotation(M):
+    """The rotation nearest to ``M`` (orthogonal Procrustes, det +1)."""
+    U, _, Vt = np.linalg.svd(M)
+    d = np.sign(np.linalg.det(U @ Vt)) or 1.0
+    return U @ np.diag([1.0, 1.0, d]) @ Vt
+
+
+def align_principal(SA, FA, VA, SB, FB, VB, *, orientation=1):
+    """Align A's spherical map to B's without landmarks.
+
+    Both maps are Möbius-centred (:func:`spherical.sphere.mobius.mobius_normalize`,
+    3D face areas as masses), which takes out everything but a rotation when
+    the two shapes are alike; the rotation is then fitted to the shapes'
+    principal axes, carried to the sphere.  Principal axes have a sign each:
+    of the four proper sign choices the one whose aligned maps match the
+    shapes best (nearest-neighbour mismatch of the centred, scale-normalised
+    positions) is kept.
+
+    Parameters
+    ----------
+    SA : (nA, 3) array_like of float
+        A's spherical map (unit vectors).
+    FA : (mA, 3) array_like of int
+        A's faces.
+    VA : (nA, 3) array_like of float
+        A's surface.
+    SB, FB, VB
+        The same for B.
+    orientation : {1, -1}, default: 1
+        Winding of ``FA`` (for the flip count).
+
+    Returns
+    -------
+    alignment : Alignment
+        ``method`` is ``"principal"``; ``S`` is A's centred and rotated map;
+        ``transform`` the rotation matrix applied after the centring;
+        ``report`` has the signs chosen, the mismatch of each choice
+        (relative to the shapes' RMS radius) and the warning.
+    SB : (nB, 3) numpy float64 array
+        B's centred map (a spherical map of B as good as the one given: a
+        Möbius map keeps every triangle's orientation).
+
+    Raises
+    ------
+    MeshError
+        Bad arrays (as :func:`spherical.sphere.mobius.mobius_normalize`).
+
+    Notes
+    -----
+    A fallback, and said to be one: two shapes whose principal axes are
+    nearly equal in length (a near-sphere, a cube) leave the rotation
+    ill-determined.  Möbius centring as in Baden, Crane and Kazhdan, "Möbius
+    registration", SGP 2018; the rotation is the orthogonal Procrustes fit of
+    the correlations between each map and the 3D principal coordinates of
+    its shape.
+
+    Examples
+    --------
+    A shape without symmetries, and a rotated copy: the aligned maps
+    coincide, vertex for vertex.
+
+    >>> import numpy as np
+    >>> from scipy.spatial.transform import Rotation
+    >>> from spherical.mesh.icosphere import icosphere
+    >>> S, F = icosphere(2)
+    >>> x, y, z = S.T
+    >>> V = np.c_[3 * x + 0.4 * y * y, 2 * y + 0.3 * z * z, z + 0.2 * x * x]
+    >>> R = Rotation.from_euler("xyz", [0.3, 1.0, -0.5]).as_matrix()
+    >>> al, SB = align_principal(S, F, V, S @ R.T, F, V @ R.T)
+    >>> bool(np.abs(al.S - SB).max() < 1e-8), al.flips
+    (True, 0)
+    """
+    from itertools import product
+
+    from scipy.spatial import cKDTree
+
+    from ..mesh.geometry import double_areas
+    from ..sphere.mobius import mobius_normalize
+
+    VA = np.asarray(VA, dtype=np.float64)
+    VB = np.asarray(VB, dtype=np.float64)
+    FA = np.asarray(FA, dtype=np.int64)
+    FB = np.asarray(FB, dtype=np.int64)
+    SA = mobius_normalize(_sphere(SA, "SA"), FA, weights=double_areas(VA, FA))
+    SB = mobius_normalize(_sphere(SB, "SB"), FB, weights=double_areas(VB, FB))
+    mA, XA, sA, EA, wA = _frame(VA, FA)
+    mB, XB, sB, EB, wB = _frame(VB, FB)
+    PA = (SA * mA[:, None]).T @ XA @ EA  # sphere vectors of A's axes
+    PB = (SB * mB[:, None]).T @ XB @ EB
+    tree = cKDTree(SB)
+    best, tried = None, []
+    for signs in product((1.0, -1.0), repeat=2):
+        D = np.diag([signs[0], signs[1], signs[0] * signs[1]])
+        Q = _proper_rotation(PB @ (PA @ D).T)
+        R3 = EB @ D @ EA.T  # the 3D rotation of A's frame onto B's
+        _, idx = tree.query(SA @ Q.T)
+        gap = np.linalg.norm(XA @ R3.T / sA - XB[idx] / sB, axis=1)
+        mismatch = float(mA @ gap)
+        tried.append({"signs": [int(x) for x in np.diag(D)], "mismatch": mismatch})
+        if best is None or mismatch < best[0]:
+            best = (mismatch, Q, tried[-1]["signs"])
+    mismatch, Q, signs = best
+    S = SA @ Q.T
+    flips = int(np.count_nonzero(~(orientation * _signed(S, FA) > 0)))
+
+    def lengths(w):  # the principal axes' lengths, relative to the longest
+        r = np.sqrt(np.maximum(w, 0.0))
+        return [float(x) for x in r / max(float(r[0]), np.finfo(float).tiny)]
+
+    report = {
+        "method": "principal",
+        "landmarks": 0,
+        "residual_max": 0.0,
+        "residual_mean": 0.0,
+        "flips": flips,
+        "mobius_centred": True,
+        "rotation": Q.tolist(),
+        "signs": signs,
+        "mismatch": mismatch,
+        "tried": tried,
+        "axis_lengths_a": lengths(wA),
+        "axis_lengths_b": lengths(wB),
+        "warning": PRINCIPAL_WARNING,
+    }
+    return Alignment(method="principal", S=S, residuals=np.zeros(0), flips=flips,
+                     transform=Q, report=report), SB

@@ -16,12 +16,12 @@ import numpy as np
 
 from ..mesh import errors
 
-__all__ = ["Correspondence", "correspond", "read_landmarks"]
+__all__ = ["Correspondence", "correspond", "read_landmarks", "ALIGNMENTS"]
 
 
-def _as_map(mesh, name, method=None):
+def _as_map(mesh, name, method=None, refine=None):
     """A SphericalMap for ``mesh`` (mapped with the correspond job's map, or
-    ``method``, if it has none)."""
+    ``method`` and ``refine``, if it has none)."""
     from ..maps.parameterize import map_for_job
     from ..maps.result import SphericalMap, finish
     from ..mesh.validate import validate_mesh
@@ -42,7 +42,7 @@ def _as_map(mesh, name, method=None):
                 f"mesh {name}: S has non-finite or zero rows; give unit vectors"
             )
         return finish(check, S / r[:, None], method="given")
-    return map_for_job(mesh, "correspond", method=method)
+    return map_for_job(mesh, "correspond", method=method, refine=refine)
 
 
 @dataclass
@@ -66,7 +66,7 @@ class Correspondence:
     S_a : (nA, 3) numpy float64 array
         A's aligned spherical map.
     S_b : (nB, 3) numpy float64 array
-        B's spherical map.
+        B's spherical map (Möbius-centred when aligned without landmarks).
     alignment : spherical.pairs.align.Alignment
         The alignment that was used.
     report : dict
@@ -105,7 +105,15 @@ class Correspondence:
         return path
 
 
-def correspond(A, B, *, landmarks=None, align="rotation", method=None,
+#: The alignments :func:`correspond` takes (``None``: the default).
+ALIGNMENTS = ("rotation", "mobius", "warp", "principal", "none")
+
+#: The keyword options of each alignment function (what ``**options`` may hold).
+_ALIGN_OPTIONS = {"rotation": ("weights",), "mobius": ("n_starts", "seed"),
+                  "warp": ("init", "sigma", "tol", "max_steps", "min_fraction"), "principal": (), "none": ()}
+
+
+def correspond(A, B, *, landmarks=None, align=None, method=None, refine=None,
                **options):
     """Correspondence between two genus-0 meshes through their spherical maps.
 
@@ -117,10 +125,15 @@ def correspond(A, B, *, landmarks=None, align="rotation", method=None,
         (:func:`spherical.maps.parameterize.map_for_job`), or ``method``.
     landmarks : pair of (k,) array_like of int, optional
         ``(la, lb)``: vertex ``la[i]`` of A corresponds to vertex ``lb[i]``
-        of B.  Without landmarks the maps are overlaid as they are
-        (``align`` must then be ``"none"`` or left at its default).
-    align : {"rotation", "mobius", "warp", "none"}, default: "rotation"
-        How A's map is aligned to B's (:func:`spherical.pairs.align.align_maps`).
+        of B.  Without landmarks the maps are aligned by Möbius centring and
+        a rotation fitted to the shapes' principal axes
+        (:func:`spherical.pairs.align.align_principal`), with a warning that
+        landmarks give a better result.
+    align : {None, "rotation", "mobius", "warp", "principal", "none"}, default: None
+        How A's map is aligned to B's: with landmarks, by
+        :func:`spherical.pairs.align.align_maps` (None: ``"rotation"``);
+        without, ``"principal"`` (None and ``"rotation"`` mean it too) or
+        ``"none"`` (the maps overlaid as they are).
     method : str, optional
         The sphere map for meshes given without one.  Default: the balanced
         map (``spherical.maps.registry.JOBS["correspond"]``): bounded areas
@@ -129,9 +142,14 @@ def correspond(A, B, *, landmarks=None, align="rotation", method=None,
         rotation.  ``"conformal"``: conformal maps of two triangulations of
         one surface differ only by a Möbius map, which ``align="mobius"``
         takes out (``tutte`` maps depend on the triangulation).
+    refine : {None, "area", "isometric"}, optional
+        Refine the maps made for meshes given without one (as
+        :func:`spherical.parameterize`'s ``refine``).
     **options
-        Passed to the alignment function (e.g. ``init`` or ``sigma`` for
-        the warp, ``weights`` for the rotation).
+        Passed to the alignment function (``weights`` for the rotation,
+        ``n_starts`` and ``seed`` for the Möbius fit, ``init``, ``sigma``,
+        ``tol``, ``max_steps`` and ``min_fraction`` for the warp); an unknown one is a ``TypeError`` naming
+        the valid ones.
 
     Returns
     -------
@@ -145,6 +163,15 @@ def correspond(A, B, *, landmarks=None, align="rotation", method=None,
         unknown.
     MethodError
         A map or the alignment failed numerically.
+    TypeError
+        A keyword the alignment does not take (the message lists the
+        valid keywords).
+
+    Warns
+    -----
+    UserWarning
+        Without landmarks (unless ``align="none"``): the alignment is a
+        fallback, and landmarks give a better result.
 
     Notes
     -----
@@ -165,19 +192,39 @@ def correspond(A, B, *, landmarks=None, align="rotation", method=None,
     >>> bool(np.allclose(c.points, 2 * V))
     True
     """
-    from .align import align_maps as _align
-    from ..sphere.locate import SphereLocator
+    import warnings
 
-    mA = _as_map(A, "A", method)
-    mB = _as_map(B, "B", method)
+    from ..sphere.locate import SphereLocator
+    from .align import PRINCIPAL_WARNING, align_principal
+    from .align import align_maps as _align
+
+    if align is not None and align not in ALIGNMENTS:
+        raise errors.MeshError(
+            f"unknown alignment {align!r}; choose one of {', '.join(ALIGNMENTS)}")
     if landmarks is None:
-        if align not in ("rotation", "none"):
+        if align not in (None, "rotation", "principal", "none"):
             raise errors.MeshError(
                 f"alignment {align!r} needs landmarks: give landmarks=(la, lb)"
             )
         la = lb = None
-        method = "none"
+        how = "none" if align == "none" else "principal"
     else:
+        if align == "principal":
+            raise errors.MeshError(
+                "alignment 'principal' is for meshes without landmarks; with "
+                "landmarks use align='rotation', 'mobius' or 'warp'")
+        how = align or "rotation"
+    valid = _ALIGN_OPTIONS[how]
+    unknown = sorted(set(options) - set(valid))
+    if unknown:
+        raise TypeError(
+            f"correspond() got an unknown keyword {', '.join(map(repr, unknown))}; "
+            f"its keywords are landmarks, align, method, refine"
+            + (f" and, for align={how!r}, {', '.join(valid)}" if valid else
+               f" (align={how!r} takes no options)"))
+    mA = _as_map(A, "A", method, refine)
+    mB = _as_map(B, "B", method, refine)
+    if landmarks is not None:
         if not isinstance(landmarks, (tuple, list)) or len(landmarks) != 2:
             raise errors.ArrayShapeError(
                 "landmarks must be a pair (la, lb) of vertex index lists, found "
@@ -186,15 +233,21 @@ def correspond(A, B, *, landmarks=None, align="rotation", method=None,
                    else "")
             )
         la, lb = landmarks
-        method = align
     oa, ob = mA.orientation, mB.orientation
-    al = _align(mA.S, mA.F, mB.S, la, lb, method=method, orientation=oa, **options)
+    SB = mB.S
+    if how == "principal":
+        al, SB = align_principal(mA.S, mA.F, mA.V, mB.S, mB.F, mB.V,
+                                 orientation=oa)
+        warnings.warn(PRINCIPAL_WARNING, UserWarning, stacklevel=2)
+    else:
+        al = _align(mA.S, mA.F, mB.S, la, lb, method=how, orientation=oa,
+                    **options)
     SA = al.S
-    locB = SphereLocator(mB.S, mB.F, orientation=ob)
+    locB = SphereLocator(SB, mB.F, orientation=ob)
     face, bary, inside = locB.locate(SA, return_inside=True)
     points = np.einsum("qi,qij->qj", bary, mB.V[mB.F[face]])
     locA = SphereLocator(SA, mA.F, orientation=oa)
-    rface, rbary, rinside = locA.locate(mB.S, return_inside=True)
+    rface, rbary, rinside = locA.locate(SB, return_inside=True)
     rpoints = np.einsum("qi,qij->qj", rbary, mA.V[mA.F[rface]])
     report = {
         "alignment": al.report,
@@ -209,10 +262,11 @@ def correspond(A, B, *, landmarks=None, align="rotation", method=None,
         "orientation_b": "outward" if ob > 0 else "inward",
         "method_a": mA.method,
         "method_b": mB.method,
+        "warnings": [PRINCIPAL_WARNING] if how == "principal" else [],
     }
     return Correspondence(face=face, bary=bary, points=points, reverse_face=rface,
                           reverse_bary=rbary, reverse_points=rpoints,
-                          residuals=al.residuals, S_a=SA, S_b=mB.S,
+                          residuals=al.residuals, S_a=SA, S_b=SB,
                           alignment=al, report=report, orientation_a=int(oa),
                           orientation_b=int(ob))
 
