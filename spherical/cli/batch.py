@@ -89,6 +89,9 @@ from .common import (
     EXIT_SOME_FAILED,
     ArgumentParser,
     CommandError,
+    add_force,
+    add_method,
+    add_quiet,
     check_folder,
     describe_os_error,
     error_line,
@@ -1185,7 +1188,11 @@ def run(args):
         :data:`~spherical.cli.common.EXIT_INTERRUPTED` on Ctrl-C, SIGTERM or
         SIGHUP.
     """
+    from ..maps.registry import JOBS
+
     mapper = getattr(args, "mapper", DEFAULT_MAPPER)
+    if args.method is None:  # the batch job's map
+        args.method = JOBS["batch"].method
     try:
         check_options(method=args.method, workers=args.workers,
                       cluster=args.cluster, map_format=args.format, mapper=mapper)
@@ -1249,8 +1256,7 @@ def register(sub):
                    help="mesh file, folder or quoted glob pattern")
     p.add_argument("-o", "--outdir", required=True, metavar="OUTDIR",
                    help="output folder (created if missing)")
-    p.add_argument("--method", default="auto", choices=method_names(),
-                   help="method (default: auto)")
+    add_method(p, "batch")
     p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="worker processes (default: CPUs, fewer if memory is "
                    "short)")
@@ -1258,12 +1264,10 @@ def register(sub):
                    help="run on a Dask cluster: a scheduler address "
                    "(tcp://HOST:PORT) or local[:N] for a local cluster of N "
                    "workers; needs pip install 'spherical[cluster]'")
-    p.add_argument("--force", action="store_true",
-                   help="redo meshes whose outputs are up to date")
+    add_force(p, extra="redo meshes whose outputs are up to date")
     p.add_argument("--format", default="ply", choices=("ply", "obj", "npz"),
                    help="map file format (default: ply)")
-    p.add_argument("-q", "--quiet", action="store_true",
-                   help="no progress bar or closing line")
+    add_quiet(p)
     p.set_defaults(func=run, mapper=DEFAULT_MAPPER)
     return p
 

@@ -110,19 +110,24 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
             f"unknown method {method!r}; choose one of "
             + ", ".join(available_methods())
         )
+    own = "method, refine, progress, clean"
     if method == AUTO:
         if options:
             raise ValueError(
-                f"method 'auto' takes no options, got {sorted(options)}; "
-                "name a method to pass options"
+                f"parameterize() got an unknown keyword "
+                f"{', '.join(map(repr, sorted(options)))}: its keywords are "
+                f"{own}, and method 'auto' takes no options; name a method "
+                "to pass its options (e.g. method='tutte')"
             )
     else:
         known = _method_options(method)
         unknown = sorted(set(options) - set(known))
         if unknown:
             raise ValueError(
-                f"method {method!r} takes no option {', '.join(map(repr, unknown))}; "
-                f"its options are: {', '.join(known)}")
+                f"parameterize() got an unknown keyword "
+                f"{', '.join(map(repr, unknown))}: method {method!r} takes no "
+                f"option {', '.join(map(repr, unknown))}; its keywords are "
+                f"{own} and the method's options {', '.join(known)}")
     from .policy import refinement_start, run
 
     t0 = time.perf_counter()
