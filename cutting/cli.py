@@ -3,8 +3,9 @@
 Registered through the ``spherical.commands`` entry-point group (see
 :mod:`spherical.cli`): ``register(sub)`` adds the sub-parser.
 
-``spherical uv MESH [--layout latlong|disk] [--method NAME] -o OUT
-[--texture IMAGE] [--picture PNG] [--report JSON]``
+``spherical uv MESH [-o OUT] [--layout latlong|disk] [--method NAME]
+[--refine ...] [--clean] [--texture IMAGE] [--picture PNG] [--report JSON]
+[--force] [-q]`` (the shared flags: :mod:`spherical.cli.common`)
 
 - ``OUT.obj``: positions shared, faces ``v/vt``, (u, v) per corner.
 - ``OUT.glb``: the vertex-duplicated mesh with a texture image (``--texture``,
