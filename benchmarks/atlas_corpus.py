@@ -26,11 +26,18 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from corpus import CORPUS, good_meshes
-from cutting import (boundary_crossings, cut_to_disk, disk_atlas, latlong_atlas,
-                     read_obj_with_uv, weld, write_obj_with_uv)
 from doc_table import Doc, add_arguments
+
+from cutting import (
+    boundary_crossings,
+    cut_to_disk,
+    disk_atlas,
+    latlong_atlas,
+    read_obj_with_uv,
+    weld,
+    write_obj_with_uv,
+)
 from spherical.maps.parameterize import parameterize
 from spherical.maps.progressive import progressive_map
 from spherical.mesh.io import read_mesh

@@ -51,9 +51,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from corpus import mesh_cases, select
 from doc_table import Doc, add_arguments
+
 from spherical.maps.balanced import balanced_map
 from spherical.maps.parameterize import parameterize
 from spherical.mesh import shapes

@@ -33,8 +33,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from doc_table import Doc, add_arguments, load_average
+
 from spherical.cli.batch import batch
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import write_mesh

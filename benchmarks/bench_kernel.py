@@ -30,9 +30,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 import trimesh
-
 from corpus import CORPUS
 from doc_table import Doc, add_arguments
+
 from spherical.maps.kernel import kernel, kernel_map
 from spherical.mesh.io import read_mesh
 from spherical.mesh.validate import prepare, validate_mesh

@@ -29,10 +29,10 @@ import time
 
 import numpy as np
 import trimesh
+from doc_table import Doc, add_arguments
 from scipy.spatial import ConvexHull, cKDTree
 from scipy.spatial.transform import Rotation
 
-from doc_table import Doc, add_arguments
 from spherical.sphere.locate import SphereLocator
 
 

@@ -31,9 +31,9 @@ from pathlib import Path
 
 import manifold3d as m3d
 import numpy as np
-
 from corpus import CORPUS, bunny_x2, mesh_cases, select
 from doc_table import Doc, add_arguments
+
 from spherical.maps.progressive import progressive_map
 from spherical.mesh.validate import prepare
 

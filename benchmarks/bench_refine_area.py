@@ -41,6 +41,7 @@ import time
 
 from corpus import CORPUS, good_meshes
 from doc_table import Doc, add_arguments
+
 from spherical.maps.kernel import kernel_map
 from spherical.maps.progressive import progressive_map
 from spherical.maps.refine_area import refine_area

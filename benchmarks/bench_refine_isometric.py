@@ -28,6 +28,7 @@ from pathlib import Path
 
 from corpus import CORPUS, good_meshes
 from doc_table import Doc, add_arguments
+
 from spherical.maps.parameterize import parameterize
 from spherical.maps.refine_area import refine_area
 from spherical.maps.refine_isometric import refine_isometric

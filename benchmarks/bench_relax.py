@@ -37,6 +37,7 @@ import time
 
 from corpus import good_meshes
 from doc_table import Doc, add_arguments
+
 from spherical.maps.relax import SCHEDULES, relax_map
 from spherical.mesh.io import read_mesh
 from spherical.mesh.validate import prepare

@@ -31,9 +31,9 @@ from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
-
 from corpus import CORPUS, bunny_x2
 from doc_table import Doc, add_arguments
+
 from spherical.mesh.sparse import spd_solver
 
 BACKENDS = ("superlu", "cholmod", "pardiso")

@@ -53,7 +53,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from corpus import CORPUS, bunny_x2, mesh_cases, select
 from doc_table import Doc, Table, add_arguments
 
@@ -218,8 +217,8 @@ def run_peer(name, V, F):
     from lapy import TriaMesh
     from lapy.conformal import spherical_conformal_map
 
-    from spherical.sphere.metrics import distortion_summary
     from spherical.mesh.validate import validate_mesh
+    from spherical.sphere.metrics import distortion_summary
 
     check = validate_mesh(V, F)
     Fo = check.F_outward

@@ -21,8 +21,8 @@ import time
 
 import numpy as np
 import trimesh
-
 from doc_table import Doc, add_arguments
+
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.uv_sphere import uv_sphere
 

@@ -22,6 +22,7 @@ import time
 
 from corpus import CORPUS, good_meshes
 from doc_table import Doc, add_arguments
+
 from remesh import delaunay_remesh, grid_remesh, remeshing_map
 from spherical.mesh.io import read_mesh
 

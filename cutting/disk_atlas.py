@@ -13,8 +13,14 @@ from spherical.mesh.topology import boundary_edges
 from spherical.mesh.validate import prepare
 from spherical.mesh.weights import laplacian, uniform_weights
 
-from .atlas import (Atlas, boundary_crossings, crossing_pairs, flat_triangles,
-                    uv_distortion, uv_signed_area)
+from .atlas import (
+    Atlas,
+    boundary_crossings,
+    crossing_pairs,
+    flat_triangles,
+    uv_distortion,
+    uv_signed_area,
+)
 from .cut_to_disk import cut_to_disk
 from .untangle import untangle, within_rings
 

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from spherical.mesh.render import offscreen_plotter
 import spherical
 from spherical.mesh.io import read_mesh
+from spherical.mesh.render import offscreen_plotter
 from spherical.sphere.metrics import distortion
 
 out = Path("output")

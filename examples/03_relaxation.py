@@ -32,15 +32,15 @@ from pathlib import Path
 import numpy as np
 import pyvista as pv
 
-from spherical.mesh.render import offscreen_plotter
 import spherical
-from spherical.mesh.io import read_mesh
-from spherical.sphere.metrics import distortion, distortion_summary
 from spherical.maps.picture import render_map
 from spherical.maps.refine_area import refine_area
 from spherical.maps.refine_isometric import refine_isometric
 from spherical.maps.relax import relax_map
 from spherical.maps.tutte import tutte_map
+from spherical.mesh.io import read_mesh
+from spherical.mesh.render import offscreen_plotter
+from spherical.sphere.metrics import distortion, distortion_summary
 
 out = Path("output")
 out.mkdir(exist_ok=True)

@@ -21,10 +21,10 @@ import manifold3d as m3d
 import numpy as np
 import pyvista as pv
 
-from spherical.mesh.render import offscreen_plotter
 import spherical
 from cutting import checkerboard, disk_atlas, latlong_atlas, write_obj_with_uv
 from spherical.mesh.io import read_mesh
+from spherical.mesh.render import offscreen_plotter
 
 out = Path("output")
 out.mkdir(exist_ok=True)

@@ -20,14 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-from spherical.mesh.render import offscreen_plotter
 import spherical
-from spherical.pairs.correspond import correspond
+from spherical.mesh.convert import to_polydata
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import read_mesh
-from spherical.sphere.metrics import flipped_faces
+from spherical.mesh.render import offscreen_plotter
+from spherical.pairs.correspond import correspond
 from spherical.pairs.morph import morph_frames
-from spherical.mesh.convert import to_polydata
+from spherical.sphere.metrics import flipped_faces
 
 out = Path("output")
 out.mkdir(exist_ok=True)

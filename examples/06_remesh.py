@@ -17,11 +17,11 @@ from pathlib import Path
 
 import pyvista as pv
 
-from spherical.mesh.render import offscreen_plotter
 import spherical
 from remesh import delaunay_remesh, grid_remesh, remeshing_map
-from spherical.mesh.io import read_mesh
 from spherical.mesh.convert import to_polydata
+from spherical.mesh.io import read_mesh
+from spherical.mesh.render import offscreen_plotter
 
 out = Path("output")
 out.mkdir(exist_ok=True)

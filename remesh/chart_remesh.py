@@ -17,8 +17,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cutting.atlas import boundary_crossings, orient2d, uv_signed_area
-from spherical.mesh.errors import (SHOW, ArrayShapeError, MeshError, MethodError,
-                                   first_indices)
+from spherical.mesh.errors import (
+    SHOW,
+    ArrayShapeError,
+    MeshError,
+    MethodError,
+    first_indices,
+)
 from spherical.mesh.topology import directed_edges, face_components, unique_edges
 from spherical.mesh.validate import check_arrays
 from spherical.sphere.pull_back import check_attributes, interpolate

@@ -7,8 +7,14 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from cutting.atlas import orient2d
-from spherical.mesh.errors import (SHOW, ArrayShapeError, MeshError, MethodError,
-                                   NonFiniteError, first_indices)
+from spherical.mesh.errors import (
+    SHOW,
+    ArrayShapeError,
+    MeshError,
+    MethodError,
+    NonFiniteError,
+    first_indices,
+)
 from spherical.mesh.topology import directed_edges
 from spherical.mesh.validate import check_indices
 

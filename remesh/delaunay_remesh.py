@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .result import check_map
 from .grid_remesh import sphere_triangulation_remesh
+from .result import check_map
 from .sample_sphere import SAMPLINGS, area_samples, fibonacci_sphere, random_sphere
 from .spherical_delaunay import spherical_delaunay
 

@@ -5,6 +5,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from spherical import errors
+from spherical.maps.parameterize import parameterize
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_mesh
 from spherical.pairs.align import (
     MobiusMap,
     align_maps,
@@ -13,11 +16,12 @@ from spherical.pairs.align import (
     align_warp,
     landmark_residuals,
 )
-from spherical.mesh.icosphere import icosphere
-from spherical.mesh.io import read_mesh
 from spherical.sphere.metrics import flipped_faces
-from spherical.sphere.mobius import inverse_stereographic, mobius_transform, stereographic
-from spherical.maps.parameterize import parameterize
+from spherical.sphere.mobius import (
+    inverse_stereographic,
+    mobius_transform,
+    stereographic,
+)
 
 
 def _unit(X):

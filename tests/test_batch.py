@@ -18,10 +18,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from batch_faults import MAPPER as FAULTY_MAPPER
 from conftest import alive, child_pids, wait_until
-from spherical.cli.folder_lock import LOCK_NAME, FolderBusy
+
 from spherical.cli.batch import (
     ClusterUnavailable,
     NoInputMatched,
@@ -30,6 +29,7 @@ from spherical.cli.batch import (
     find_meshes,
     output_names,
 )
+from spherical.cli.folder_lock import LOCK_NAME, FolderBusy
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import read_map, read_mesh, write_mesh
 

@@ -4,9 +4,9 @@ merged, nothing else, with counts and the index map; errors point to it."""
 import numpy as np
 import pytest
 import pyvista as pv
+from conftest import independent_flips
 
 import spherical
-from conftest import independent_flips
 from spherical import errors
 from spherical.mesh.clean import clean_mesh, prepare_clean
 from spherical.mesh.io import read_mesh

@@ -1,18 +1,16 @@
 """The ``spherical`` command: outputs, reports, exit statuses, no lost files."""
 
+import importlib
 import json
 import shutil
 import subprocess
 import sys
 
 import numpy as np
-
-import spherical
 import pytest
 from conftest import independent_flips
 
-import importlib
-
+import spherical
 from spherical import errors
 from spherical.cli import main
 from spherical.mesh.io import read_map, read_mesh, write_mesh

@@ -8,10 +8,10 @@ import pytest
 import spherical.maps.conformal as conformal_mod
 from spherical.maps.conformal import conformal_map
 from spherical.maps.result import SphericalMap
+from spherical.maps.tutte import tutte_map
 from spherical.mesh.errors import MeshError
 from spherical.mesh.io import read_mesh
 from spherical.sphere.metrics import collapsed_faces, distortion_summary, flipped_faces
-from spherical.maps.tutte import tutte_map
 
 
 def _dumbbell():

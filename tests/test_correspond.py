@@ -11,14 +11,14 @@ from spherical import errors
 from spherical.cli import build_parser, main
 from spherical.cli.correspond import register as register_correspond
 from spherical.cli.morph import register as register_morph
-from spherical.pairs.correspond import correspond, read_landmarks
-from spherical.mesh.icosphere import icosphere
-from spherical.mesh.io import read_mesh, write_mesh
-from spherical.sphere.metrics import flipped_faces
-from spherical.sphere.pull_back import pull_back
 from spherical.maps.parameterize import parameterize
 from spherical.maps.result import finish
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_mesh, write_mesh
 from spherical.mesh.validate import validate_mesh
+from spherical.pairs.correspond import correspond, read_landmarks
+from spherical.sphere.metrics import flipped_faces
+from spherical.sphere.pull_back import pull_back
 
 
 def _diag(V):

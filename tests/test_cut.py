@@ -11,7 +11,12 @@ from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
 from cutting import Cut, CutError, cut, weld
 from spherical import errors
 from spherical.mesh.io import read_mesh
-from spherical.mesh.topology import boundary_edges, edge_loops, face_components, unique_edges
+from spherical.mesh.topology import (
+    boundary_edges,
+    edge_loops,
+    face_components,
+    unique_edges,
+)
 
 
 def _ico(k):

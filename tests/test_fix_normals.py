@@ -14,8 +14,8 @@ import spherical
 from remesh import delaunay_remesh, grid_remesh, interpolate, normal_flips, pull_back
 from spherical import icosphere
 from spherical.mesh.io import read_mesh
-from spherical.sphere.locate import SphereLocator
 from spherical.mesh.validate import validate_mesh
+from spherical.sphere.locate import SphereLocator
 
 fix_module = importlib.import_module("remesh.fix_normals")
 

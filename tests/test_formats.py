@@ -6,8 +6,8 @@ import sys
 
 import numpy as np
 import pytest
-
 from conftest import independent_flips
+
 from spherical import errors
 from spherical.cli import main
 from spherical.mesh import formats

@@ -8,12 +8,11 @@ import trimesh
 
 from spherical import errors
 from spherical.maps.hemispheres import hemispheres_map, split_hemispheres
-from spherical.mesh.io import read_mesh
-from spherical.sphere.metrics import collapsed_faces, flipped_faces
-from spherical.mesh.topology import boundary_edges, face_components, unique_edges
 from spherical.maps.repair import COLLAPSE_TOL
-from spherical.sphere.metrics import face_orientation
+from spherical.mesh.io import read_mesh
+from spherical.mesh.topology import boundary_edges, face_components, unique_edges
 from spherical.mesh.validate import validate_mesh
+from spherical.sphere.metrics import collapsed_faces, face_orientation, flipped_faces
 
 
 def _is_disc(F, n):
@@ -164,8 +163,9 @@ def test_the_named_method_retries_as_auto_does():
     # a ball with long thin legs: the first weights collapse faces, the
     # other weights give a bijective map; named or within auto, the method
     # retries before it gives way to the progressive map
-    import spherical
     from test_progressive import _octopus
+
+    import spherical
 
     V, F = _octopus(edge=0.1)
     r = spherical.parameterize(V, F, method="hemispheres")

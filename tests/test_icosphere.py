@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import doctest
+import importlib
 
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
-
-import importlib
 
 icosphere_module = importlib.import_module("spherical.mesh.icosphere")
 from spherical.mesh.icosphere import BASES, MAX_SUBDIVISIONS, icosphere

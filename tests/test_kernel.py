@@ -10,8 +10,8 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.mesh.io import read_mesh
 from spherical.maps.kernel import Kernel, is_star_shaped, kernel, kernel_map
+from spherical.mesh.io import read_mesh
 from spherical.mesh.validate import validate_mesh
 
 # the module itself (``spherical.kernel`` may also name the function once the

@@ -65,9 +65,9 @@ def _band_sphere(k=12, eps_deg=0.5, step=15.0, tilt=60.0):
 
 @pytest.fixture(scope="module")
 def bumpy_progressive():
-    from spherical.maps.progressive import progressive_map
-
     from conftest import corpus_path
+
+    from spherical.maps.progressive import progressive_map
 
     V, F = read_mesh(corpus_path("good/bumpy.off"))
     return V, F, progressive_map(V, F)

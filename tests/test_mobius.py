@@ -7,6 +7,7 @@ import pytest
 import trimesh
 
 from spherical import errors
+from spherical.sphere.metrics import face_orientation
 from spherical.sphere.mobius import (
     inverse_stereographic,
     mobius_center,
@@ -14,7 +15,6 @@ from spherical.sphere.mobius import (
     mobius_transform,
     stereographic,
 )
-from spherical.sphere.metrics import face_orientation
 
 
 @pytest.fixture(scope="module")
@@ -120,8 +120,8 @@ def test_normalize_with_face_masses(ico):
 
 
 def test_normalize_keeps_a_corpus_map_flip_free(corpus):
-    from spherical.mesh.io import read_mesh
     from spherical.maps.tutte import tutte_map
+    from spherical.mesh.io import read_mesh
 
     V, F = read_mesh(corpus("good/decimated-knight.off"))
     r = tutte_map(V, F, normalize=False)

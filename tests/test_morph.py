@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from spherical import errors
-from spherical.pairs.correspond import correspond
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.io import read_mesh, write_mesh
 from spherical.mesh.validate import mesh_info
+from spherical.pairs.correspond import correspond
 from spherical.pairs.morph import common_triangulation, morph_frames, normalized_frames
 from spherical.sphere.pull_back import pull_back
 

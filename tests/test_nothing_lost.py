@@ -317,9 +317,9 @@ def test_huge_coordinates_are_refused_with_the_reason_before_any_overflow(
 def test_out_of_memory_in_pardiso_is_said_with_the_mesh_size(tmp_path, capsys,
                                                              monkeypatch):
     pardiso = pytest.importorskip("pypardiso.pardiso_wrapper")
-    from spherical.mesh.sparse import spd_solver
-
     import scipy.sparse as sp
+
+    from spherical.mesh.sparse import spd_solver
 
     if spd_solver(sp.eye(2, format="csr"), backend="pardiso").backend != "pardiso":
         pytest.skip("pypardiso (the fast extra) not installed")

@@ -4,9 +4,9 @@ results out to trimesh and pyvista."""
 import numpy as np
 import pytest
 import pyvista as pv
+from conftest import independent_flips
 
 import spherical
-from conftest import independent_flips
 from spherical import errors
 from spherical.mesh.convert import mesh_arrays
 from spherical.mesh.objects import cell_sizes, meshio_arrays, polydata_arrays

@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 import trimesh
 
-from spherical import (MeshError, available_methods, bundled_mesh, errors,
-                       icosphere, parameterize)
+from spherical import (
+    MeshError,
+    available_methods,
+    bundled_mesh,
+    errors,
+    icosphere,
+    parameterize,
+)
 from spherical.mesh.io import read_mesh
 
 

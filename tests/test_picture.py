@@ -14,9 +14,18 @@ from PIL import Image
 import spherical
 from spherical.maps.picture import ANGLE_CMAP, AREA_CMAP, PANELS, render_map
 from spherical.mesh import render as render_module
-from spherical.mesh.render import log_annotations, log_ticks, principal_axes, ratio_labels
+from spherical.mesh.render import (
+    log_annotations,
+    log_ticks,
+    principal_axes,
+    ratio_labels,
+)
 from spherical.sphere import subdivide as subdivide_module
-from spherical.sphere.subdivide import arcs_on_sphere, subdivide_on_sphere, subdivisions_for
+from spherical.sphere.subdivide import (
+    arcs_on_sphere,
+    subdivide_on_sphere,
+    subdivisions_for,
+)
 
 
 def _chroma(X):

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 import trimesh
 
+from spherical.maps.hierarchy import build_hierarchy
+from spherical.maps.progressive import _verify, progressive_map
 from spherical.mesh.errors import MeshError, MethodError, OpenBoundaryError
 from spherical.mesh.io import read_mesh
-from spherical.maps.progressive import _verify, progressive_map
-from spherical.maps.hierarchy import build_hierarchy
 from spherical.mesh.validate import validate_mesh
 
 

@@ -22,12 +22,12 @@ import numpy as np
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
+from conftest import independent_flips  # noqa: E402
 from hypothesis import assume, given, note, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 from scipy.spatial import ConvexHull, QhullError  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 
-from conftest import independent_flips  # noqa: E402
 from spherical import errors  # noqa: E402
 from spherical.maps.parameterize import parameterize  # noqa: E402
 from spherical.maps.registry import METHODS  # noqa: E402

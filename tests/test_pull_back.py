@@ -8,8 +8,12 @@ import pytest
 from remesh import fibonacci_sphere
 from spherical import errors, icosphere
 from spherical.sphere.locate import SphereLocator
-from spherical.sphere.pull_back import (PullBack, check_attributes, interpolate,
-                                        pull_back)
+from spherical.sphere.pull_back import (
+    PullBack,
+    check_attributes,
+    interpolate,
+    pull_back,
+)
 
 
 @pytest.fixture(scope="module")

@@ -2,21 +2,20 @@
 
 import numpy as np
 import pytest
-
-from spherical import errors
-from spherical.mesh.icosphere import icosphere
-from spherical.mesh.io import read_mesh
 import scipy.sparse as sp
 
+from spherical import errors
 from spherical.maps.kernel import kernel_map
-from spherical.sphere.metrics import distortion_summary, flipped_faces, triple_products
-from spherical.maps.result import SphericalMap
-from spherical.sphere.mobius import mobius_transform
 from spherical.maps.progressive import progressive_map
 from spherical.maps.refine_area import _state, _System, refine_area
-from spherical.mesh.topology import vertex_colouring
+from spherical.maps.result import SphericalMap
 from spherical.maps.tutte import tutte_map
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_mesh
+from spherical.mesh.topology import vertex_colouring
 from spherical.mesh.validate import validate_mesh
+from spherical.sphere.metrics import distortion_summary, flipped_faces, triple_products
+from spherical.sphere.mobius import mobius_transform
 
 
 def _summary(V, F, S, orientation=1):

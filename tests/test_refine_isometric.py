@@ -10,12 +10,12 @@ from conftest import independent_flips
 
 from spherical import errors
 from spherical.cli import main
-from spherical.mesh.io import read_map, read_mesh
-from spherical.sphere.metrics import distortion_summary, flipped_faces, singular_values
-from spherical.maps.parameterize import parameterize
 from spherical.maps.dirichlet import SymmetricDirichlet
+from spherical.maps.parameterize import parameterize
 from spherical.maps.tutte import tutte_map
+from spherical.mesh.io import read_map, read_mesh
 from spherical.mesh.validate import validate_mesh
+from spherical.sphere.metrics import distortion_summary, flipped_faces, singular_values
 
 ri = importlib.import_module("spherical.maps.refine_isometric")
 

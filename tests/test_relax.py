@@ -5,13 +5,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from spherical import errors
-from spherical.mesh.icosphere import icosphere
-from spherical.mesh.io import read_mesh
-from spherical.sphere.metrics import distortion_summary, flipped_faces
-from spherical.sphere.mobius import mobius_transform
 from spherical.maps.relax import relax_map
 from spherical.maps.result import SphericalMap
+from spherical.mesh.icosphere import icosphere
+from spherical.mesh.io import read_mesh
 from spherical.mesh.validate import validate_mesh
+from spherical.sphere.metrics import distortion_summary, flipped_faces
+from spherical.sphere.mobius import mobius_transform
 
 
 def _rotation_fit(S, V):

@@ -3,11 +3,15 @@
 import numpy as np
 import pytest
 
-from remesh import (delaunay_remesh, fibonacci_sphere, grid_remesh, remesh_quality,
-                    spherical_delaunay)
+from remesh import (
+    delaunay_remesh,
+    fibonacci_sphere,
+    grid_remesh,
+    remesh_quality,
+    spherical_delaunay,
+)
 from spherical import errors, icosphere
-from spherical.mesh.io import read_mesh
-from spherical.mesh.io import bundled_mesh
+from spherical.mesh.io import bundled_mesh, read_mesh
 from spherical.mesh.validate import mesh_info, validate_mesh
 
 

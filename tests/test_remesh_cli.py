@@ -7,8 +7,7 @@ import pytest
 from PIL import Image
 
 from spherical.cli import main
-from spherical.mesh.io import read_mesh
-from spherical.mesh.io import bundled_mesh
+from spherical.mesh.io import bundled_mesh, read_mesh
 from spherical.mesh.validate import validate_mesh
 
 

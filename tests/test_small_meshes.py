@@ -14,10 +14,10 @@ import json
 
 import numpy as np
 import pytest
+from conftest import independent_flips
 from scipy.spatial import ConvexHull
 
 import spherical
-from conftest import independent_flips
 from spherical import errors
 from spherical.cli import main
 from spherical.maps.parameterize import parameterize

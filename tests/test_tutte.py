@@ -7,14 +7,13 @@ import pytest
 import trimesh
 
 from spherical import errors
-from spherical.mesh.boundary import boundary_loop, map_to_circle, map_to_polygon
-from spherical.mesh.io import read_mesh
-from spherical.sphere.metrics import collapsed_faces, flipped_faces
 from spherical.maps.repair import COLLAPSE_TOL
 from spherical.maps.tutte import choose_face, tutte_map
+from spherical.mesh.boundary import boundary_loop, map_to_circle, map_to_polygon
 from spherical.mesh.disc import tutte_disc
-from spherical.sphere.metrics import face_orientation
+from spherical.mesh.io import read_mesh
 from spherical.mesh.validate import validate_mesh
+from spherical.sphere.metrics import collapsed_faces, face_orientation, flipped_faces
 
 
 def _dumbbell():
@@ -145,7 +144,11 @@ def test_disc_map_on_a_circle_with_each_weighting():
         assert np.all(cross > 0)
         assert np.all(np.linalg.norm(UV[used], axis=1) <= 1 + 1e-12)
         # each free vertex is the weighted mean of its neighbours
-        from spherical.mesh.weights import laplacian, mean_value_weights, uniform_weights
+        from spherical.mesh.weights import (
+            laplacian,
+            mean_value_weights,
+            uniform_weights,
+        )
 
         W = uniform_weights(Fd, len(V)) if w == "uniform" else mean_value_weights(V, Fd)
         free = np.setdiff1d(used, loop)

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import doctest
+import importlib
 
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
-
-import importlib
 
 uv_sphere_module = importlib.import_module("spherical.mesh.uv_sphere")
 from spherical.mesh.uv_sphere import uv_sphere

@@ -16,16 +16,15 @@ independently before it is returned.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
-from dataclasses import dataclass, field
-
 from ..mesh.errors import MethodError
 from ..mesh.geometry import cross
-from ..sphere.tangent import tangent_basis
 from ..mesh.validate import prepare
+from ..sphere.tangent import tangent_basis
 from .hierarchy import adjacency, build_hierarchy
 from .result import Details, finish
 

@@ -22,7 +22,12 @@ from ..mesh.geometry import double_areas, vertex_areas
 from ..mesh.topology import unique_edges, unique_pairs
 from ..mesh.validate import prepare
 from ..mesh.weights import WEIGHTS, edge_weights
-from ..sphere.metrics import collapsed_faces, collapsed_mask, face_orientation, flipped_faces
+from ..sphere.metrics import (
+    collapsed_faces,
+    collapsed_mask,
+    face_orientation,
+    flipped_faces,
+)
 from ..sphere.mobius import MobiusInfo, mobius_center, stereographic_lift
 from .repair import COLLAPSE_TOL, bad_faces, repair_map, resolve_cap
 from .result import Details, finish

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import errors
+from .errors import SHOW, first_indices
 from .geometry import face_normals, norms
 from .topology import (
     directed_edges,
@@ -21,7 +22,6 @@ from .topology import (
     unique_edges,
     vertex_fans,
 )
-from .errors import SHOW, first_indices
 
 __all__ = ["check_arrays", "check_sphere_points", "check_orientation", "mesh_info",
            "validate_mesh", "diagnose", "Diagnosis", "prepare", "MeshCheck",

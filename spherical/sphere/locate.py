@@ -14,8 +14,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..mesh import errors
-from ..mesh.validate import check_arrays
 from ..mesh.errors import SHOW, first_indices
+from ..mesh.validate import check_arrays
 
 __all__ = ["SphereLocator", "locate"]
 

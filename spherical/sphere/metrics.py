@@ -65,9 +65,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..mesh import errors
+from ..mesh.errors import SHOW, first_indices
 from ..mesh.geometry import cross, norms
 from ..mesh.validate import MeshCheck, check_arrays, check_orientation
-from ..mesh.errors import SHOW, first_indices
 
 __all__ = [
     "Distortion",
