@@ -376,8 +376,8 @@ def test_processes_created_with_signals_blocked_never_see_ctrl_c():
 
     from spherical.cli.lifetime import StopFlag, signals_blocked
 
-    code = ("import signal; print(signal.getsignal(signal.SIGINT) is "
-            "signal.SIG_IGN)")
+    code = ("import signal; print(signal.SIGINT in "
+            "signal.pthread_sigmask(signal.SIG_BLOCK, []))")
     # as in a terminal: a suite run in the background starts with SIGINT
     # ignored, which StopFlag rightly keeps ignored
     before = signal.signal(signal.SIGINT, signal.default_int_handler)
@@ -391,7 +391,7 @@ def test_processes_created_with_signals_blocked_never_see_ctrl_c():
             assert stop.is_set()  # delivered when the block ends, to the handler
             with pytest.raises(KeyboardInterrupt):
                 stop.check()
-        assert child.stdout.strip() == "True"  # the child started with it ignored
+        assert child.stdout.strip() == "True"  # the child started with it blocked
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGINT, before)

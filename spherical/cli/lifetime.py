@@ -6,10 +6,9 @@ with their parent.
   raised at any bytecode, which can land inside the process pool's own locks
   and leave its shutdown waiting forever.
 - :func:`signals_blocked` keeps terminal signals (Ctrl-C's SIGINT, SIGHUP)
-  blocked and ignored while worker processes are created: a worker starts
-  with them ignored, so it never sees them (a Ctrl-C during its start-up
-  prints no traceback), and the parent receives a pending signal as soon as
-  the block ends.
+  blocked in the creating thread while worker processes are created: a
+  worker starts with them blocked, so it never sees them (a Ctrl-C during its
+  start-up prints no traceback), and the parent's handler still gets them.
 - :func:`die_with_parent`, run first in each worker, makes the worker end when
   its parent does, however the parent ends (``kill -9`` included):
   ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` on Linux, and everywhere a watcher
@@ -97,22 +96,25 @@ class StopFlag:
 
 @contextmanager
 def signals_blocked(signals=TERMINAL_SIGNALS):
-    """Create processes that never see ``signals``; this one gets them after.
+    """Create processes that never see ``signals``; this one still gets them.
 
-    For the block, ``signals`` are blocked in the calling thread and ignored:
-    processes started inside it (``fork`` and ``exec``) begin with them
-    ignored, and Python keeps a signal that is ignored at start ignored
-    (it installs its ``KeyboardInterrupt`` handler only over the default
-    action), so a Ctrl-C during a worker's start-up prints no traceback.
-    When the block ends the handlers and the mask are restored; a signal that
-    arrived meanwhile is still pending (Linux keeps blocked signals even when
-    ignored) and is delivered then.  POSIX only; elsewhere it does nothing.
+    For the block, ``signals`` are blocked in the calling thread only.
+    Processes started from it (``fork`` and ``exec`` keep the signal mask)
+    begin with them blocked, so a Ctrl-C during a worker's start-up never
+    reaches it (the worker then ignores them for good: the batch's worker
+    initializer).  This process's handlers are left in place: a signal sent
+    to the process meanwhile goes to another thread that does not block it,
+    or stays pending until the block ends, and is handled either way.
+    POSIX only; elsewhere it does nothing.
 
     Notes
     -----
-    ``multiprocessing``'s resource tracker unblocks SIGINT and SIGTERM after
-    starting itself; it is started before the block so that nothing inside
-    it changes the mask.
+    Ignoring the signals for the block (so that children would start with
+    them ignored) loses a Ctrl-C: the kernel hands a process-directed signal
+    to any thread that does not block it, and an ignored signal is then
+    dropped.  ``multiprocessing``'s resource tracker unblocks SIGINT and
+    SIGTERM after starting itself; it is started before the block so that
+    nothing inside it changes the mask.
     """
     if not hasattr(signal, "pthread_sigmask") or not signals:
         yield
@@ -123,17 +125,10 @@ def signals_blocked(signals=TERMINAL_SIGNALS):
         resource_tracker.ensure_running()
     except (ImportError, OSError):  # pragma: no cover - no tracker here
         pass
-    main = threading.current_thread() is threading.main_thread()
     old = signal.pthread_sigmask(signal.SIG_BLOCK, signals)
-    handlers = {}
     try:
-        if main:
-            for sig in signals:
-                handlers[sig] = signal.signal(sig, signal.SIG_IGN)
         yield
     finally:
-        for sig, handler in handlers.items():
-            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
