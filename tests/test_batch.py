@@ -614,3 +614,42 @@ def test_outputs_of_another_mapper_are_redone(tmp_path):
     assert report["flipped"] == first[0]["flipped"] == 0
     rows = batch(d, out, workers=1, mapper=FAULTY_MAPPER)
     assert [r["status"] for r in rows] == ["skipped"]
+
+
+def test_clean_and_refine_reach_the_job_and_decide_what_is_up_to_date(tmp_path, capsys):
+    d = tmp_path / "m"
+    d.mkdir()
+    V, F = read_mesh(blob(tmp_path / "b.ply", 7, subdivisions=2))
+    stray = np.random.default_rng(0).normal(size=(9, 3)) * 3  # in no face
+    write_mesh(d / "stray.ply", np.vstack([V, stray]), F)
+    out = tmp_path / "out"
+    rows = batch(d, out, workers=1)
+    assert rows[0]["status"] == "failed" and "clean" in rows[0]["message"]
+    rows = batch(d, out, workers=1, clean=True)
+    assert rows[0]["status"] == "ok" and rows[0]["flipped"] == 0
+    report = json.loads((out / "stray_report.json").read_text())
+    assert report["job_options"] == {"clean": True}
+    assert report["options"]["clean"]["dropped"] == 9
+    S, F2 = read_mesh(out / "stray_sphere.ply")  # the sphere as positions
+    assert len(S) == len(V) and independent_flips(S, F2) == 0
+    assert [r["status"] for r in batch(d, out, workers=1, clean=True)] == ["skipped"]
+    # other options: not up to date
+    rows = batch(d, out, workers=1, clean=True, refine="area")
+    assert rows[0]["status"] == "ok"
+    report = json.loads((out / "stray_report.json").read_text())
+    assert report["job_options"] == {"clean": True, "refine": "area"}
+    assert report["refine"]["method"] == "area"
+    assert main([str(d), "-o", str(out), "--clean", "--refine", "area", "-q"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert [r["status"] for r in summary["rows"]] == ["skipped"]
+    # a custom job that takes neither option: refused before any work
+    with pytest.raises(ValueError, match="takes no keyword argument clean"):
+        batch(d, tmp_path / "out2", mapper=FAULTY_MAPPER, clean=True)
+    assert not (tmp_path / "out2").exists()
+    with pytest.raises(ValueError, match="unknown refinement"):
+        batch(d, tmp_path / "out2", refine="smooth")
+    capsys.readouterr()
+    assert main([str(d), "-o", str(tmp_path / "out2"), "--clean"],
+                mapper=FAULTY_MAPPER) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: mapper")

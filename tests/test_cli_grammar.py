@@ -18,7 +18,7 @@ from spherical.mesh.io import read_mesh, write_mesh
 MAPPING = {"map": "map", "batch": "batch", "remesh": "remesh", "uv": "uv",
            "correspond": "correspond", "morph": "morph"}
 #: The subcommands that read a mesh and can clean it first.
-CLEANING = ("info", "map", "remesh", "uv", "correspond", "morph")
+CLEANING = ("info", "map", "batch", "remesh", "uv", "correspond", "morph")
 
 
 def _subparsers():
@@ -75,10 +75,9 @@ def test_shared_flags_mean_the_same_in_every_subcommand(capsys):
             # a default output: an existing one is an error unless --force
             assert "--force" in opts, name
             assert "unless --force" in " ".join(opts["-o"].help.split()), name
-    # --refine wherever a map is made from a mesh file (batch: its job's map)
+    # --refine wherever a map is made from a mesh file
     for name in MAPPING:
-        if name != "batch":
-            assert "--refine" in _options(subs[name]), name
+        assert "--refine" in _options(subs[name]), name
 
 
 def _bad_mesh(path):

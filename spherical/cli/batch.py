@@ -89,9 +89,11 @@ from .common import (
     EXIT_SOME_FAILED,
     ArgumentParser,
     CommandError,
+    add_clean,
     add_force,
     add_method,
     add_quiet,
+    add_refine,
     check_folder,
     describe_os_error,
     error_line,
@@ -102,6 +104,7 @@ from .lifetime import STOP_SIGNALS, StopFlag, die_with_parent, signals_blocked
 
 __all__ = [
     "batch",
+    "job_options",
     "map_one",
     "find_meshes",
     "output_names",
@@ -166,6 +169,9 @@ class _Task(NamedTuple):
     method: str
     mapper: str = DEFAULT_MAPPER
     attempt: int = 0
+    #: the job's further options, only those the user set (``clean``,
+    #: ``refine``): ``((name, value), ...)``
+    options: tuple = ()
 
 
 # --- finding the inputs -------------------------------------------------------
@@ -475,13 +481,15 @@ def _complete(task):
         return None
     if report.get("mapper", DEFAULT_MAPPER) != task.mapper:
         return None
+    if report.get("job_options", {}) != dict(task.options):
+        return None
     return report
 
 
 # --- the worker ---------------------------------------------------------------
 
 
-def map_one(mesh, output, *, method="auto", attempt=0):
+def map_one(mesh, output, *, method="auto", attempt=0, clean=False, refine=None):
     """Map one mesh file and write its map: the default per-mesh job of a batch.
 
     A custom job given to :func:`batch` as ``mapper="module:function"`` has
@@ -502,6 +510,13 @@ def map_one(mesh, output, *, method="auto", attempt=0):
         0, or 1 when the mesh is tried again, alone, after a worker process
         died while it was in flight (a job may then take a leaner way; this
         one does the same).
+    clean : bool, default: False
+        Drop unreferenced vertices and merge exactly coincident ones first
+        (:func:`spherical.clean_mesh`).  Passed to a custom job only when
+        the batch is given ``clean=True``.
+    refine : {None, "area", "isometric"}, default: None
+        Refine the map (as :func:`spherical.parameterize`).  Passed to a
+        custom job only when the batch is given a refinement.
 
     Returns
     -------
@@ -520,7 +535,7 @@ def map_one(mesh, output, *, method="auto", attempt=0):
     """
     from ..maps.parameterize import parameterize
 
-    result = parameterize(mesh, method=method)
+    result = parameterize(mesh, method=method, clean=clean, refine=refine)
     result.save(output)
     return result.report()
 
@@ -608,9 +623,11 @@ def _run_task(task):
         job = _load_mapper(task.mapper)
         with output_transaction():
             report = dict(job(task.mesh, task.map, method=task.method,
-                              attempt=task.attempt))
+                              attempt=task.attempt, **dict(task.options)))
             report.update(input=task.mesh, name=task.name, map=task.map,
                           status="ok")
+            if task.options:
+                report["job_options"] = dict(task.options)
             if task.mapper != DEFAULT_MAPPER:
                 report["mapper"] = task.mapper
             write_json(task.report, report, indent=1)
@@ -925,7 +942,60 @@ def _size(path):
         return 0
 
 
-def check_options(*, method, workers, cluster, map_format, mapper):
+def job_options(*, clean=False, refine=None):
+    """The per-mesh job's further options that differ from its defaults.
+
+    Parameters
+    ----------
+    clean : bool, default: False
+    refine : {None, "none", "area", "isometric"}, default: None
+
+    Returns
+    -------
+    tuple of (str, object)
+        ``(("clean", True), ("refine", "area"))`` or a part of it: what the
+        job is called with, and what a report must record to be up to date.
+
+    Raises
+    ------
+    ValueError
+        An unknown refinement.
+    """
+    from ..maps.parameterize import REFINEMENTS
+
+    options = []
+    if not isinstance(clean, bool):
+        raise ValueError(f"clean must be True or False, got {clean!r}")
+    if clean:
+        options.append(("clean", True))
+    if refine not in (None, "none"):
+        if refine not in REFINEMENTS:
+            raise ValueError(f"unknown refinement {refine!r}; use one of "
+                             f"{', '.join(REFINEMENTS)} (or None)")
+        options.append(("refine", refine))
+    return tuple(options)
+
+
+def _check_takes(fn, mapper, options):
+    """Refuse a custom job that cannot take the options given."""
+    import inspect
+
+    try:
+        params = inspect.signature(fn).parameters.values()
+    except (TypeError, ValueError):  # pragma: no cover - builtins
+        return
+    if any(p.kind is p.VAR_KEYWORD for p in params):
+        return
+    names = {p.name for p in params}
+    missing = [name for name, _ in options if name not in names]
+    if missing:
+        raise ValueError(
+            f"mapper {mapper!r} takes no keyword argument "
+            f"{', '.join(missing)}; give it one (as spherical.cli.batch.map_one "
+            "does) or leave the option out")
+
+
+def check_options(*, method, workers, cluster, map_format, mapper, options=()):
     """Check a batch's options before any work; the map suffix.
 
     Returns
@@ -945,7 +1015,9 @@ def check_options(*, method, workers, cluster, map_format, mapper):
     if map_format not in WRITE_SUFFIXES:
         raise ValueError(f"map format {map_format!r}: use ply, obj or npz")
     _check_method(method)
-    _load_mapper(mapper)
+    fn = _load_mapper(mapper)
+    if options:
+        _check_takes(fn, mapper, options)
     if cluster is not None:
         _import_distributed()
         _parse_cluster(cluster)
@@ -976,11 +1048,12 @@ def _remove_stale_parts(outdir, tasks):
 
 
 def _run(meshes, outdir, *, method, workers, cluster, force, progress,
-         map_format, mapper, stop_signals=None, command=None):
+         map_format, mapper, stop_signals=None, command=None, options=()):
     if stop_signals is None:
         stop_signals = (signal.SIGINT,)
     map_format = check_options(method=method, workers=workers, cluster=cluster,
-                               map_format=map_format, mapper=mapper)
+                               map_format=map_format, mapper=mapper,
+                               options=options)
     outdir = check_folder(outdir)
     if outdir.is_dir():
         _check_summary(outdir)
@@ -989,15 +1062,15 @@ def _run(meshes, outdir, *, method, workers, cluster, force, progress,
         return _run_locked(meshes, outdir, lock, method=method, workers=workers,
                            cluster=cluster, force=force, progress=progress,
                            map_format=map_format, mapper=mapper,
-                           stop_signals=stop_signals)
+                           stop_signals=stop_signals, options=options)
 
 
 def _run_locked(meshes, outdir, lock, *, method, workers, cluster, force, progress,
-                map_format, mapper, stop_signals):
+                map_format, mapper, stop_signals, options=()):
     names = output_names(meshes)
     tasks = [
         _Task(i, str(m), n, str(outdir / f"{n}_sphere{map_format}"),
-              str(outdir / f"{n}_report.json"), method, mapper)
+              str(outdir / f"{n}_report.json"), method, mapper, 0, tuple(options))
         for i, (m, n) in enumerate(zip(meshes, names))
     ]
     if lock.stale is not None:
@@ -1065,7 +1138,8 @@ def _run_locked(meshes, outdir, lock, *, method, workers, cluster, force, progre
 
 
 def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
-          force=False, progress=False, map_format="ply", mapper=DEFAULT_MAPPER):
+          force=False, progress=False, map_format="ply", mapper=DEFAULT_MAPPER,
+          clean=False, refine=None):
     """Map every mesh of a collection onto the sphere, in parallel.
 
     Parameters
@@ -1103,6 +1177,16 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
         ``output`` and returns its report (the contract of :func:`map_one`,
         the default).  Outputs made by another mapper are not taken as up to
         date.
+    clean : bool, default: False
+        Drop unreferenced vertices and merge exactly coincident ones before
+        mapping each mesh (:func:`spherical.clean_mesh`; each report says
+        how many).
+    refine : {None, "area", "isometric"}, default: None
+        Refine each map (as :func:`spherical.parameterize`).  ``clean`` and
+        ``refine`` reach the job as keyword arguments only when given (a
+        custom job that takes neither still works without them), and are
+        recorded in each report (``job_options``): outputs made with other
+        options are not taken as up to date.
 
     Returns
     -------
@@ -1153,7 +1237,7 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
         raise NoInputMatched(_no_input_message(inputs))
     return _run(meshes, outdir, method=method, workers=workers, cluster=cluster,
                 force=force, progress=progress, map_format=map_format,
-                mapper=mapper)
+                mapper=mapper, options=job_options(clean=clean, refine=refine))
 
 
 def _no_input_message(inputs):
@@ -1194,8 +1278,11 @@ def run(args):
     if args.method is None:  # the batch job's map
         args.method = JOBS["batch"].method
     try:
+        options = job_options(clean=getattr(args, "clean", False),
+                              refine=getattr(args, "refine", None))
         check_options(method=args.method, workers=args.workers,
-                      cluster=args.cluster, map_format=args.format, mapper=mapper)
+                      cluster=args.cluster, map_format=args.format, mapper=mapper,
+                      options=options)
     except (ClusterUnavailable, ValueError) as exc:
         raise CommandError(str(exc)) from None
     meshes, unmatched = find_meshes(args.inputs, exclude=args.outdir)
@@ -1209,7 +1296,7 @@ def run(args):
                     workers=args.workers, cluster=args.cluster,
                     force=args.force, progress=not args.quiet,
                     map_format=args.format, mapper=mapper,
-                    stop_signals=STOP_SIGNALS,
+                    stop_signals=STOP_SIGNALS, options=options,
                     command=" ".join(["spherical", *map(str, getattr(
                         args, "argv", None) or ["batch"])]))
     except KeyboardInterrupt:
@@ -1264,6 +1351,8 @@ def register(sub):
                    help="run on a Dask cluster: a scheduler address "
                    "(tcp://HOST:PORT) or local[:N] for a local cluster of N "
                    "workers; needs pip install 'spherical[cluster]'")
+    add_refine(p, "batch")
+    add_clean(p)
     add_force(p, extra="redo meshes whose outputs are up to date")
     p.add_argument("--format", default="ply", choices=("ply", "obj", "npz"),
                    help="map file format (default: ply)")
