@@ -97,6 +97,7 @@ from .common import (
     check_folder,
     describe_os_error,
     error_line,
+    job_refine,
     write_json,
 )
 from .folder_lock import FolderLock
@@ -961,7 +962,7 @@ def job_options(*, clean=False, refine=None):
     ValueError
         An unknown refinement.
     """
-    from ..maps.parameterize import REFINEMENTS
+    from ..maps.parameterize import check_refinement
 
     options = []
     if not isinstance(clean, bool):
@@ -969,10 +970,7 @@ def job_options(*, clean=False, refine=None):
     if clean:
         options.append(("clean", True))
     if refine not in (None, "none"):
-        if refine not in REFINEMENTS:
-            raise ValueError(f"unknown refinement {refine!r}; use one of "
-                             f"{', '.join(REFINEMENTS)} (or None)")
-        options.append(("refine", refine))
+        options.append(("refine", check_refinement(refine)))
     return tuple(options)
 
 
@@ -1279,7 +1277,8 @@ def run(args):
         args.method = JOBS["batch"].method
     try:
         options = job_options(clean=getattr(args, "clean", False),
-                              refine=getattr(args, "refine", None))
+                              refine=getattr(args, "refine", None)
+                              or job_refine("batch"))
         check_options(method=args.method, workers=args.workers,
                       cluster=args.cluster, map_format=args.format, mapper=mapper,
                       options=options)

@@ -18,7 +18,7 @@ from .registry import AUTO, available_methods, get_method, job_map
 from .result import SphericalMap
 
 __all__ = ["SphericalMap", "parameterize", "map_for_job", "available_methods",
-           "REFINEMENTS"]
+           "REFINEMENTS", "check_refinement"]
 
 #: The refinements :func:`parameterize` can apply after the method.
 REFINEMENTS = {
@@ -39,6 +39,21 @@ def _refiner(name):
 
     module, _, func = REFINEMENTS[name].partition(":")
     return getattr(importlib.import_module(module), func)
+
+
+def check_refinement(refine):
+    """``refine`` if it is None or names a refinement of :data:`REFINEMENTS`.
+
+    Raises
+    ------
+    ValueError
+        Any other value (the message lists the valid ones).
+    """
+    if refine not in (None, *REFINEMENTS):
+        raise ValueError(
+            f"unknown refinement {refine!r}; use None, "
+            + ", ".join(repr(name) for name in REFINEMENTS))
+    return refine
 
 
 def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
@@ -102,9 +117,7 @@ def parameterize(mesh, F=None, *, method="auto", refine=None, progress=False,
     >>> result.flipped, result.S.shape, result.report()["method"]
     (0, (2562, 3), 'kernel')
     """
-    if refine not in (None, *REFINEMENTS):
-        raise ValueError(
-            f"unknown refinement {refine!r}; use None, 'area' or 'isometric'")
+    check_refinement(refine)
     if method != AUTO and method not in available_methods():
         raise ValueError(
             f"unknown method {method!r}; choose one of "
