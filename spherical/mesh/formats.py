@@ -40,7 +40,7 @@ from . import errors
 
 __all__ = ["FORMATS", "READ_SUFFIXES", "WRITE_SUFFIXES", "FREESURFER_MAGIC",
            "input_format", "output_format", "read_format", "write_format",
-           "is_freesurfer_name", "meshio_suffixes"]
+           "is_freesurfer_name", "meshio_suffixes", "check_read"]
 
 #: The formats of this module, by the name ``format=`` takes.
 FORMATS = ("gifti", "freesurfer", "vtk", "meshio")
@@ -226,6 +226,13 @@ def _checked(path, V, F):
     """``(V, F)`` as float64 / int64, or a MeshReadError naming ``path``."""
     V = np.ascontiguousarray(V, dtype=np.float64).reshape(-1, 3)
     F = np.ascontiguousarray(F, dtype=np.int64).reshape(-1, 3)
+    return check_read(path, V, F)
+
+
+def check_read(path, V, F):
+    """``(V, F)`` as read from ``path`` if it has vertices and faces and every
+    face index is in range, else a MeshReadError naming ``path``: the last
+    check of every reader."""
     if len(V) == 0 or len(F) == 0:
         raise errors.MeshReadError(
             f"cannot read {path} as a triangle mesh: it has {len(V)} vertices "

@@ -404,18 +404,7 @@ def read_mesh(path):
             f"cannot read {path} as a triangle mesh: its positions have shape "
             f"{V.shape} and its faces {F.shape}, expected (n, 3) and (m, 3)"
         )
-    if len(V) == 0 or len(F) == 0:
-        raise MeshReadError(
-            f"cannot read {path} as a triangle mesh: it has {len(V)} vertices "
-            f"and {len(F)} faces"
-        )
-    if F.min() < 0 or F.max() >= len(V):
-        bad = np.flatnonzero(((F < 0) | (F >= len(V))).any(axis=1))
-        raise MeshReadError(
-            f"cannot read {path}: {len(bad)} faces refer to vertices past the "
-            f"vertex list ({len(V)} vertices), first at face {int(bad[0])}; "
-            "the file is truncated or corrupt"
-        )
+    V, F = formats.check_read(path, V, F)
     return np.ascontiguousarray(V), np.ascontiguousarray(F)
 
 

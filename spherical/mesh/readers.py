@@ -358,10 +358,7 @@ def _ply_ascii(path, text, elements, vert, face, list_name):
             k = len(el.props)
             need = el.count * k
             if len(tokens) - pos < need:
-                have = (len(tokens) - pos) // max(k, 1)
-                raise _fail(path, f"the PLY header declares {el.count} "
-                            f"{el.name} elements, the file holds {have}: it is "
-                            "truncated or the header is wrong")
+                raise _truncated(path, el, (len(tokens) - pos) // max(k, 1))
             block = tokens[pos:pos + need]
             pos += need
             if el is vert:
@@ -391,9 +388,7 @@ def _ply_ascii(path, text, elements, vert, face, list_name):
             row = []
             for p in el.props:
                 if pos >= len(tokens):
-                    raise _fail(path, f"the PLY header declares {el.count} "
-                                f"{el.name} elements, the file holds {i}: it is "
-                                "truncated or the header is wrong")
+                    raise _truncated(path, el, i)
                 if p[0] == "scalar":
                     pos += 1
                     continue
@@ -403,9 +398,7 @@ def _ply_ascii(path, text, elements, vert, face, list_name):
                                 f"{_show(c)} is not a whole number")
                 c = int(c)
                 if len(tokens) - pos - 1 < c:
-                    raise _fail(path, f"the PLY header declares {el.count} "
-                                f"{el.name} elements, the file holds {i}: it is "
-                                "truncated or the header is wrong")
+                    raise _truncated(path, el, i)
                 items = tokens[pos + 1:pos + 1 + c]
                 pos += 1 + c
                 if el is face and p[1] == list_name:

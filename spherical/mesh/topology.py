@@ -296,7 +296,7 @@ def vertex_colouring(F, n, ei=None, ej=None, *, priority=None):
     the class-local vertex of each corner and the two other vertices.
     """
     if ei is None:
-        E = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+        E = directed_edges(F)
         ei, ej = np.concatenate([E[:, 0], E[:, 1]]), np.concatenate([E[:, 1], E[:, 0]])
     if priority is None:
         prio = np.random.default_rng(0).random(n)
