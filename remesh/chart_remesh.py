@@ -26,7 +26,7 @@ from spherical.mesh.errors import (
 )
 from spherical.mesh.topology import directed_edges, face_components, unique_edges
 from spherical.mesh.validate import check_arrays
-from spherical.sphere.pull_back import check_attributes, interpolate
+from spherical.sphere.pull_back import barycentric_sum, check_attributes, interpolate
 
 from .constrained_delaunay import along_polygon, constrained_delaunay
 from .quality import remesh_quality
@@ -671,7 +671,7 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
     PB, wid, fb, bb = _sample_boundary(Vc, UV, parent, start, end, bface, c0, c1,
                                        spacing3d, h)
     if coarsen:
-        L = PB if spacing3d is None else interpolate(V, F, fb, bb)
+        L = PB if spacing3d is None else barycentric_sum(V, F, fb, bb)
         kept = _coarsen_boundary(PB, wid, L, len(V), 0.5 * (
             h if spacing3d is None else spacing3d))
         dropped = len(np.unique(wid)) - len(np.unique(wid[kept]))
@@ -734,7 +734,7 @@ def chart_remesh(V, F, atlas, *, resolution=64, sampling="grid", points=None,
     newid[nb + nq:] = nbw + nq + np.arange(steiner)
     face = np.concatenate([fb[first], qf, sf])
     bary = np.vstack([bb[first], qb, sb])
-    Vn = interpolate(V, F, face, bary)
+    Vn = barycentric_sum(V, F, face, bary)
     n_flipped = 0
     if flip:
         T, n_flipped = _flip_3d(T, P, Vn[np.maximum(newid, 0)], newid, nb)

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from spherical.sphere.pull_back import interpolate
+from spherical.sphere.pull_back import barycentric_sum
 
 __all__ = ["fix_normals"]
 
@@ -283,7 +283,7 @@ def _relocate_round(ctx, G, good, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85)):
     np.logical_and.at(valid, pc, det > _MIN_DET)
     face, bary = ctx["locator"].locate(cand)
     V0, F0, orientation, locator = ctx["orig"]
-    xc = interpolate(V0, F0, face, bary)
+    xc = barycentric_sum(V0, F0, face, bary)
     Xt = X[tri]
     Xt[np.arange(len(pc)), ci[inc]] = xc[pc]
     # agreement of each moved star face
@@ -344,7 +344,7 @@ def _balanced_points(ctx, pa, pb, steps=16):
     Q /= np.linalg.norm(Q, axis=2)[..., None]
     q = len(pa)
     face, bary = ctx["locator"].locate(Q.reshape(-1, 3))
-    Y = interpolate(V0, F0, face, bary).reshape(q, steps + 1, 3)
+    Y = barycentric_sum(V0, F0, face, bary).reshape(q, steps + 1, 3)
     seg = np.linalg.norm(np.diff(Y, axis=1), axis=2)
     cum = np.cumsum(seg, axis=1)[:, :-1]           # length up to samples 1..steps-1
     half = 0.5 * seg.sum(axis=1)

@@ -15,7 +15,8 @@ import numpy as np
 
 from ..mesh.errors import SHOW, ArrayShapeError, NonFiniteError, first_indices
 
-__all__ = ["PullBack", "pull_back", "interpolate", "check_attributes"]
+__all__ = ["PullBack", "pull_back", "interpolate", "barycentric_sum",
+           "check_attributes"]
 
 
 @dataclass
@@ -84,6 +85,28 @@ def interpolate(values, F, face, bary):
     F = check_indices(F, len(values), (None, 3), name="F")
     face = check_indices(face, len(F), (None,), name="face", what="faces")
     bary = check_values(bary, (len(face), 3), name="bary")
+    return barycentric_sum(values, F, face, bary)
+
+
+def barycentric_sum(values, F, face, bary):
+    """:func:`interpolate` without its checks, for arrays already checked.
+
+    The repeated pull-backs inside a method (the mesh validated once at its
+    entry, ``face`` and ``bary`` from a locator) call this, so that the whole
+    mesh is not checked again for every batch of points.
+
+    Parameters
+    ----------
+    values : (n,) or (n, k) numpy array
+    F : (m, 3) numpy int array
+    face : (q,) numpy int array
+    bary : (q, 3) numpy float64 array
+
+    Returns
+    -------
+    out : (q,) or (q, k) numpy float64 array
+        ``sum_c bary[:, c] * values[F[face, c]]``.
+    """
     corners = F[face]
     if values.ndim == 1:
         return np.einsum("qc,qc->q", values[corners], bary)
@@ -197,6 +220,6 @@ def pull_back(V, F, S, Q, *, orientation=1, attributes=None, locator=None):
     if locator is None:
         locator = SphereLocator(S, F, orientation=orientation)
     face, bary = locator.locate(Q)
-    points = interpolate(V, F, face, bary)
+    points = barycentric_sum(V, F, face, bary)
     out = {name: interpolate(val, F, face, bary) for name, val in attributes.items()}
     return PullBack(points=points, face=face, bary=bary, attributes=out)
