@@ -5,21 +5,26 @@ from __future__ import annotations
 
 import re
 import sys
+from argparse import ArgumentTypeError
 from pathlib import Path
 
 from spherical.cli.common import CommandError, whole_number
+from spherical.cli.sphere import MAX_SUBDIVISIONS, MAX_VERTICES, uv_grid
 
 __all__ = ["register", "run"]
 
 
-#: The largest icosphere level of ``--grid icosphere:K``
-#: (:data:`spherical.mesh.icosphere.MAX_SUBDIVISIONS`).
-MAX_LEVEL = 10
+#: The largest icosphere level of ``--grid icosphere:K``: ``spherical
+#: sphere``'s bound.
+MAX_LEVEL = MAX_SUBDIVISIONS
+#: The values of ``--sampling`` (:data:`remesh.sample_sphere.SAMPLINGS`,
+#: listed here so that building the parser imports no numerical module).
+SAMPLINGS = ("fibonacci", "random", "area", "curvature")
 #: The largest chart resolution of ``--chart`` (chart_remesh's bound).
 MAX_RESOLUTION = 4096
-#: The most points of ``--delaunay`` and vertices of ``--grid uv`` (PLY
-#: faces are int32).
-MAX_POINTS = 2**31 - 1
+#: The most points of ``--delaunay`` and vertices of ``--grid uv``: ``spherical
+#: sphere``'s bound (PLY faces are int32).
+MAX_POINTS = MAX_VERTICES
 
 
 def _parse_grid(text):
@@ -31,13 +36,11 @@ def _parse_grid(text):
                 f"--grid {text}: the icosphere level must be 0 to {MAX_LEVEL} "
                 f"(level K has 20 * 4**K faces), got {level}")
         return {"grid": "icosphere", "level": level}
-    m = re.fullmatch(r"uv:(\d+)x(\d+)", text)
-    if m:
-        rows, cols = int(m.group(1)), int(m.group(2))
-        if rows < 2 or cols < 3:
-            raise CommandError(
-                f"--grid {text}: a UV grid needs at least 2 rows (latitude bands) "
-                f"and 3 columns (longitude segments), got {rows}x{cols}")
+    if re.fullmatch(r"uv:(\d+)x(\d+)", text):
+        try:
+            rows, cols = uv_grid(text)
+        except ArgumentTypeError as exc:
+            raise CommandError(f"--grid {text}: {exc}") from None
         if rows * cols > MAX_POINTS:
             raise CommandError(f"--grid {text}: more than {MAX_POINTS:,} vertices; "
                                "use a coarser grid")
@@ -296,8 +299,6 @@ def register(sub):
         add_refine,
         add_report,
     )
-
-    from .sample_sphere import SAMPLINGS  # numpy only
 
     p = sub.add_parser(
         "remesh", help="remesh a surface by pull-back from its spherical map",

@@ -25,7 +25,6 @@ from spherical.cli.common import (
     check_folder,
     check_output,
     default_output,
-    fresh_output,
     write_json,
 )
 from spherical.mesh.icosphere import icosphere
@@ -78,7 +77,6 @@ def test_default_output_is_relative_and_an_existing_one_is_an_error(tmp_path,
     with pytest.raises(CommandError, match="blob_sphere.ply exists.*--force"):
         default_output("blob.off", "_sphere.ply")
     assert default_output("blob.off", "_sphere.ply", force=True) == first
-    assert fresh_output(first) == Path("blob_sphere.1.ply")
     assert default_output("b.obj", ".json", folder=tmp_path / "x") == (
         tmp_path / "x" / "b.json")
 
@@ -305,6 +303,21 @@ def test_sphere_command_bases_are_the_icosphere_bases():
     from spherical.mesh.icosphere import BASES as ICOSPHERE_BASES
 
     assert set(BASES) == set(ICOSPHERE_BASES)
+
+
+def test_remesh_command_samplings_are_the_sampler_s():
+    from remesh.cli import SAMPLINGS
+    from remesh.sample_sphere import SAMPLINGS as SAMPLER
+
+    assert SAMPLINGS == SAMPLER
+
+
+def test_building_the_parser_imports_no_numerical_module():
+    code = ("import sys; from spherical.cli import build_parser; build_parser(); "
+            "print(sorted(m for m in ('numpy', 'scipy') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True,
+                         text=True, check=True).stdout.strip()
+    assert out == "[]"
 
 
 @pytest.mark.parametrize("module", ["spherical.mesh.io", "spherical.mesh.validate",

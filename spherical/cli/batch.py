@@ -63,7 +63,6 @@ inputs, names, resume, fault handling and summary.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import glob
 import hashlib
@@ -81,7 +80,6 @@ from typing import NamedTuple
 
 from ..maps.registry import method_names
 from ..mesh import errors
-from ..mesh.io import MESH_SUFFIXES, WRITE_SUFFIXES, atomic_output, output_transaction
 from .common import (
     EXIT_INPUT,
     EXIT_INTERRUPTED,
@@ -98,6 +96,7 @@ from .common import (
     describe_os_error,
     error_line,
     job_refine,
+    whole_number,
     write_json,
 )
 from .folder_lock import FolderLock
@@ -191,6 +190,8 @@ def _inside(path, folder):
 
 
 def _scan_folder(folder, exclude):
+    from ..mesh.io import MESH_SUFFIXES
+
     found = []
     for root, dirs, files in os.walk(folder):
         rootp = Path(root)
@@ -227,6 +228,8 @@ def find_meshes(inputs, *, exclude=None):
     unmatched : list of str
         The inputs that named or matched no mesh.
     """
+    from ..mesh.io import MESH_SUFFIXES
+
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]
     exclude = Path(exclude).resolve() if exclude is not None else None
@@ -436,6 +439,8 @@ def _failed_row(task, error, message, attempts):
 
 def _write_text(path, text):
     """Write ``text`` atomically, line ends as given (the CSV's ``\\n``)."""
+    from ..mesh.io import atomic_output
+
     with atomic_output(path) as tmp, open(tmp, "w", newline="") as fh:
         fh.write(text)
 
@@ -616,6 +621,8 @@ def _run_task(task):
     (:func:`spherical.mesh.io.output_transaction`, the report last): a
     failure leaves neither.
     """
+    from ..mesh.io import output_transaction
+
     try:
         for path in (task.map, task.report):
             problem = output_problem(path)
@@ -1009,6 +1016,8 @@ def check_options(*, method, workers, cluster, map_format, mapper, options=()):
     ClusterUnavailable
         ``cluster`` was given and ``dask.distributed`` is not installed.
     """
+    from ..mesh.io import WRITE_SUFFIXES
+
     map_format = "." + str(map_format).lstrip(".").lower()
     if map_format not in WRITE_SUFFIXES:
         raise ValueError(f"map format {map_format!r}: use ply, obj or npz")
@@ -1239,6 +1248,8 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
 
 
 def _no_input_message(inputs):
+    from ..mesh.io import MESH_SUFFIXES
+
     if isinstance(inputs, (str, os.PathLike)):
         inputs = [inputs]
     shown = ", ".join(os.fspath(x) for x in list(inputs)[:5])
@@ -1316,16 +1327,6 @@ def run(args):
     return EXIT_SOME_FAILED if counts.get("failed", 0) else EXIT_OK
 
 
-def _positive_int(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number")
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"needs at least 1, got {value}")
-    return value
-
-
 def register(sub):
     """Add the ``batch`` sub-parser to ``sub`` (the sub-parsers of
     :func:`spherical.cli.build_parser`) and return it."""
@@ -1343,7 +1344,7 @@ def register(sub):
     p.add_argument("-o", "--outdir", required=True, metavar="OUTDIR",
                    help="output folder (created if missing)")
     add_method(p, "batch")
-    p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+    p.add_argument("--workers", type=whole_number(1), default=None, metavar="N",
                    help="worker processes (default: CPUs, fewer if memory is "
                    "short)")
     p.add_argument("--cluster", default=None, metavar="ADDRESS|local[:N]",

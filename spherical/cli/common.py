@@ -34,7 +34,6 @@ __all__ = [
     "whole_number",
     "about",
     "ArgumentParser",
-    "fresh_output",
     "default_output",
     "write_json",
     "REFINEMENTS",
@@ -260,30 +259,6 @@ def check_folder(path, *, create=False):
     if create:
         folder.mkdir()
     return folder
-
-
-def fresh_output(path):
-    """``path`` if no file has that name yet, else the first free ``STEM.N.SUFFIX``.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-
-    Returns
-    -------
-    pathlib.Path
-        A name that does not exist (``blob_sphere.ply``, then
-        ``blob_sphere.1.ply``, ``blob_sphere.2.ply``, ...).
-    """
-    path = Path(path)
-    if not path.exists():
-        return path
-    k = 1
-    while True:
-        cand = path.with_name(f"{path.stem}.{k}{path.suffix}")
-        if not cand.exists():
-            return cand
-        k += 1
 
 
 def default_output(mesh, tail, *, folder=None, force=False):
