@@ -52,6 +52,7 @@ def run_uv(args):
         default_output,
         print_warnings,
         read_input,
+        refine_option,
         step,
         write_json,
         wrote,
@@ -79,8 +80,8 @@ def run_uv(args):
             # the uv job's map (balanced) unless --method names another
             with step(f"mapping {size}", quiet=args.quiet):
                 smap = map_for_job((V, F), "uv", method=args.method,
-                                   refine=None if args.refine in (None, "none")
-                                   else args.refine, progress=not args.quiet)
+                                   refine=refine_option(args.refine),
+                                   progress=not args.quiet)
             if not smap.bijective:
                 raise errors.MeshError(
                     f"the {smap.method} map of {mesh.name} is not bijective "

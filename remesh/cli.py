@@ -204,13 +204,13 @@ def quality_warnings(report, map_report, args):
 
 def _run_sphere(args, mesh, grid, chart, *, name):
     """Map to the sphere, then a sphere grid, Delaunay, or a latlong chart."""
-    from spherical.cli.common import step
+    from spherical.cli.common import refine_option, step
 
     from .delaunay_remesh import delaunay_remesh
     from .grid_remesh import grid_remesh
     from .remeshing_map import remeshing_map
 
-    refine = None if args.refine in (None, "none") else args.refine
+    refine = refine_option(args.refine)
     # the remesh job's map (the balanced map) unless --method names another
     with step(f"mapping {name}", quiet=args.quiet):
         result = remeshing_map(mesh, method=args.method, refine=refine,

@@ -47,6 +47,7 @@ __all__ = [
     "add_format",
     "OUTPUT_FORMATS",
     "job_refine",
+    "refine_option",
     "wrote",
     "read_input",
     "check_format",
@@ -493,6 +494,12 @@ def job_refine(job):
     from ..maps.registry import JOBS
 
     return JOBS[job].refine or "none"
+
+
+def refine_option(value):
+    """The library's ``refine=`` for a ``--refine`` value: None when it was
+    not given or is ``none``, else the refinement's name."""
+    return None if value in (None, "none") else value
 
 
 def add_refine(p, job):

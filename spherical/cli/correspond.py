@@ -26,6 +26,7 @@ from .common import (
     default_output,
     print_warnings,
     read_input,
+    refine_option,
     step,
     write_json,
     wrote,
@@ -135,7 +136,7 @@ def run_correspondence(args):
                                "warp")
     elif args.align not in (None, "rotation", "principal", "none"):
         raise CommandError(f"--align {args.align} needs --landmarks LA LB")
-    refine = None if args.refine in (None, "none") else args.refine
+    refine = refine_option(args.refine)
     with warnings.catch_warnings(record=True) as caught, \
             step(f"mapping and corresponding {Path(args.mesh_a).name} and "
                  f"{Path(args.mesh_b).name}", quiet=args.quiet):

@@ -24,6 +24,7 @@ from .common import (
     default_output,
     job_refine,
     print_warnings,
+    refine_option,
     step,
     write_json,
     wrote,
@@ -75,12 +76,12 @@ def run(args):
     with step(f"reading {mesh.name}", quiet=args.quiet):
         V, F = read_mesh(mesh)
     method = args.method or JOBS["map"].method
-    refine = args.refine or job_refine("map")
+    refine = refine_option(args.refine or job_refine("map"))
     with about(f"mapping {mesh.name} ({len(V):,} vertices, {len(F):,} faces)"), \
             step(f"mapping {mesh.name} ({len(V):,} vertices, {len(F):,} faces)",
                  quiet=args.quiet):
         result = parameterize(V, F, method=method, progress=not args.quiet,
-                              refine=None if refine == "none" else refine,
+                              refine=refine,
                               clean=args.clean)
     report = dict(result.report())
     report["input"] = str(mesh) if args.mesh is None else args.mesh
