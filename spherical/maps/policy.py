@@ -98,22 +98,19 @@ POLICY = {
              {"weights": "clamped_cotangent", "reweight": 8, "retry": False},
              only_if="few_collapsed"),
         # two discs keep many thin limbs apart where one triangle crowds them
-        Step("hemispheres", "the two-hemisphere map", {"retry": True}),
+        Step("hemispheres", "the two-hemisphere map"),
         _PROGRESSIVE,
     ),
     "kernel": (Step("kernel", "the kernel map", user_options=True,
                     gives_way_on=()),),
-    # a named method retries with its other weights before it gives way, as
-    # its own function does when called with fallback=True (run() calls it
-    # with fallback=False, which would turn the retry off)
-    "tutte": (Step("tutte", "the Tutte map", {"retry": True}, user_options=True),
+    "tutte": (Step("tutte", "the Tutte map", user_options=True),
               _PROGRESSIVE),
-    "hemispheres": (Step("hemispheres", "the two-hemisphere map", {"retry": True},
+    "hemispheres": (Step("hemispheres", "the two-hemisphere map",
                          user_options=True),
                     _PROGRESSIVE),
     "conformal": (Step("conformal", "the conformal (cotangent) map",
                        user_options=True),
-                  Step("tutte", "the convex-weight Tutte map", {"retry": True}),
+                  Step("tutte", "the convex-weight Tutte map"),
                   _PROGRESSIVE),
     "progressive": (Step("progressive", "the coarse-to-fine progressive map",
                          user_options=True, gives_way_on=()),),
@@ -185,8 +182,13 @@ def run(method, check, options=None, *, progress=False, started=None):
             attempts.append(Attempt(step.method, step.label, "skipped",
                                     reason=CONDITIONS[step.only_if].__doc__.strip()))
             continue
-        opts = {**step.options, **(options if step.user_options else {})}
         fn = get_method(step.method).load()
+        opts = {**step.options, **(options if step.user_options else {})}
+        if _accepts(fn, "retry"):
+            # a method retries with its other weights before it gives way, as
+            # its own function does with fallback=True: fallback=False below
+            # would turn the retry off (a step or the user may still say no)
+            opts.setdefault("retry", True)
         call = dict(opts)
         if _accepts(fn, "fallback"):
             call["fallback"] = False
