@@ -316,7 +316,7 @@ def weld(V, F, parent):
         )
     n = int(parent.max()) + 1 if len(parent) else 0
     uniq, first = np.unique(parent, return_index=True)
-    if len(uniq) != n or (len(parent) and parent.min() < 0):
+    if len(uniq) != n:  # (check_indices refused negative entries)
         missing = np.setdiff1d(np.arange(n), uniq)
         raise CutError(
             f"parent does not cover the original vertices: {len(missing)} of "
