@@ -59,6 +59,13 @@ class Hierarchy:
     coarse_vertices: np.ndarray  # (4,) vertices of the tetrahedron
 
 
+def _mean_edge(V, F):
+    """The mean length of the faces' first edges (1 for a degenerate mesh):
+    the unit of the hierarchy's rounding."""
+    e0 = V[F[:, 1]] - V[F[:, 0]]
+    return float(np.sqrt(np.einsum("ij,ij->i", e0, e0)).mean()) or 1.0
+
+
 def geometric_order(V, F, scale=None):
     """A rank of the vertices that depends on the geometry, not the numbering.
 
@@ -89,8 +96,7 @@ def geometric_order(V, F, scale=None):
     used = np.zeros(n, dtype=bool)
     used[F.ravel()] = True
     if scale is None:
-        e0 = V[F[:, 1]] - V[F[:, 0]]
-        scale = float(np.sqrt(np.einsum("ij,ij->i", e0, e0)).mean()) or 1.0
+        scale = _mean_edge(V, F)
     P = (V - V[used].mean(axis=0)) / scale
     P[~used] = 0.0
     _, vecs = np.linalg.eigh(P[used].T @ P[used])
@@ -231,8 +237,7 @@ def build_hierarchy(V, F, *, max_degree=12, max_target_degree=18, check=False,
     the vertices.
     """
     n, m = len(V), len(F)
-    e0 = V[F[:, 1]] - V[F[:, 0]]
-    scale = float(np.sqrt(np.einsum("ij,ij->i", e0, e0)).mean()) or 1.0
+    scale = _mean_edge(V, F)
     Fc = F.copy()
     alive = np.ones(m, dtype=bool)
     active = np.zeros(n, dtype=bool)

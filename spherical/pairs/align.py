@@ -903,13 +903,13 @@ def align_maps(SA, F, SB, la=None, lb=None, *, method="rotation", orientation=1,
 # --- without landmarks ----------------------------------------------------------
 
 
-def _frame(V, F):
+def _frame(V, F, dA):
     """Vertex masses (3D area, summing to 1), the centred positions, their
     RMS radius and the principal axes (columns, right-handed, largest
-    variance first) of a surface."""
-    from ..mesh.geometry import double_areas, vertex_masses
+    variance first) of a surface with doubled face areas ``dA``."""
+    from ..mesh.geometry import vertex_masses
 
-    m = vertex_masses(F, len(V), double_areas(V, F))
+    m = vertex_masses(F, len(V), dA)
     m = m / m.sum()
     X = V - m @ V
     scale = float(np.sqrt(m @ np.einsum("ij,ij->i", X, X)))
@@ -1003,10 +1003,11 @@ def align_principal(SA, FA, VA, SB, FB, VB, *, orientation=1):
     VB = np.asarray(VB, dtype=np.float64)
     FA = np.asarray(FA, dtype=np.int64)
     FB = np.asarray(FB, dtype=np.int64)
-    SA = mobius_normalize(_sphere(SA, "SA"), FA, weights=double_areas(VA, FA))
-    SB = mobius_normalize(_sphere(SB, "SB"), FB, weights=double_areas(VB, FB))
-    mA, XA, sA, EA, wA = _frame(VA, FA)
-    mB, XB, sB, EB, wB = _frame(VB, FB)
+    dA, dB = double_areas(VA, FA), double_areas(VB, FB)
+    SA = mobius_normalize(_sphere(SA, "SA"), FA, weights=dA)
+    SB = mobius_normalize(_sphere(SB, "SB"), FB, weights=dB)
+    mA, XA, sA, EA, wA = _frame(VA, FA, dA)
+    mB, XB, sB, EB, wB = _frame(VB, FB, dB)
     PA = (SA * mA[:, None]).T @ XA @ EA  # sphere vectors of A's axes
     PB = (SB * mB[:, None]).T @ XB @ EB
     tree = cKDTree(SB)
