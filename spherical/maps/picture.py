@@ -147,6 +147,9 @@ def render_map(V, F, S, path, *, orientation=1, title=None, seconds=None,
     k = subdivisions_for(S, F)
     P, T, parent = subdivide_on_sphere(S, F, k)
     E = unique_edges(F)[0] if len(F) < _EDGES_UP_TO else None
+    arcs = arcs_on_sphere(S, E) if E is not None else None  # the same in every row
+    flipped = np.flatnonzero(d.flipped)
+    flipped_pieces = T[np.isin(parent, flipped)] if len(flipped) else None
     cameras = (principal_camera(V), principal_camera(S))
     plotter = offscreen_plotter(shape=(len(rows), 2), window_size=list(window_size))
     try:
@@ -174,16 +177,14 @@ def render_map(V, F, S, path, *, orientation=1, title=None, seconds=None,
                     else:
                         import pyvista as pv
 
-                        Q, lines = arcs_on_sphere(S, E)
+                        Q, lines = arcs
                         plotter.add_mesh(pv.PolyData(1.001 * Q, lines=lines),
                                          color="#333333", line_width=0.4, opacity=0.25)
-                if d.flipped.any():
-                    bad = np.flatnonzero(d.flipped)
+                if flipped_pieces is not None:
                     if col == 0:
-                        plotter.add_mesh(to_polydata(V, F[bad]), color="magenta")
+                        plotter.add_mesh(to_polydata(V, F[flipped]), color="magenta")
                     else:
-                        keep = np.isin(parent, bad)
-                        plotter.add_mesh(to_polydata(1.002 * P, T[keep]),
+                        plotter.add_mesh(to_polydata(1.002 * P, flipped_pieces),
                                          color="magenta")
                 panel = (f"{name} on the {'mesh' if col == 0 else 'sphere'}"
                          if bar is not None else
