@@ -17,6 +17,19 @@ import numpy as np
 __all__ = ["subdivide_on_sphere", "arcs_on_sphere", "subdivisions_for"]
 
 
+def _to_sphere(P):
+    """The points ``P`` projected to the unit sphere (the origin left there)."""
+    norm = np.linalg.norm(P, axis=1, keepdims=True)
+    return P / np.where(norm > 0, norm, 1.0)
+
+
+def _pieces(chord, degrees):
+    """How many pieces an arc of chord length ``chord`` needs so that each
+    spans at most ``degrees`` (1 to 64)."""
+    angle = np.degrees(2.0 * np.arcsin(np.clip(chord / 2.0, 0.0, 1.0)))
+    return np.clip(np.ceil(angle / float(degrees) - 1e-9), 1, 64).astype(np.int64)
+
+
 def _lattice(k):
     """Barycentric weights of the grid of one triangle and its k*k triangles."""
     ij = [(i, j) for i in range(k + 1) for j in range(k + 1 - i)]
@@ -73,8 +86,7 @@ def subdivide_on_sphere(S, F, k):
         weights, tris = _lattice(int(kk))
         q = len(weights)
         P = np.einsum("pc,fcd->fpd", weights, S[F[faces]]).reshape(-1, 3)
-        norm = np.linalg.norm(P, axis=1, keepdims=True)
-        Ps.append(P / np.where(norm > 0, norm, 1.0))
+        Ps.append(_to_sphere(P))
         Ts.append((offset + np.arange(len(faces), dtype=np.int64)[:, None, None] * q
                    + tris[None]).reshape(-1, 3))
         parents.append(np.repeat(faces, len(tris)))
@@ -114,17 +126,14 @@ def arcs_on_sphere(S, E, *, degrees=3.0):
     """
     S = np.asarray(S, dtype=np.float64)
     E = np.asarray(E, dtype=np.int64).reshape(-1, 2)
-    chord = np.linalg.norm(S[E[:, 0]] - S[E[:, 1]], axis=1)
-    angle = np.degrees(2.0 * np.arcsin(np.clip(chord / 2.0, 0.0, 1.0)))
-    ks = np.clip(np.ceil(angle / float(degrees) - 1e-9), 1, 64).astype(np.int64)
+    ks = _pieces(np.linalg.norm(S[E[:, 0]] - S[E[:, 1]], axis=1), degrees)
     Ps, lines, offset = [], [], 0
     for k in np.unique(ks):
         edges = E[ks == k]
         t = np.linspace(0.0, 1.0, int(k) + 1)[None, :, None]
         P = ((1.0 - t) * S[edges[:, 0]][:, None]
              + t * S[edges[:, 1]][:, None]).reshape(-1, 3)
-        norm = np.linalg.norm(P, axis=1, keepdims=True)
-        Ps.append(P / np.where(norm > 0, norm, 1.0))
+        Ps.append(_to_sphere(P))
         idx = offset + np.arange(len(P), dtype=np.int64).reshape(-1, int(k) + 1)
         lines.append(np.hstack([np.full((len(edges), 1), k + 1, dtype=np.int64),
                                 idx]).ravel())
@@ -158,8 +167,7 @@ def subdivisions_for(S, F, *, degrees=3.0, max_triangles=400_000):
         return np.ones(0, dtype=np.int64)
     chord = np.max([np.linalg.norm(S[F[:, a]] - S[F[:, b]], axis=1)
                     for a, b in ((0, 1), (1, 2), (2, 0))], axis=0)
-    angle = np.degrees(2.0 * np.arcsin(np.clip(chord / 2.0, 0.0, 1.0)))
-    want = np.clip(np.ceil(angle / float(degrees) - 1e-9), 1, 64).astype(np.int64)
+    want = _pieces(chord, degrees)
     top = int(want.max())
     while top > 1 and int((np.minimum(want, top) ** 2).sum()) > max_triangles:
         top -= 1
