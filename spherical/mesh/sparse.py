@@ -168,10 +168,9 @@ class _PardisoFactor:
     """A PARDISO factorisation (real SPD, upper triangle in CSR) that frees
     MKL's memory for it when it is garbage collected."""
 
-    def __init__(self, solver, U):
+    def __init__(self, solver, U, step="sparse solve"):
         self._solver, self._U = solver, U
-
-    step = "sparse solve"
+        self.step = step  # the method step that factored, for error messages
 
     def __call__(self, b):
         from pypardiso.pardiso_wrapper import PyPardisoError
@@ -247,9 +246,7 @@ def _pardiso_solver(C, step):
         failure = _pardiso_failure(step, U, solver, exc)
         solver.free_memory(everything=True)
         raise failure from exc
-    factor = _PardisoFactor(solver, U)
-    factor.step = step
-    return factor
+    return _PardisoFactor(solver, U, step)
 
 
 def _cholmod_solver(C, step):
@@ -384,8 +381,7 @@ class SPDSequence:
         # what pypardiso's solve compares the matrix with (phase 33, no refactor)
         solver.factorized_A = (solver._hash_csr_matrix(U)
                                if U.nnz > solver.size_limit_storage else U.copy())
-        solve = _SharedPardisoFactor(solver, U)
-        solve.step = self.step
+        solve = _SharedPardisoFactor(solver, U, self.step)
         solve.backend = "pardiso"
         return solve
 
