@@ -763,24 +763,27 @@ def check_gltf(path):
         What is wrong with the container.
     """
     path = Path(os.fspath(path))
-    data = path.read_bytes()
     if path.suffix.lower() == ".glb":
-        if len(data) < 20 or data[:4] != b"glTF":
-            raise _fail(path, "not a GLB file (it does not start with the bytes "
-                        "'glTF')")
-        version, length = np.frombuffer(data, dtype="<u4", count=2, offset=4)
-        if int(version) != 2:
-            raise _fail(path, f"GLB version {int(version)}; only glTF 2 is read")
-        if int(length) != len(data):
-            raise _fail(path, f"the GLB header declares {int(length)} bytes, the "
-                        f"file has {len(data)}: it is truncated or corrupt")
-        chunk_len, chunk_type = np.frombuffer(data, dtype="<u4", count=2, offset=12)
-        if bytes(data[16:20]) != b"JSON" or 20 + int(chunk_len) > len(data):
-            raise _fail(path, "the GLB file's first chunk is not a complete JSON "
-                        "chunk")
-        text = data[20:20 + int(chunk_len)]
+        # the header and the JSON chunk only: the loader reads the binary buffer
+        size = path.stat().st_size
+        with open(path, "rb") as fh:
+            head = fh.read(20)
+            if len(head) < 20 or head[:4] != b"glTF":
+                raise _fail(path, "not a GLB file (it does not start with the "
+                            "bytes 'glTF')")
+            version, length = np.frombuffer(head, dtype="<u4", count=2, offset=4)
+            if int(version) != 2:
+                raise _fail(path, f"GLB version {int(version)}; only glTF 2 is read")
+            if int(length) != size:
+                raise _fail(path, f"the GLB header declares {int(length)} bytes, "
+                            f"the file has {size}: it is truncated or corrupt")
+            chunk_len, _ = np.frombuffer(head, dtype="<u4", count=2, offset=12)
+            if head[16:20] != b"JSON" or 20 + int(chunk_len) > size:
+                raise _fail(path, "the GLB file's first chunk is not a complete "
+                            "JSON chunk")
+            text = fh.read(int(chunk_len))
     else:
-        text = data
+        text = path.read_bytes()
     try:
         doc = json.loads(text.decode("utf-8"))
     except (UnicodeDecodeError, ValueError) as exc:
