@@ -145,10 +145,13 @@ def read_obj_with_uv(path):
             ft.append([c[1] for c in corner])
     V = np.asarray(verts, dtype=np.float64).reshape(-1, 3)
     T = np.asarray(tex, dtype=np.float64).reshape(-1, 2)
-    Fv = np.asarray(fv, dtype=np.int64).reshape(-1, 3)
-    Ft = np.asarray(ft, dtype=np.int64).reshape(-1, 3)
+    try:
+        Fv = np.asarray(fv, dtype=np.int64).reshape(-1, 3)
+        Ft = np.asarray(ft, dtype=np.int64).reshape(-1, 3)
+    except OverflowError:  # an index beyond int64: past any list
+        Fv = Ft = None
     # indices are >= 0 (_obj_index): only the end of the lists can be passed
-    if Fv.size and (Fv.max() >= len(V) or Ft.max() >= len(T)):
+    if Fv is None or (Fv.size and (Fv.max() >= len(V) or Ft.max() >= len(T))):
         raise errors.MeshReadError(
             f"cannot read {path}: a face index is past the v or vt list "
             f"({len(V)} positions, {len(T)} texture coordinates)"
