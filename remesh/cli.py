@@ -78,17 +78,15 @@ def run(args):
         about,
         check_format,
         check_outputs,
-        default_output,
+        mesh_output,
         print_warnings,
         read_input,
         step,
         write_json,
         wrote,
     )
-    from spherical.mesh.formats import output_format
     from spherical.mesh.io import (
         IMAGE_FORMATS,
-        WRITE_SUFFIXES,
         output_transaction,
         write_mesh,
     )
@@ -99,13 +97,8 @@ def run(args):
         raise CommandError("give exactly one of --grid, --delaunay and --chart")
     grid = _parse_grid(args.grid) if args.grid is not None else None
     chart = _parse_chart(args.chart) if args.chart is not None else None
-    if args.output is not None:
-        known = (args.format is not None or output_format(
-            args.output, builtin=WRITE_SUFFIXES) is not None)
-        output, suffixes = args.output, None if known else WRITE_SUFFIXES
-    else:
-        output = default_output(mesh, "_remesh.ply", force=args.force)
-        suffixes = WRITE_SUFFIXES
+    output, suffixes = mesh_output(args.output, mesh, "_remesh", format=args.format,
+                                   force=args.force)
     out, report_path, picture = check_outputs(
         [("output", output, suffixes),
          ("--report", args.report, JSON_SUFFIXES),

@@ -177,3 +177,23 @@ def test_python_errors_speak_of_keyword_arguments():
     with pytest.raises(ValueError, match=r"unknown keyword 'smooth'.*options "
                        r"weights, face"):
         spherical.parameterize(V, F, method="tutte", smooth=2)
+
+
+def test_the_output_name_follows_the_format_the_same_way_in_every_command(
+        tmp_path, monkeypatch, capsys):
+    # one rule (cli.common.mesh_output): a default name takes --format's
+    # suffix, and a name that picks a format itself (lh.NAME) needs no suffix
+    monkeypatch.chdir(tmp_path)
+    write_mesh("ball.ply", *icosphere(2))
+    assert main(["remesh", "ball.ply", "--grid", "icosphere:1", "--format", "obj",
+                 "-q"]) == 0
+    assert read_mesh(tmp_path / "ball_remesh.obj")[1].shape == (80, 3)
+    assert main(["map", "ball.ply", "--format", "npz", "-q"]) == 0
+    assert (tmp_path / "ball_sphere.npz").is_file()
+    assert main(["sphere", "--subdivisions", "1", "--format", "vtk", "-q"]) == 0
+    assert (tmp_path / "icosphere.vtk").is_file()
+    pytest.importorskip("nibabel")
+    for command in (["sphere", "--subdivisions", "1"], ["map", "ball.ply"]):
+        out = f"lh.{command[0]}"
+        assert main([*command, "-o", out, "-q"]) == 0, capsys.readouterr().err
+        assert read_mesh(tmp_path / out)[1].shape[1] == 3

@@ -35,6 +35,8 @@ __all__ = [
     "about",
     "ArgumentParser",
     "default_output",
+    "mesh_output",
+    "FORMAT_SUFFIXES",
     "write_json",
     "REFINEMENTS",
     "add_output",
@@ -260,6 +262,47 @@ def check_folder(path, *, create=False):
     if create:
         folder.mkdir()
     return folder
+
+
+#: The suffix of a default output name for each ``--format`` (FreeSurfer's
+#: ``lh.NAME`` files have none).
+FORMAT_SUFFIXES = {None: ".ply", "ply": ".ply", "obj": ".obj", "npz": ".npz",
+                   "gifti": ".gii", "vtk": ".vtk", "freesurfer": ""}
+
+
+def mesh_output(output, mesh, tail, *, format=None, force=False):
+    """Where a command writes its mesh, and the suffixes that name must have.
+
+    Parameters
+    ----------
+    output : str or os.PathLike or None
+        ``-o``: used as given; it may have any name when ``--format`` or the
+        name itself (``lh.NAME``, ``.gii.gz``, meshio's suffixes) picks the
+        format, else it must end in one of the suffixes the writers know.
+    mesh : str or os.PathLike
+        The input (or the name the default output is made from).
+    tail : str
+        What the default name adds to the stem (``"_sphere"``), before the
+        suffix of ``format``.
+    format : str, optional
+        ``--format``.
+    force : bool, default: False
+        ``--force`` (see :func:`default_output`).
+
+    Returns
+    -------
+    path : pathlib.Path
+    suffixes : tuple of str or None
+        For :func:`check_outputs` (None: any name).
+    """
+    from ..mesh.formats import output_format
+    from ..mesh.io import WRITE_SUFFIXES
+
+    if output is not None:
+        known = (format is not None
+                 or output_format(output, builtin=WRITE_SUFFIXES) is not None)
+        return Path(output), None if known else WRITE_SUFFIXES
+    return default_output(mesh, tail + FORMAT_SUFFIXES[format], force=force), None
 
 
 def default_output(mesh, tail, *, folder=None, force=False):

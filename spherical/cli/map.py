@@ -21,8 +21,8 @@ from .common import (
     add_report,
     check_format,
     check_outputs,
-    default_output,
     job_refine,
+    mesh_output,
     print_warnings,
     refine_option,
     step,
@@ -33,11 +33,6 @@ from .common import (
 __all__ = ["register", "run", "REFINEMENTS"]
 
 #: The default output name's tail for each ``--format`` (freesurfer: no suffix).
-_DEFAULT_TAIL = {"obj": "_sphere.obj", "npz": "_sphere.npz",
-                 "gifti": "_sphere.gii", "vtk": "_sphere.vtk",
-                 "freesurfer": "_sphere"}
-
-
 def run(args):
     """Map ``args.mesh`` (the bundled mesh without one) and write the map, the
     report and the picture ``args`` ask for; returns 0, or 3 (nothing
@@ -50,25 +45,16 @@ def run(args):
     """
     from ..maps.parameterize import parameterize
     from ..maps.registry import JOBS
-    from ..mesh.formats import output_format
     from ..mesh.io import (
         IMAGE_FORMATS,
-        WRITE_SUFFIXES,
         bundled_mesh,
         output_transaction,
         read_mesh,
     )
 
     mesh = Path(args.mesh) if args.mesh is not None else bundled_mesh()
-    if args.output is not None:
-        # lh.NAME (FreeSurfer), .gii.gz and meshio's formats: no plain suffix
-        known = (args.format is not None or output_format(
-            args.output, builtin=WRITE_SUFFIXES) is not None)
-        out, suffixes = Path(args.output), None if known else WRITE_SUFFIXES
-    else:
-        out = default_output(mesh, _DEFAULT_TAIL.get(args.format, "_sphere.ply"),
-                             force=args.force)
-        suffixes = None
+    out, suffixes = mesh_output(args.output, mesh, "_sphere", format=args.format,
+                                force=args.force)
     out, report_path, picture = check_outputs(
         [("output", out, suffixes), ("--report", args.report, JSON_SUFFIXES),
          ("--picture", args.picture, tuple(IMAGE_FORMATS))], [mesh])

@@ -69,8 +69,8 @@ def uv_grid(text):
 
 def run(args):
     """Write the icosphere or UV sphere ``args`` describe; returns 0."""
-    from ..mesh.io import WRITE_SUFFIXES, write_mesh
-    from .common import CommandError, about, default_output
+    from ..mesh.io import write_mesh
+    from .common import CommandError, about, mesh_output
 
     if args.grid is not None:
         if args.rows is not None or args.cols is not None:
@@ -79,15 +79,10 @@ def run(args):
         args.rows, args.cols = args.grid
     args.rows = 16 if args.rows is None else args.rows
     args.cols = 32 if args.cols is None else args.cols
-    if args.output is None:
-        tail = {None: ".ply", "ply": ".ply", "obj": ".obj", "npz": ".npz",
-                "gifti": ".gii", "vtk": ".vtk", "freesurfer": ""}[args.format]
-        name = ("uv_sphere" if args.kind == "uv" else "icosphere")
-        out = check_output(default_output(name, tail, force=args.force), [])
-    else:
-        known = args.format is not None and args.format not in ("ply", "obj", "npz")
-        out = check_output(args.output, [],
-                           suffixes=None if known else WRITE_SUFFIXES)
+    out, suffixes = mesh_output(args.output,
+                                "uv_sphere" if args.kind == "uv" else "icosphere",
+                                "", format=args.format, force=args.force)
+    out = check_output(out, [], suffixes=suffixes)
     fmt = check_format(out, args.format)
     if args.kind == "uv" and args.rows * args.cols > MAX_VERTICES:
         raise CommandError(f"--grid uv:{args.rows}x{args.cols} gives more than "
