@@ -59,7 +59,6 @@ if _starting_the_command():
             signal.signal(getattr(signal, _name), _interrupted_at_start)
 
 import importlib  # noqa: E402
-import threading  # noqa: E402
 
 from .common import (  # noqa: E402
     EXIT_BROKEN_PIPE,
@@ -73,7 +72,7 @@ from .common import (  # noqa: E402
     describe_os_error,
     error_line,
 )
-from .lifetime import STOP_SIGNALS  # noqa: E402
+from .lifetime import STOP_SIGNALS, install_handlers, restore_handlers  # noqa: E402
 
 __all__ = ["main", "build_parser", "run_command", "STOP_SIGNALS"]
 
@@ -117,27 +116,6 @@ def _stop(signum, frame):
         if signal.getsignal(sig) is _stop:
             signal.signal(sig, signal.SIG_IGN)
     raise KeyboardInterrupt
-
-
-def _catch_stop_signals():
-    """Install :func:`_stop` for :data:`STOP_SIGNALS`; the previous handlers
-    (None off the main thread, where signals cannot be set)."""
-    if threading.current_thread() is not threading.main_thread():
-        return None
-    previous = {}
-    for sig in STOP_SIGNALS:
-        if signal.getsignal(sig) is signal.SIG_IGN:
-            continue  # ignored by the caller (nohup, a background job): kept so
-        try:
-            previous[sig] = signal.signal(sig, _stop)
-        except (OSError, ValueError):  # pragma: no cover - not settable here
-            pass
-    return previous
-
-
-def _restore(previous):
-    for sig, handler in (previous or {}).items():
-        signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
 
 
 def _quiet_stdout():
@@ -205,11 +183,11 @@ def run_command(build, argv=None):
     int
         The exit status.
     """
-    previous = _catch_stop_signals()
+    previous = install_handlers(STOP_SIGNALS, _stop)
     try:
         return _run(build, argv)
     finally:
-        _restore(previous)
+        restore_handlers(previous)
 
 
 def _run(build, argv):

@@ -24,7 +24,7 @@ import sys
 import threading
 from contextlib import contextmanager
 
-__all__ = ["StopFlag", "signals_blocked", "die_with_parent", "on_terminate",
+__all__ = ["StopFlag", "install_handlers", "restore_handlers", "signals_blocked", "die_with_parent", "on_terminate",
            "STOP_SIGNALS", "TERMINAL_SIGNALS", "PARENT_POLL_SECONDS"]
 
 #: The signals that stop a command as Ctrl-C does (exit status 130, no
@@ -77,21 +77,49 @@ class StopFlag:
             raise KeyboardInterrupt
 
     def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
-            for sig in self.signals:
-                if signal.getsignal(sig) is signal.SIG_IGN:
-                    continue  # ignored by the caller (nohup): stays ignored
-                try:
-                    self._previous[sig] = signal.signal(sig, self._handler)
-                except (OSError, ValueError):  # pragma: no cover
-                    pass
+        self._previous = install_handlers(self.signals, self._handler)
         return self
 
     def __exit__(self, *exc):
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+        restore_handlers(self._previous)
         self._previous = {}
         return False
+
+
+def install_handlers(signals, handler):
+    """Install ``handler`` for ``signals``; the handlers it replaced.
+
+    A signal the caller ignores (``nohup``, a background job) stays ignored.
+    Off the main thread, where handlers cannot be set, nothing is installed.
+
+    Parameters
+    ----------
+    signals : sequence of int
+    handler : callable
+        ``handler(signum, frame)``.
+
+    Returns
+    -------
+    dict of int -> handler
+        For :func:`restore_handlers`.
+    """
+    previous = {}
+    if threading.current_thread() is not threading.main_thread():
+        return previous
+    for sig in signals:
+        if signal.getsignal(sig) is signal.SIG_IGN:
+            continue
+        try:
+            previous[sig] = signal.signal(sig, handler)
+        except (OSError, ValueError):  # pragma: no cover - not settable here
+            pass
+    return previous
+
+
+def restore_handlers(previous):
+    """Put back the handlers :func:`install_handlers` replaced."""
+    for sig, handler in previous.items():
+        signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
 
 
 @contextmanager
