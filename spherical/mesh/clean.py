@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .geometry import distinct_rows
 from .validate import MeshCheck, check_arrays, prepare
 
 __all__ = ["clean_mesh", "CleanResult", "prepare_clean"]
@@ -120,16 +121,11 @@ def clean_mesh(V, F):
     used[F.ravel()] = True
     kept = np.flatnonzero(used)
     # + 0.0 turns -0.0 into 0.0, so the two zeros compare as one position
-    P = np.ascontiguousarray(V[kept] + 0.0)
-    _, first, inverse = np.unique(P, axis=0, return_index=True, return_inverse=True)
-    inverse = inverse.ravel()
-    # number the distinct positions in the order of their first vertex
-    order = np.argsort(first)
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
+    # the distinct positions, numbered in the order of their first vertex
+    first, number = distinct_rows(np.ascontiguousarray(V[kept] + 0.0))
     index = np.full(n, -1, dtype=np.int64)
-    index[kept] = rank[inverse]
-    V_out = V[kept[first[order]]]
+    index[kept] = number
+    V_out = V[kept[first]]
     return CleanResult(V=V_out, F=index[F], index=index,
                        dropped=int(n - len(kept)), merged=int(len(kept) - len(first)))
 

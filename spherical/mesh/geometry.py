@@ -14,7 +14,31 @@ import numpy as np
 from . import errors
 
 __all__ = ["cross", "norms", "face_normals", "double_areas", "igl_arrays",
-           "vertex_masses", "vertex_areas"]
+           "vertex_masses", "vertex_areas", "distinct_rows"]
+
+
+def distinct_rows(P):
+    """The distinct rows of ``P``, numbered in the order they first appear.
+
+    Parameters
+    ----------
+    P : (n, d) numpy array
+        Compared bit for bit (``-0.0`` and ``0.0`` differ: add ``0.0`` first
+        to make them one).
+
+    Returns
+    -------
+    first : (k,) numpy int64 array
+        The row where each distinct value first appears, in increasing order.
+    number : (n,) numpy int64 array
+        The number (into ``first``) of each row's value, so
+        ``P[first[number]] == P``.
+    """
+    _, first, inverse = np.unique(P, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return first[order], rank[inverse.ravel()]
 
 
 def cross(u, w):

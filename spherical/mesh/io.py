@@ -21,6 +21,7 @@ import numpy as np
 
 from . import formats
 from .errors import MeshReadError
+from .geometry import distinct_rows
 from .readers import check_gltf, read_obj, read_off, read_ply, read_stl
 
 __all__ = ["read_mesh", "write_mesh", "read_map", "bundled_mesh", "jsonable",
@@ -332,11 +333,8 @@ def _merge_exact(V, F):
     STL stores three corners per triangle and no vertex list; the only
     faithful vertex list is that of the distinct positions, in file order.
     """
-    _, first, inverse = np.unique(V, axis=0, return_index=True, return_inverse=True)
-    order = np.argsort(first)
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    return V[first[order]], rank[inverse.ravel()][F]
+    first, number = distinct_rows(V)
+    return V[first], number[F]
 
 
 def read_mesh(path):

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import errors
 from .errors import SHOW, first_indices
-from .geometry import face_normals, norms
+from .geometry import distinct_rows, face_normals, norms
 from .topology import (
     directed_edges,
     edge_loops,
@@ -568,18 +568,17 @@ def _coincident(V, F, labels=None):
     component when ``labels``, per face, is given), ``a`` and ``b`` a first
     such pair; ``(0, None, None)`` when there are none."""
     used = np.unique(F)
-    _, first, inv = np.unique(V[used] + 0.0, axis=0, return_index=True,
-                              return_inverse=True)
-    inv = inv.ravel()
-    twin = np.flatnonzero(used != used[first[inv]])  # not the first of its position
+    first, number = distinct_rows(V[used] + 0.0)
+    owner = first[number]  # the first used vertex of each one's position
+    twin = np.flatnonzero(used != used[owner])  # not the first of its position
     if labels is not None and len(twin):
         comp = np.empty(len(V), dtype=np.int64)
         comp[F.ravel()] = np.repeat(labels, 3)
-        twin = twin[comp[used[twin]] != comp[used[first[inv[twin]]]]]
+        twin = twin[comp[used[twin]] != comp[used[owner[twin]]]]
     if not len(twin):
         return 0, None, None
     b = int(used[twin[0]])
-    return len(twin), int(used[first[inv[twin[0]]]]), b
+    return len(twin), int(used[owner[twin[0]]]), b
 
 
 def _analyse(V, F, *, zero_area_tol=1e-12):
