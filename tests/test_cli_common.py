@@ -248,7 +248,7 @@ def _fresh(code):
     return proc.stdout
 
 
-HEAVY = ("scipy", "trimesh", "pyvista", "igl", "manifold3d", "PIL", "tqdm",
+HEAVY = ("numpy", "scipy", "trimesh", "pyvista", "igl", "manifold3d", "PIL", "tqdm",
          "distributed", "spherical.maps.parameterize", "spherical.mesh.validate",
          "cutting.cut", "remesh.grid_remesh")
 
@@ -310,14 +310,6 @@ def test_remesh_command_samplings_are_the_sampler_s():
     from remesh.sample_sphere import SAMPLINGS as SAMPLER
 
     assert SAMPLINGS == SAMPLER
-
-
-def test_building_the_parser_imports_no_numerical_module():
-    code = ("import sys; from spherical.cli import build_parser; build_parser(); "
-            "print(sorted(m for m in ('numpy', 'scipy') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True,
-                         text=True, check=True).stdout.strip()
-    assert out == "[]"
 
 
 @pytest.mark.parametrize("module", ["spherical.mesh.io", "spherical.mesh.validate",
