@@ -56,6 +56,8 @@ import numpy as np
 from corpus import CORPUS, bunny_x2, mesh_cases, select
 from doc_table import Doc, Table, add_arguments
 
+from spherical.mesh import shapes
+
 METHODS = ("kernel", "tutte", "hemispheres", "conformal", "progressive", "auto", "lapy")
 #: --quick skips meshes with more faces than this, and the progressive method
 QUICK_MAX_FACES = 60000
@@ -64,71 +66,11 @@ QUICK_MAX_FACES = 60000
 # --- generated shapes -----------------------------------------------------------
 
 
-def _capsule(m3d, p, q, r, seg):
-    """A cylinder from p to q with radius r, capped by slightly fatter balls."""
-    p, q = np.asarray(p, float), np.asarray(q, float)
-    d = q - p
-    length = float(np.linalg.norm(d))
-    z = d / length
-    cyl = m3d.Manifold.cylinder(length, r, r, seg)
-    cyl = cyl.rotate([0.0, float(np.degrees(np.arccos(np.clip(z[2], -1, 1)))), 0.0])
-    cyl = cyl.rotate([0.0, 0.0, float(np.degrees(np.arctan2(z[1], z[0])))])
-    cyl = cyl.translate(p.tolist())
-    # balls 4% fatter than the cylinder: no coincident circles, no slivers
-    ball = m3d.Manifold.sphere(1.04 * r, seg + 4)
-    return cyl + ball.translate(p.tolist()) + ball.translate(q.tolist())
-
-
-def _arrays(man, edge):
-    man = man.simplify(1e-4).refine_to_length(edge)
-    mesh = man.to_mesh()
-    return (np.asarray(mesh.vert_properties[:, :3], dtype=np.float64),
-            np.asarray(mesh.tri_verts, dtype=np.int64))
-
-
-def dumbbell():
-    """Two balls of radius 1 joined by a bar of radius 0.25 and length 4."""
-    import manifold3d as m3d
-
-    ball = m3d.Manifold.sphere(1.0, 64)
-    man = (ball.translate([-2.5, 0.0, 0.0]) + ball.translate([2.5, 0.0, 0.0])
-           + _capsule(m3d, [-2.0, 0, 0], [2.0, 0, 0], 0.25, 24))
-    return _arrays(man, 0.06)
-
-
-def hand():
-    """A flattened ball as the palm with five capsule fingers of different lengths."""
-    import manifold3d as m3d
-
-    man = m3d.Manifold.sphere(1.0, 48).scale([1.0, 1.2, 0.45])
-    for ang, length in [(-55.0, 1.5), (-18.0, 2.5), (0.0, 2.8), (16.0, 2.6),
-                        (32.0, 2.1)]:
-        a = np.radians(90.0 + ang)
-        p = np.array([0.7 * np.cos(a), 0.95 * np.sin(a), 0.0])
-        q = p + length * np.array([np.cos(a), np.sin(a), 0.0])
-        man = man + _capsule(m3d, p, q, 0.17, 16)
-    return _arrays(man, 0.06)
-
-
-def spiral():
-    """A helix of 40 overlapping balls around a central ball."""
-    import manifold3d as m3d
-
-    t = np.linspace(0.0, 4.0 * np.pi, 40)
-    rad = 1.0 + 0.25 * t
-    pts = np.stack([rad * np.cos(t), rad * np.sin(t), 0.15 * t], axis=1)
-    man = m3d.Manifold.sphere(0.9, 40)
-    for p in pts:
-        man = man + m3d.Manifold.sphere(0.3, 24).translate(p.tolist())
-    for p, q in zip(pts[:-1], pts[1:]):
-        man = man + _capsule(m3d, p, q, 0.16, 14)
-    return _arrays(man, 0.095)
-
-
 def octopus():
     """A ball with six thin legs (cylinders capped by balls of the same
     radius), edges refined to 0.1: about 17k faces, on which the clamped
-    cotangent Tutte map collapses in float64 (the octopus of the tests)."""
+    cotangent Tutte map collapses in float64 (the octopus of the tests; its
+    12-segment legs differ from :func:`spherical.mesh.shapes.octopus`)."""
     import manifold3d as m3d
 
     man = m3d.Manifold.sphere(0.8, 24)
@@ -149,8 +91,8 @@ def octopus():
             np.asarray(mesh.tri_verts, dtype=np.int64))
 
 
-GENERATED = {"gen/dumbbell": dumbbell, "gen/hand": hand, "gen/spiral": spiral,
-             "gen/octopus": octopus}
+GENERATED = {"gen/dumbbell": shapes.dumbbell, "gen/hand": shapes.hand,
+             "gen/spiral": shapes.spiral, "gen/octopus": octopus}
 
 
 # --- measurements ---------------------------------------------------------------
