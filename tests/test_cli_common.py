@@ -400,3 +400,20 @@ def test_processes_created_with_signals_blocked_never_see_ctrl_c():
         assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
     finally:
         signal.signal(signal.SIGINT, before)
+
+
+@pytest.mark.skipif(not hasattr(__import__("signal"), "SIGTERM"), reason="POSIX")
+def test_a_worker_stopped_during_an_import_exits_quietly():
+    # the worker's SIGTERM handler imports nothing: it can run while an
+    # import is under way (a worker stopped while it imports numpy), where
+    # importing the write path failed with a traceback; here that import
+    # cannot succeed at all
+    code = ("import os, signal, sys, time\n"
+            "from spherical.cli import lifetime\n"
+            "sys.modules['spherical.mesh.io'] = None\n"
+            "signal.signal(signal.SIGTERM, lifetime.on_terminate)\n"
+            "os.kill(os.getpid(), signal.SIGTERM)\n"
+            "time.sleep(30)\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 128 + 15 and proc.stderr == "", proc.stderr

@@ -160,12 +160,22 @@ def signals_blocked(signals=TERMINAL_SIGNALS):
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def _exit_now(code):
-    """Remove this process's partial outputs and end it at once."""
-    from ..mesh.io import remove_pending
+#: The module that keeps the list of this process's partial outputs.
+_IO_MODULE = __name__.rsplit(".", 2)[0] + ".mesh.io"
 
+
+def _exit_now(code):
+    """Remove this process's partial outputs and end it at once.
+
+    Nothing is imported here: it runs in signal handlers, which can interrupt
+    an import (a worker stopped while it imports numpy), and a process that
+    has not loaded the write path has no partial output to remove.
+    """
     try:
-        remove_pending()
+        io = sys.modules.get(_IO_MODULE)
+        remove_pending = getattr(io, "remove_pending", None)
+        if remove_pending is not None:
+            remove_pending()
     finally:
         os._exit(code)
 
