@@ -11,6 +11,8 @@ from pathlib import Path
 from spherical.cli.common import CommandError, whole_number
 from spherical.cli.sphere import MAX_SUBDIVISIONS, MAX_VERTICES, uv_grid
 
+from .fit_surface import TOLERANCE
+
 __all__ = ["register", "run"]
 
 
@@ -25,6 +27,21 @@ MAX_RESOLUTION = 4096
 #: The most points of ``--delaunay`` and vertices of ``--grid uv``: ``spherical
 #: sphere``'s bound (PLY faces are int32).
 MAX_POINTS = MAX_VERTICES
+
+
+def _percent(text):
+    """``--tolerance``: a percentage of the diagonal in [0, 100), as a fraction."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ArgumentTypeError(f"{text!r} is not a number (a percentage of "
+                                "the bounding-box diagonal)") from None
+    if not 0.0 <= value < 100.0:
+        raise ArgumentTypeError(f"needs a percentage in [0, 100), got {text}")
+    return value / 100.0
+
+
+_percent.__name__ = "percentage"
 
 
 def _parse_grid(text):
@@ -176,13 +193,19 @@ def quality_warnings(report, map_report, args):
             hint = ("map through the balanced map (--method balanced), whose "
                     "areas are bounded, or sample by area (--delaunay N "
                     "--sampling area)")
+        elif getattr(args, "no_repair", False):
+            hint = "leave out --no-repair, which adds no points where needed"
+        elif not getattr(args, "tolerance", None) and getattr(args, "chart", None) is None:
+            hint = (f"set --tolerance (default {100 * TOLERANCE:g}) to add "
+                    "points where needed")
         elif args.delaunay is not None and args.sampling != "area":
-            hint = "sample by area (--sampling area) or take more points"
+            hint = ("sample by area (--sampling area), take more points or "
+                    "a smaller --tolerance")
         elif args.delaunay is not None:
             hint = "take more points (--delaunay with a larger N)"
         else:
-            hint = ("take a finer grid, or Delaunay points sampled by area "
-                    "(--delaunay N --sampling area)")
+            hint = ("take a finer grid or a smaller --tolerance, or Delaunay "
+                    "points sampled by area (--delaunay N --sampling area)")
         out.append(f"the remesh is {100 * h:.2f}% of the bounding-box diagonal "
                    f"from the surface (more than {100 * HAUSDORFF_WARNING:g}%): "
                    f"parts of it are undersampled; {hint}")
@@ -218,7 +241,8 @@ def _run_sphere(args, mesh, grid, chart, *, name):
     with step(f"remeshing {name}", quiet=args.quiet):
         if grid is not None:
             r = grid_remesh(result.V, result.F, result.S, **grid,
-                            fix_normals=not args.no_repair)
+                            fix_normals=not args.no_repair,
+                            tolerance=args.tolerance)
         elif chart is not None:
             from cutting import latlong_atlas
             from spherical.mesh.io import jsonable
@@ -231,7 +255,8 @@ def _run_sphere(args, mesh, grid, chart, *, name):
         else:
             r = delaunay_remesh(result.V, result.F, result.S, args.delaunay,
                                 sampling=args.sampling, seed=args.seed,
-                                fix_normals=not args.no_repair)
+                                fix_normals=not args.no_repair,
+                                tolerance=args.tolerance)
     return result.V, result.F, r, info
 
 
@@ -318,9 +343,16 @@ def register(sub):
                    help="how the Delaunay points are chosen (default: fibonacci)")
     p.add_argument("--seed", type=whole_number(0), default=0,
                    help="random seed, >= 0 (default: 0)")
+    p.add_argument("--tolerance", type=_percent, default=TOLERANCE,
+                   metavar="PCT",
+                   help="largest distance from the surface, in %% of the "
+                   "bounding-box diagonal: points are added where the grid or "
+                   "the samples are too coarse (--grid icosphere, --delaunay; "
+                   f"default: {100 * TOLERANCE:g}; 0 adds none)")
     p.add_argument("--no-repair", action="store_true",
-                   help="keep the sphere triangulation as it is: do not repair "
-                   "faces whose normal opposes the surface (--grid, --delaunay)")
+                   help="keep the sphere triangulation as it is: add no points "
+                   "and do not repair faces whose normal opposes the surface "
+                   "(--grid, --delaunay)")
     add_method(p, "remesh")
     add_refine(p, "remesh")
     add_clean(p)

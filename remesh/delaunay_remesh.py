@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .fit_surface import TOLERANCE
 from .grid_remesh import sphere_triangulation_remesh
 from .result import check_map
 from .sample_sphere import SAMPLINGS, area_samples, fibonacci_sphere, random_sphere
@@ -24,7 +25,8 @@ def _curvature_density(V, F, strength):
 
 def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
                     curvature_strength=4.0, uniform_fraction=0.05,
-                    fix_normals=True, max_rounds=30, quality=True, samples=20000):
+                    fix_normals=True, max_rounds=30, quality=True, samples=20000,
+                    tolerance=TOLERANCE):
     """Remesh a surface by a Delaunay triangulation of points on the sphere.
 
     Parameters
@@ -60,6 +62,12 @@ def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
         Refinement rounds of the repair.
     quality : bool, default: True
     samples : int, default: 20000
+    tolerance : float or None, default: 0.005
+        Largest distance from the surface, as a fraction of the bounding-box
+        diagonal: points are inserted where the samples are too sparse for a
+        part the map shrinks (the tip of a long thin protrusion), so the
+        result can have more than ``n`` vertices
+        (``report["surface_fit"]``); None takes the ``n`` points as they are.
 
     Returns
     -------
@@ -100,4 +108,5 @@ def delaunay_remesh(V, F, S, n=10000, *, sampling="fibonacci", seed=0,
     return sphere_triangulation_remesh(check, None, S, P, G,
                                        fix_normals=fix_normals,
                                        max_rounds=max_rounds, quality=quality,
-                                       samples=samples)
+                                       samples=samples, tolerance=tolerance,
+                                       delaunay=True)

@@ -47,7 +47,7 @@ _PREV = np.array([2, 0, 1])
 _MIN_DET = 1e-15
 
 
-def _agree(V0, F0, orientation, locator, P, X, T):
+def _agree(V0, F0, orientation, locator, P, X, T, limit=None):
     """Cosine between each triangle ``T`` (of ``X``) and the original normal.
 
     ``T`` holds vertex indices wound outward on the sphere ``P``; the normal
@@ -57,21 +57,36 @@ def _agree(V0, F0, orientation, locator, P, X, T):
     """
     if len(T) == 0:
         return np.empty(0)
-    return _agree_corners(V0, F0, orientation, locator, P[T], X[T])
+    return _agree_corners(V0, F0, orientation, locator, P[T], X[T], limit)
 
 
-def _agree_corners(V0, F0, orientation, locator, Pt, Xt):
+def _agree_corners(V0, F0, orientation, locator, Pt, Xt, limit=None):
     """:func:`_agree` of triangles given by their corners, ``(k, 3, 3)``
     arrays on the sphere (``Pt``) and on the surface (``Xt``)."""
     c = Pt.sum(axis=1)
     c /= np.linalg.norm(c, axis=1)[:, None]
-    face, _ = locator.locate(c)
+    face, bary = locator.locate(c)
     tri = V0[F0[face]]
     n0 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) * orientation
     n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0])
     den = np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
     dot = np.einsum("ij,ij->i", n0, n1)
-    return np.where(den > 0, dot / np.where(den > 0, den, 1.0), 0.0)
+    cos = np.where(den > 0, dot / np.where(den > 0, den, 1.0), 0.0)
+    if limit is not None:
+        # a triangle whose centroid lies farther than ``limit`` from the
+        # surface point under it (it bridges across a fold or cuts a tip
+        # off) counts as not agreeing, by a small negative margin
+        far = np.linalg.norm(barycentric_sum(V0, F0, face, bary)
+                             - Xt.mean(axis=1), axis=1) > limit
+        # and at the midpoints of its edges
+        for k in range(3):
+            pm = Pt[:, k] + Pt[:, (k + 1) % 3]
+            fm, bm = locator.locate(pm / np.linalg.norm(pm, axis=1)[:, None])
+            xm = 0.5 * (Xt[:, k] + Xt[:, (k + 1) % 3])
+            far |= np.linalg.norm(barycentric_sum(V0, F0, fm, bm) - xm,
+                                  axis=1) > limit
+        cos = np.where(far, np.minimum(cos, -1e-3), cos)
+    return cos
 
 
 def _sphere_det(P, T):
@@ -181,8 +196,8 @@ def _flip_round(ctx, G, good, faces, *, improve=False, min_gain=1e-3):
     sel = np.flatnonzero(ok)
     if len(sel) == 0:
         return G, good, 0, 0
-    g1 = _agree(*ctx["orig"], P, X, T1[sel]) > 0
-    g2 = _agree(*ctx["orig"], P, X, T2[sel]) > 0
+    g1 = _agree(*ctx["orig"], P, X, T1[sel], ctx["limit"]) > 0
+    g2 = _agree(*ctx["orig"], P, X, T2[sel], ctx["limit"]) > 0
     new_angle = np.minimum(_min_angle(X, T1[sel]), _min_angle(X, T2[sel]))
     old_bad = (~good[f[sel]]).astype(int) + (~good[g[sel]])
     repair = g1 & g2 & (old_bad > 0)
@@ -287,13 +302,13 @@ def _relocate_round(ctx, G, good, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85)):
     Xt = X[tri]
     Xt[np.arange(len(pc)), ci[inc]] = xc[pc]
     # agreement of each moved star face
-    cosv = _agree_corners(V0, F0, orientation, locator, Pt, Xt)
+    cosv = _agree_corners(V0, F0, orientation, locator, Pt, Xt, ctx["limit"])
     ngood = np.bincount(pc, weights=cosv > 0, minlength=len(cand))
     neg = np.bincount(pc, weights=np.minimum(cosv, 0.0), minlength=len(cand))
     minang = np.full(len(cand), np.pi)
     np.minimum.at(minang, pc, _min_angle_corners(Xt))
     now = np.bincount(gid, weights=good[fi], minlength=len(verts))
-    cur = _agree(V0, F0, orientation, locator, P, X, G[fi])
+    cur = _agree(V0, F0, orientation, locator, P, X, G[fi], ctx["limit"])
     neg0 = np.bincount(gid, weights=np.minimum(cur, 0.0), minlength=len(verts))
     gain = ngood - now[cg]
     less = neg - neg0[cg]                   # how much less backward (>= 0 better)
@@ -327,7 +342,8 @@ def _relocate_round(ctx, G, good, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85)):
     ctx["bary"][v] = bary[k]
     star = np.unique(fi[np.isin(gid, movers)])
     good = good.copy()
-    good[star] = _agree(V0, F0, orientation, locator, P, X, G[star]) > 0
+    good[star] = _agree(V0, F0, orientation, locator, P, X, G[star],
+                        ctx["limit"]) > 0
     return good, len(v)
 
 
@@ -403,13 +419,14 @@ def _split_round(ctx, G, good):
     G = np.vstack([G, new])
     touched = np.concatenate([f, g, np.arange(len(G) - len(new), len(G))])
     good = np.concatenate([good, np.ones(len(new), dtype=bool)])
-    good[touched] = _agree(*ctx["orig"], ctx["P"], ctx["X"], G[touched]) > 0
+    good[touched] = _agree(*ctx["orig"], ctx["P"], ctx["X"], G[touched],
+                           ctx["limit"]) > 0
     return G, good, len(keep), touched
 
 
 def fix_normals(V0, F0, P, G, X, face, bary, *, locator, orientation=1,
                 max_rounds=30, max_flip_rounds=10, relocate=True, patience=6,
-                max_insert=0.25):
+                max_insert=0.25, limit=None):
     """Repair backward faces of a pulled-back sphere triangulation.
 
     Parameters
@@ -457,10 +474,15 @@ def fix_normals(V0, F0, P, G, X, face, bary, *, locator, orientation=1,
         and ``remaining`` (its backward faces).
     """
     ctx = {"P": P, "X": X, "face": face, "bary": bary, "locator": locator,
-           "orig": (V0, F0, orientation, locator)}
-    good = _agree(V0, F0, orientation, locator, P, X, G) > 0
-    report = {"initial": int(np.sum(~good)), "flips": 0, "moved": 0,
+           "orig": (V0, F0, orientation, locator), "limit": limit}
+    good = _agree(V0, F0, orientation, locator, P, X, G, limit) > 0
+    nback = int(np.sum(~good))
+    if limit is not None:
+        nback = int(np.sum(_agree(V0, F0, orientation, locator, P, X, G) <= 0))
+    report = {"initial": nback, "flips": 0, "moved": 0,
               "inserted": 0, "rounds": 0, "remaining": 0}
+    if limit is not None:
+        report["initial_far"] = int(np.sum(~good)) - nback
     rounds = 0
     n0 = len(P)
     best = None
@@ -480,12 +502,19 @@ def fix_normals(V0, F0, P, G, X, face, bary, *, locator, orientation=1,
             if nr + nr2 + ni + nm == 0:
                 break
         nbad = int(np.sum(~good))
+        if limit is not None:
+            # faces facing backwards first, then those only too far away
+            nback = int(np.sum(_agree(V0, F0, orientation, locator, ctx["P"],
+                                      ctx["X"], G) <= 0))
+            nbad = (nback, nbad)
+        else:
+            nbad = (nbad, nbad)
         if best is None or nbad < best[0]:
             # refinement can also make things worse (new long faces around
             # a split): the state with the fewest backward faces is returned
             # (the steps never modify arrays in place, so references do)
             best = (nbad, rounds, ctx["P"], G, ctx["X"], ctx["face"], ctx["bary"])
-        if (nbad == 0 or rounds >= max_rounds or rounds - best[1] >= patience
+        if (nbad[1] == 0 or rounds >= max_rounds or rounds - best[1] >= patience
                 or len(ctx["P"]) - n0 > max_insert * n0):
             break
         rounds += 1
@@ -494,5 +523,7 @@ def fix_normals(V0, F0, P, G, X, face, bary, *, locator, orientation=1,
     report["rounds"] = rounds
     report["kept_round"] = kept
     report["inserted"] = int(len(P) - n0)
-    report["remaining"] = nbad
+    report["remaining"] = nbad[0]
+    if limit is not None:
+        report["far"] = nbad[1] - nbad[0]
     return P, G, X, face, bary, report

@@ -8,6 +8,14 @@ from spherical.mesh.icosphere import icosphere
 from spherical.mesh.uv_sphere import uv_sphere
 from spherical.sphere.pull_back import pull_back
 
+from .conform_repair import conforming_repair
+from .fit_surface import (
+    REPAIR_SLACK,
+    TOLERANCE,
+    check_tolerance,
+    diagonal,
+    fit_to_surface,
+)
 from .fix_normals import fix_normals as repair_normals
 from .quality import remesh_quality
 from .result import Remesh, check_map
@@ -51,7 +59,8 @@ def normal_flips(V, F, S, Vn, Fn, Sn, *, orientation=1, locator=None,
 
 
 def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True,
-                                samples=20000, max_rounds=30):
+                                samples=20000, max_rounds=30,
+                                tolerance=TOLERANCE, delaunay=False):
     """Pull a triangulation ``(P, G)`` of the unit sphere back to the surface.
 
     Parameters
@@ -82,6 +91,20 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
     max_rounds : int, default: 30
         Refinement rounds of the repair (each one splits the longest edge of
         every backward face that no edge flip could repair).
+    tolerance : float or None, default: 0.005
+        Follow the surface to within this fraction of the original's
+        bounding-box diagonal (with ``fix_normals``): where ``(P, G)`` is too
+        coarse for a part the map shrinks (the tip of a long thin
+        protrusion), sphere points are inserted
+        (:func:`remesh.fit_surface.fit_to_surface`, when ``delaunay``) and
+        the repair also splits faces lying more than
+        ``REPAIR_SLACK * tolerance`` from the surface.  None (or 0) keeps
+        to the repair of backward faces.
+    delaunay : bool, default: False
+        ``G`` is the spherical Delaunay triangulation of ``P`` (their convex
+        hull: an icosphere, Fibonacci or area samples), so that points can
+        be inserted by triangulating the hull again without changing ``G``
+        away from them.  Otherwise only the repair's local splits refine.
 
     Returns
     -------
@@ -90,7 +113,10 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
         is wound inward).  With ``fix_normals`` the report has
         ``normal_fix``, the repair's own report (``initial`` backward faces,
         ``remaining`` ones, ``inserted`` vertices, ... see
-        :func:`remesh.fix_normals.fix_normals`); ``normal_flips`` counts the
+        :func:`remesh.fix_normals.fix_normals`); with a ``tolerance`` and
+        ``delaunay`` it has ``surface_fit`` (``inserted`` points, ``rounds``,
+        ``initial_deviation`` and ``deviation``, see
+        :func:`remesh.fit_surface.fit_to_surface`); ``normal_flips`` counts the
         remaining ones again, independently, on the final mesh, and
         ``backward_faces`` lists them (indices into the new ``F``), so that
         they can be inspected or drawn (``spherical remesh --picture`` draws
@@ -105,11 +131,12 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
     loc = SphereLocator(S, F0, orientation=check.orientation)
     pb = pull_back(V0, F0, S, P, locator=loc, orientation=check.orientation)
     X, face, bary = pb.points, pb.face, pb.bary
-    fix = None
+    tolerance = check_tolerance(tolerance)
+    fit = fix = None
     if fix_normals:
-        P, G, X, face, bary, fix = repair_normals(
-            V0, F0, P, G, X, face, bary, locator=loc,
-            orientation=check.orientation, max_rounds=max_rounds)
+        P, G, X, face, bary, fit, fix = _fit_and_repair(
+            check, S, loc, (P, G, X, face, bary), tolerance=tolerance,
+            insert=delaunay, max_rounds=max_rounds)
     Gn = G if check.orientation > 0 else G[:, ::-1].copy()
     report = {}
     if quality:
@@ -118,13 +145,50 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
         report = remesh_quality(V0, F0, X, Gn, normal_flips=len(back),
                                 samples=samples)
         report["backward_faces"] = back.tolist()
+    if fit is not None:
+        report["surface_fit"] = fit
     if fix is not None:
         report["normal_fix"] = fix
     return Remesh(V=X, F=Gn, sphere=P, face=face, bary=bary, report=report)
 
 
+def _fit_and_repair(check, S, loc, arrays, *, tolerance, insert, max_rounds):
+    """Insert points where the remesh misses the surface, then repair.
+
+    ``arrays`` is ``(P, G, X, face, bary)``.  Points are inserted with
+    :func:`remesh.fit_surface.fit_to_surface` (when ``insert`` and a
+    ``tolerance``), then backward and far faces are repaired
+    (:func:`remesh.fix_normals.fix_normals`), and backward faces still left
+    by conforming to the original
+    (:func:`remesh.conform_repair.conforming_repair`, which never leaves
+    more than it was given).  Returns ``P, G, X, face, bary, fit, fix`` (the
+    two reports; ``fit`` None without insertion).
+    """
+    V0, F0, o = check.V, check.F, check.orientation
+    P, G, X, face, bary = arrays
+    fit = None
+    if tolerance is not None and insert:
+        P, G, X, face, bary, fit = fit_to_surface(
+            V0, F0, S, P, G, X, face, bary, locator=loc, orientation=o,
+            tolerance=tolerance)
+    limit = None if tolerance is None else REPAIR_SLACK * tolerance * diagonal(V0)
+    P, G, X, face, bary, fix = repair_normals(
+        V0, F0, P, G, X, face, bary, locator=loc, orientation=o,
+        max_rounds=max_rounds, limit=limit)
+    if fix["remaining"]:
+        # backward faces left: repair those alone, down to conforming to
+        # the original's vertices and edges under them (a face facing
+        # backwards is worse than one a little too far away)
+        P, G, X, face, bary, again = conforming_repair(
+            V0, F0, P, G, X, face, bary, locator=loc, S=S, orientation=o,
+            max_rounds=max_rounds)
+        fix = dict(fix, backward_pass=again, remaining=again["remaining"],
+                   inserted=fix["inserted"] + again["inserted"])
+    return P, G, X, face, bary, fit, fix
+
 def grid_remesh(V, F, S, *, grid="icosphere", level=5, rows=32, cols=64,
-                fix_normals=True, max_rounds=30, quality=True, samples=20000):
+                fix_normals=True, max_rounds=30, quality=True, samples=20000,
+                tolerance=TOLERANCE):
     """Remesh a surface with icosphere or UV-sphere connectivity.
 
     The grid's vertices on the unit sphere are located in the spherical map
@@ -145,10 +209,23 @@ def grid_remesh(V, F, S, *, grid="icosphere", level=5, rows=32, cols=64,
         Icosphere subdivisions (``10 * 4**level + 2`` vertices).
     rows, cols : int, default: 32, 64
         UV sphere latitude bands and longitude segments.
+    fix_normals : bool, default: True
+        Repair faces that face backwards or lie too far from the surface
+        (see :func:`sphere_triangulation_remesh`); False keeps the grid's
+        connectivity exactly.
+    max_rounds : int, default: 30
+        Refinement rounds of the repair.
     quality : bool, default: True
         Compute the quality report.
     samples : int, default: 20000
         Area samples for the distance measures.
+    tolerance : float or None, default: 0.005
+        Largest distance from the surface, as a fraction of the bounding-box
+        diagonal: an icosphere gets vertices inserted where it is too coarse
+        for a part the map shrinks, so the result can have more vertices
+        than the grid (``report["surface_fit"]``); a UV grid, which is not
+        a Delaunay triangulation, is only refined by the repair's splits.
+        None keeps the grid's vertices except where faces face backwards.
 
     Returns
     -------
@@ -170,4 +247,5 @@ def grid_remesh(V, F, S, *, grid="icosphere", level=5, rows=32, cols=64,
         raise ValueError(f"unknown grid {grid!r}; use 'icosphere' or 'uv'")
     return sphere_triangulation_remesh(V, F, S, P, G, fix_normals=fix_normals,
                                        max_rounds=max_rounds, quality=quality,
-                                       samples=samples)
+                                       samples=samples, tolerance=tolerance,
+                                       delaunay=grid == "icosphere")

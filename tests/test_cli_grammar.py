@@ -186,7 +186,7 @@ def test_the_output_name_follows_the_format_the_same_way_in_every_command(
     monkeypatch.chdir(tmp_path)
     write_mesh("ball.ply", *icosphere(2))
     assert main(["remesh", "ball.ply", "--grid", "icosphere:1", "--format", "obj",
-                 "-q"]) == 0
+                 "-q", "--tolerance", "0"]) == 0
     assert read_mesh(tmp_path / "ball_remesh.obj")[1].shape == (80, 3)
     assert main(["map", "ball.ply", "--format", "npz", "-q"]) == 0
     assert (tmp_path / "ball_sphere.npz").is_file()

@@ -41,9 +41,12 @@ def test_repair_removes_the_backward_faces(knight, scheme):
     copies = [x.copy() for x in (V, F, S)]
 
     def run(fix):
+        # the repair alone: no points inserted for the distance to the surface
         if scheme == "icosphere":
-            return grid_remesh(V, F, S, level=4, fix_normals=fix, samples=3000)
-        return delaunay_remesh(V, F, S, 2500, fix_normals=fix, samples=3000)
+            return grid_remesh(V, F, S, level=4, fix_normals=fix, samples=3000,
+                               tolerance=None)
+        return delaunay_remesh(V, F, S, 2500, fix_normals=fix, samples=3000,
+                               tolerance=None)
 
     raw, fixed = run(False), run(True)
     # the case is real: without the repair some faces face backwards

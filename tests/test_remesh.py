@@ -115,7 +115,8 @@ def test_a_prepared_mesh_is_validated_once(blob, monkeypatch):
     assert calls == [1, 1]
     again = delaunay_remesh(check, None, S, 500, quality=False)
     P, G = icosphere(2)
-    grid = sphere_triangulation_remesh(check, None, S, P, G, quality=False)
+    grid = sphere_triangulation_remesh(check, None, S, P, G, quality=False,
+                                       delaunay=True)
     assert calls == [1, 1]
     assert np.array_equal(again.V, r.V) and np.array_equal(again.F, r.F)
     assert np.array_equal(grid.V, grid_remesh(V, F, S, level=2, quality=False).V)
@@ -139,7 +140,7 @@ def test_area_sampling_of_an_unbalanced_map_still_closes(blob):
     T = mobius_transform(S, [0.0, 0.0, 0.95])
     assert len(flipped_faces(T, F)) == 0
     pure = delaunay_remesh(V, F, T, 800, sampling="area", uniform_fraction=0.0,
-                           quality=False)
+                           quality=False, tolerance=None)
     assert not mesh_info(pure.V, pure.F)["closed"]  # the failure mode
     r = delaunay_remesh(V, F, T, 800, sampling="area", samples=2000)
     assert r.report["closed"] and r.report["genus"] == 0

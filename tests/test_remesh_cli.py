@@ -18,8 +18,10 @@ def test_remesh_is_registered_by_entry_point(capsys):
 
 def test_remesh_grid_report_and_picture(tmp_path):
     out, rep, pic = tmp_path / "r.ply", tmp_path / "r.json", tmp_path / "r.png"
+    # --tolerance 0: the grid's vertices only (no face of it faces backwards)
     assert main(["remesh", str(bundled_mesh()), "--grid", "icosphere:3", "-o",
-                 str(out), "--report", str(rep), "--picture", str(pic), "-q"]) == 0
+                 str(out), "--report", str(rep), "--picture", str(pic), "-q",
+                 "--tolerance", "0"]) == 0
     V, F = read_mesh(out)
     assert len(V) == 642 and len(F) == 1280
     validate_mesh(V, F)
@@ -32,14 +34,21 @@ def test_remesh_grid_report_and_picture(tmp_path):
 def test_remesh_uv_and_delaunay(tmp_path):
     out = tmp_path / "uv.obj"
     assert main(["remesh", str(bundled_mesh()), "--grid", "uv:10x20", "-o",
-                 str(out), "-q"]) == 0
+                 str(out), "-q", "--tolerance", "0"]) == 0
     V, F = read_mesh(out)
     assert len(V) == 9 * 20 + 2
     out = tmp_path / "d.npz"
     assert main(["remesh", str(bundled_mesh()), "--delaunay", "800",
-                 "--sampling", "area", "-o", str(out), "-q"]) == 0
+                 "--sampling", "area", "-o", str(out), "-q", "--tolerance", "0"]) == 0
     with np.load(out) as d:
         assert d["V"].shape == d["S"].shape == (800, 3)
+        validate_mesh(d["V"], d["F"])
+    # by default points are added where 800 are too few for the surface
+    out = tmp_path / "d2.npz"
+    assert main(["remesh", str(bundled_mesh()), "--delaunay", "800",
+                 "--sampling", "area", "-o", str(out), "-q"]) == 0
+    with np.load(out) as d:
+        assert d["V"].shape == d["S"].shape and len(d["V"]) > 800
         validate_mesh(d["V"], d["F"])
 
 
@@ -80,6 +89,8 @@ def test_remesh_chart_area_and_latlong(tmp_path):
     (["--chart", "disc:8"], "disk:N"),
     (["--chart", "disk:8:fibonacci"], "disk:N"),
     (["--chart", "disk:1"], "resolution must be 2 to 4096"),
+    (["--grid", "icosphere:2", "--tolerance", "abc"], "not a number"),
+    (["--grid", "icosphere:2", "--tolerance", "-1"], "percentage in [0, 100)"),
 ])
 def test_remesh_bad_options_exit_2(tmp_path, capsys, args, word):
     out = tmp_path / "r.ply"
@@ -150,9 +161,10 @@ def test_remesh_through_the_isometric_refinement_samples_thin_parts(tmp_path, co
     reports = {}
     for refine in ("none", "isometric"):
         out, rep = tmp_path / f"{refine}.ply", tmp_path / f"{refine}.json"
+        # (no points added where the grid misses the surface: the maps alone)
         assert main(["remesh", str(knight), "--grid", "icosphere:4", "--method", "tutte",
                      "--refine", refine, "-o", str(out), "--report", str(rep),
-                     "-q"]) == 0
+                     "-q", "--tolerance", "0"]) == 0
         reports[refine] = json.loads(rep.read_text())
         assert reports[refine]["closed"] and reports[refine]["genus"] == 0
     iso = reports["isometric"]
