@@ -123,16 +123,18 @@ def command_seconds(exe, path, folder, extra):
 
 
 def remesh_figures(check, S):
-    """``(hausdorff, backward, closed genus 0)`` of both default remeshes."""
+    """``(hausdorff, backward, closed genus 0, vertices, seconds)`` of both
+    default remeshes."""
     from remesh import delaunay_remesh, grid_remesh
 
     out = []
     for make in (lambda: grid_remesh(check.V, check.F, S, level=5),
                  lambda: delaunay_remesh(check.V, check.F, S, 10000)):
-        r = make()
+        r, sec = timed(make)
         rep = r.report
         ok = bool(rep["closed"]) and rep["genus"] == 0
-        out.append((rep["hausdorff"], int(rep.get("normal_flips", 0)), ok))
+        out.append((rep["hausdorff"], int(rep.get("normal_flips", 0)), ok,
+                    len(r.V), sec))
     return out
 
 
@@ -170,8 +172,10 @@ def main(argv=None):
         "included in the seconds).  conformal: area-weighted mean and max of "
         "(s1/s2 + s2/s1)/2; lar: area-weighted mean |log area ratio|; max ratio: "
         "the largest area ratio (either way).  ico5 / del10k: `grid_remesh(level=5)` "
-        "and `delaunay_remesh(10000)` of the balanced map, Hausdorff distance in % "
-        "of the bounding-box diagonal and faces facing backwards.  area x: "
+        "and `delaunay_remesh(10000)` of the balanced map with default options "
+        "(points added where the remesh would be more than 0.5% of the diagonal "
+        "from the surface), Hausdorff distance in % of the bounding-box diagonal, "
+        "faces facing backwards, vertices and seconds.  area x: "
         "`parameterize(M, refine='area')` mean |log area ratio| over the `auto` "
         "map's (target <= 0.5).  cmd s: the whole `spherical map M --method "
         "balanced` command (wall seconds); auto s: `spherical map M`; x: their "
@@ -181,9 +185,10 @@ def main(argv=None):
         "sphere of the surface above, for reference.")
     table = doc.table(
         ["mesh", "faces", "seconds", "flipped", "collapsed", "conformal", "conf max",
-         "lar", "max ratio", "ico5 H %", "ico5 back", "del10k H %", "del10k back",
+         "lar", "max ratio", "ico5 H %", "ico5 back", "ico5 nv", "ico5 s",
+         "del10k H %", "del10k back", "del10k nv", "del10k s",
          "area x", "cmd s", "auto s", "x", "cmd cpu s", "auto cpu s", "cpu x",
-         "targets"], "lrrrrrrrrrrrrrrrrrrrl")
+         "targets"], "l" + "r" * 24 + "l")
     missed_rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name, load, sphere in cases:
@@ -203,13 +208,13 @@ def main(argv=None):
                 missed.append(f"lar > {lim['lar']:g}")
             if lim["max_ratio"] is not None and mx > lim["max_ratio"]:
                 missed.append(f"max ratio > {lim['max_ratio']:g}")
-            cells = ["-"] * 4
+            cells = ["-"] * 8
             if not args.no_remesh:
                 check = prepare(V, F)
                 figs = remesh_figures(check, r.S)
                 cells = []
-                for label, (h, back, ok) in zip(("ico5", "del10k"), figs):
-                    cells += [f"{100 * h:.2f}", str(back)]
+                for label, (h, back, ok, nv, rsec) in zip(("ico5", "del10k"), figs):
+                    cells += [f"{100 * h:.2f}", str(back), str(nv), f"{rsec:.1f}"]
                     if not cortical and (h > HAUSDORFF or back or not ok):
                         missed.append(f"{label} remesh")
             area_x = None
@@ -247,7 +252,7 @@ def main(argv=None):
                 table.row("FreeSurfer sphere", len(F), "-", s["flipped"], s["collapsed"],
                           f"{s['conformal']['mean']:.3f}", _fmt(s["conformal"]["max"]),
                           f"{s['mean_abs_log_area_ratio']:.3f}",
-                          _fmt(s["max_area_ratio"]), *["-"] * 11, "reference")
+                          _fmt(s["max_area_ratio"]), *["-"] * 15, "reference")
     if missed_rows:
         return doc.finish(1, f"targets missed on {len(missed_rows)} of {len(cases)}: "
                           + "; ".join(missed_rows))
