@@ -188,7 +188,7 @@ def main(argv=None):
          "lar", "max ratio", "ico5 H %", "ico5 back", "ico5 nv", "ico5 s",
          "del10k H %", "del10k back", "del10k nv", "del10k s",
          "area x", "cmd s", "auto s", "x", "cmd cpu s", "auto cpu s", "cpu x",
-         "targets"], "l" + "r" * 24 + "l")
+         "targets"], "l" + "r" * 23 + "l")
     missed_rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name, load, sphere in cases:

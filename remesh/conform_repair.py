@@ -44,8 +44,9 @@ levels below the grid on a limb that the map shrinks).  After the repair,
 edges inside the repaired places are flipped where that raises the smallest
 3D angle of their two triangles without adding a backward face.
 
-The vertices of the input triangulation are kept, unchanged, as the first
-rows; the faces change only around the repaired places.  All steps are
+The vertices of the input triangulation are kept as the first rows
+(unchanged but for the corners that relocation moves); the faces change only
+around the repaired places.  All steps are
 vectorised over the backward faces (:class:`remesh.pulled_triangulation.PulledTriangulation`
 edits the triangulation in place, matching twins only around each edit),
 so a round costs time in proportion to the faces it repairs, not to the mesh.

@@ -1,0 +1,115 @@
+"""The second repair of backward faces: flips, longest-edge bisection and
+conforming to the original's vertices and edges (remesh.conform_repair)."""
+
+import numpy as np
+import pytest
+
+from remesh import normal_flips
+from remesh.conform_repair import conforming_repair
+from spherical import icosphere
+from spherical.mesh.validate import validate_mesh
+from spherical.sphere.locate import SphereLocator
+from spherical.sphere.pull_back import pull_back
+
+
+def _sphere_dets(P, G):
+    a, b, c = P[G[:, 0]], P[G[:, 1]], P[G[:, 2]]
+    return np.einsum("ij,ij->i", a, np.cross(b, c))
+
+
+@pytest.fixture(scope="module")
+def creature():
+    # a ball with bent thin limbs, coarse enough to map in a second
+    from remesh import remeshing_map
+    from spherical.mesh import shapes
+
+    m = remeshing_map(shapes.creature(1, edge=0.3))
+    return m.V, m.F, m.S
+
+
+@pytest.fixture(scope="module")
+def pulled(creature):
+    V, F, S = creature
+    loc = SphereLocator(S, F)
+    P, G = icosphere(4)
+    pb = pull_back(V, F, S, P, locator=loc)
+    return loc, P, G, pb
+
+
+def test_the_repair_leaves_no_backward_face_on_bent_thin_limbs(creature, pulled):
+    V, F, S = creature
+    loc, P, G, pb = pulled
+    before = normal_flips(V, F, S, pb.points, G, P)
+    assert before > 0                                   # the case is real
+    P2, G2, X2, face2, bary2, rep = conforming_repair(
+        V, F, P, G, pb.points, pb.face, pb.bary, locator=loc, S=S)
+    assert rep["initial"] == before
+    assert rep["remaining"] == normal_flips(V, F, S, X2, G2, P2) == 0
+    validate_mesh(X2, G2)                               # closed, manifold, genus 0
+    assert (_sphere_dets(P2, G2) > 0).all()
+    # the grid's points first, unchanged but for the corners it moved
+    assert np.sum(np.any(P2[: len(P)] != P, axis=1)) <= rep["moved"]
+    assert np.allclose(pull_back(V, F, S, P2).points, X2, atol=1e-9)
+
+
+@pytest.mark.parametrize("kw", [{"max_rounds": 0}, {"max_rounds": 1, "relocate": False},
+                                {"max_rounds": 2, "max_flip_rounds": 0}])
+def test_the_repair_never_adds_backward_faces(creature, pulled, kw):
+    # however little the repair may do, it leaves at most the backward faces
+    # it was given and keeps a closed genus-0 embedding
+    V, F, S = creature
+    loc, P, G, pb = pulled
+    before = normal_flips(V, F, S, pb.points, G, P)
+    P2, G2, X2, face2, bary2, rep = conforming_repair(
+        V, F, P, G, pb.points, pb.face, pb.bary, locator=loc, S=S, **kw)
+    after = normal_flips(V, F, S, X2, G2, P2)
+    assert rep["initial"] == before and rep["remaining"] == after <= before
+    assert (_sphere_dets(P2, G2) > 0).all()
+    validate_mesh(X2, G2)
+
+
+def test_an_open_triangulation_is_left_alone(creature, pulled):
+    V, F, S = creature
+    loc, P, G, pb = pulled
+    out = conforming_repair(V, F, P, G[1:], pb.points, pb.face, pb.bary,
+                            locator=loc, S=S)
+    rep = out[-1]
+    assert rep["skipped"] == "the triangulation is not closed: 3 boundary edges"
+    assert np.array_equal(out[1], G[1:]) and np.array_equal(out[0], P)
+
+
+def test_conform_to_original_inserts_the_original_vertices_and_edges():
+    from remesh.conform_original import conform_to_original
+    from remesh.pulled_triangulation import PulledTriangulation, half_edge_twins
+
+    S, F = icosphere(1)
+    loc = SphereLocator(S, F)
+    # the coarse icosphere's vertices are original ones, its edges are not:
+    # each is cut where an original edge crosses it
+    P, G = icosphere(0)
+    pb = pull_back(S, F, S, P, locator=loc)
+    T = PulledTriangulation(S, F, P, G, pb.points, pb.face, pb.bary, locator=loc, S=S)
+    known = np.full(len(S), -1)
+    added, finished = conform_to_original(T, np.arange(len(F)), known)
+    assert finished and added > 0 and (known >= 0).all()
+    assert len(T.P) < 2 * len(S)                      # bounded work
+    assert np.allclose(T.P[known], S)                # each at its sphere point
+    assert (_sphere_dets(T.P, T.G) > 0).all()
+    half_edge_twins(T.G)                              # closed and manifold
+    # every original edge is now a chain of new edges, so every new edge
+    # lies in one original face: both its ends are in the closed face under
+    # its midpoint
+    E = np.concatenate([T.G[:, [0, 1]], T.G[:, [1, 2]], T.G[:, [2, 0]]])
+    mid = T.P[E].sum(axis=1)
+    under, _ = loc.locate(mid / np.linalg.norm(mid, axis=1)[:, None])
+    for j in range(2):
+        for k in range(3):
+            u, w = S[F[under, k]], S[F[under, (k + 1) % 3]]
+            assert (np.einsum("ij,ij->i", T.P[E[:, j]], np.cross(u, w)) > -1e-12).all()
+    assert len(T.backward()) == 0
+    # a budget of nothing gives up, leaving an embedding
+    T2 = PulledTriangulation(S, F, P, G, pb.points, pb.face, pb.bary, locator=loc, S=S)
+    _, finished = conform_to_original(T2, np.arange(len(F)), budget=0)
+    assert not finished
+    assert (_sphere_dets(T2.P, T2.G) > 0).all()
+    half_edge_twins(T2.G)
