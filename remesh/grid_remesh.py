@@ -8,6 +8,7 @@ from spherical.mesh.icosphere import icosphere
 from spherical.mesh.uv_sphere import uv_sphere
 from spherical.sphere.pull_back import pull_back
 
+from .cavity import retriangulate_backward
 from .conform_repair import conforming_repair
 from .fit_surface import (
     REPAIR_SLACK,
@@ -181,9 +182,15 @@ def _fit_and_repair(check, S, loc, arrays, *, tolerance, insert, max_rounds):
         # backwards is worse than one a little too far away)
         P, G, X, face, bary, again = conforming_repair(
             V0, F0, P, G, X, face, bary, locator=loc, S=S, orientation=o,
-            max_rounds=max_rounds)
+            max_rounds=int(__import__("os").environ.get("CR", max_rounds)))
         fix = dict(fix, backward_pass=again, remaining=again["remaining"],
                    inserted=fix["inserted"] + again["inserted"])
+    if fix["remaining"]:
+        # still some: triangulate their neighbourhoods again without the
+        # vertices inside (remesh.cavity)
+        P, G, X, face, bary, cav = retriangulate_backward(
+            V0, F0, P, G, X, face, bary, locator=loc, orientation=o)
+        fix = dict(fix, cavities=cav, remaining=cav["remaining"])
     return P, G, X, face, bary, fit, fix
 
 def grid_remesh(V, F, S, *, grid="icosphere", level=5, rows=32, cols=64,

@@ -113,3 +113,43 @@ def test_conform_to_original_inserts_the_original_vertices_and_edges():
     assert not finished
     assert (_sphere_dets(T2.P, T2.G) > 0).all()
     half_edge_twins(T2.G)
+
+
+def test_cavities_around_backward_faces_are_triangulated_again(creature, pulled):
+    from remesh.cavity import retriangulate_backward
+
+    V, F, S = creature
+    loc, P, G, pb = pulled
+    before = normal_flips(V, F, S, pb.points, G, P)
+    args = [x.copy() for x in (P, G, pb.points, pb.face, pb.bary)]
+    P2, G2, X2, face2, bary2, rep = retriangulate_backward(
+        V, F, P, G, pb.points, pb.face, pb.bary, locator=loc)
+    for a, b in zip(args, (P, G, pb.points, pb.face, pb.bary)):
+        assert np.array_equal(a, b)                     # inputs untouched
+    assert rep["initial"] == before > 0
+    assert rep["replaced"] > 0
+    assert rep["remaining"] == normal_flips(V, F, S, X2, G2, P2) < before
+    # the inner vertices of the cavities are gone, every other one is used
+    assert len(P2) == len(P) - rep["removed"] and rep["removed"] > 0
+    assert np.array_equal(np.unique(G2), np.arange(len(P2)))
+    validate_mesh(X2, G2)                               # closed, manifold, genus 0
+    assert len(G2) == 2 * len(P2) - 4
+    assert (_sphere_dets(P2, G2) > 0).all()
+    assert np.allclose(pull_back(V, F, S, P2).points, X2, atol=1e-9)
+
+
+def test_polygon_triangulation_keeps_to_the_allowed_triangles():
+    from remesh.cavity import _triangulate_polygon
+
+    tri = [(i, m, j) for i in range(5) for m in range(i + 1, 5) for j in range(m + 1, 5)]
+    ok = {t: True for t in tri}
+    score = {t: 1.0 for t in tri}
+    score[0, 1, 2] = 5.0
+    out = _triangulate_polygon(np.arange(5), ok, score)
+    assert len(out) == 3 and len({frozenset(t) for t in out}) == 3
+    # forbidding every triangle at vertex 0's diagonals leaves the fan from 1
+    ok = {t: not (t[0] == 0 and t[2] in (2, 3)) and not (t[0] == 0 and t[1] in (2, 3))
+          for t in tri}
+    out = _triangulate_polygon(np.arange(5), ok, score)
+    assert out is not None and all(ok[t] for t in out)
+    assert _triangulate_polygon(np.arange(4), {t: False for t in ok}, score) is None
