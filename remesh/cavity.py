@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .pulled_triangulation import min_angles, sphere_dets
+
 __all__ = ["retriangulate_backward"]
 
 _MIN_DET = 1e-15
@@ -37,18 +39,6 @@ def _agree(V0, F0, orientation, locator, P, X, T):
     Xt = X[T]
     n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0]) * orientation
     return np.einsum("ij,ij->i", n0, n1) > 0
-
-
-def _min_angles(Xt):
-    """Smallest interior angle of each 3D triangle ``(k, 3, 3)``."""
-    out = np.full(len(Xt), np.pi)
-    for k in range(3):
-        u = Xt[:, (k + 1) % 3] - Xt[:, k]
-        w = Xt[:, (k + 2) % 3] - Xt[:, k]
-        den = np.linalg.norm(u, axis=1) * np.linalg.norm(w, axis=1)
-        cos = np.einsum("ij,ij->i", u, w) / np.where(den > 0, den, 1.0)
-        out = np.minimum(out, np.where(den > 0, np.arccos(np.clip(cos, -1, 1)), 0.0))
-    return out
 
 
 def _boundary_cycle(G, faces):
@@ -77,44 +67,98 @@ def _boundary_cycle(G, faces):
     return np.asarray(cycle, dtype=np.int64)
 
 
-def _triangulate_polygon(poly, ok, score):
-    """Triangulation of the polygon ``poly`` (k vertices) maximising its worst
-    triangle's score, with only triangles ``ok``.
+def _triple_tables(k, valid, score, tri):
+    """``(k, k, k)`` tables of the triangle of polygon positions ``(a, b,
+    c)`` in any cyclic rotation of a sorted triple ``tri``: allowed, score."""
+    ok3 = np.zeros((k, k, k), dtype=bool)
+    sc3 = np.full((k, k, k), -np.inf)
+    i, m, j = tri.T
+    for a, b, c in ((i, m, j), (m, j, i), (j, i, m)):
+        ok3[a, b, c] = valid
+        sc3[a, b, c] = np.where(valid, score, -np.inf)
+    return ok3, sc3
 
-    ``ok`` and ``score`` are dictionaries keyed by ``(i, m, j)``, ``i < m <
-    j`` positions on the polygon.  Returns a list of such triples or None.
-    """
-    k = len(poly)
-    best = {}
-    choice = {}
-    for i in range(k - 1):
-        best[i, i + 1] = np.inf
+
+def _chain_table(k, sc3):
+    """Best worst-triangle score ``W[i, j]`` of triangulating the polygon
+    chain from position ``i`` to ``j`` (closed by the edge ``j -> i``), over
+    the doubled positions ``0 <= i < j < 2k``, ``j - i < k``; ``-inf`` when
+    none is allowed.  ``C[i, j]`` is the apex chosen (or -1)."""
+    n = 2 * k
+    W = np.full((n, n), -np.inf)
+    C = np.full((n, n), -1, dtype=np.int64)
+    idx = np.arange(n - 1)
+    W[idx, idx + 1] = np.inf
     for span in range(2, k):
-        for i in range(k - span):
+        for i in range(0, n - span):
             j = i + span
-            top, arg = -np.inf, None
-            for m in range(i + 1, j):
-                if not ok[i, m, j]:
-                    continue
-                val = min(score[i, m, j], best[i, m], best[m, j])
-                if val > top:
-                    top, arg = val, m
-            best[i, j] = top
-            choice[i, j] = arg
-    if best[0, k - 1] == -np.inf:
+            m = np.arange(i + 1, j)
+            val = np.minimum(np.minimum(sc3[i % k, m % k, j % k], W[i, m]), W[m, j])
+            b = int(np.argmax(val))
+            if val[b] > -np.inf:
+                W[i, j] = val[b]
+                C[i, j] = m[b]
+    return W, C
+
+
+def _unfold_chain(C, i, j, k, out):
+    """Append the triangles of chain ``(i, j)`` (positions mod ``k``)."""
+    stack = [(i, j)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        m = int(C[a, b])
+        out.append((a % k, m % k, b % k))
+        stack += [(a, m), (m, b)]
+
+
+def _triangulate_polygon(poly, valid, score, tri):
+    """Triangulation of the polygon ``poly`` with only the allowed triangles
+    (``valid`` per sorted position triple ``tri``), maximising the worst
+    ``score``.  Returns ``(value, triangles as position triples)`` or None."""
+    k = len(poly)
+    _, sc3 = _triple_tables(k, valid, score, tri)
+    W, C = _chain_table(k, sc3)
+    if W[0, k - 1] == -np.inf:
         return None
     out = []
-    stack = [(0, k - 1)]
-    while stack:
-        i, j = stack.pop()
-        if j - i < 2:
-            continue
-        m = choice[i, j]
-        if m is None:
-            return None
-        out.append((i, m, j))
-        stack += [(i, m), (m, j)]
-    return out
+    _unfold_chain(C, 0, k - 1, k, out)
+    return float(W[0, k - 1]), out
+
+
+def _triangulate_around(k, W, C, okq, scq):
+    """Triangulation of the polygon with one more vertex ``q`` inside: a fan
+    of triangles ``(b, c, q)`` between polygon positions, the chains between
+    them triangulated as in :func:`_chain_table`.  ``okq``/``scq`` are the
+    ``(k, k)`` tables of the triangles ``(b, c, q)``.  Returns ``(value,
+    polygon triangles, fan edges (b, c))`` or None."""
+    best = None
+    for c1 in range(k):
+        H = np.full(k + 1, -np.inf)              # positions c1 .. c1 + k
+        arg = np.full(k + 1, -1, dtype=np.int64)
+        H[0] = np.inf
+        for t in range(1, k + 1):
+            b = np.arange(max(0, t - k + 1), t)
+            pa, pb = (c1 + b), (c1 + t)
+            val = np.minimum(np.minimum(H[b], W[pa, pb]),
+                             np.where(okq[pa % k, pb % k], scq[pa % k, pb % k],
+                                      -np.inf))
+            j = int(np.argmax(val))
+            if val[j] > -np.inf:
+                H[t], arg[t] = val[j], b[j]
+        if H[k] > -np.inf and (best is None or H[k] > best[0]):
+            best = (float(H[k]), c1, arg.copy())
+    if best is None:
+        return None
+    value, c1, arg = best
+    tris, fan, t = [], [], k
+    while t > 0:
+        b = int(arg[t])
+        fan.append(((c1 + b) % k, (c1 + t) % k))
+        _unfold_chain(C, c1 + b, c1 + t, k, tris)
+        t = b
+    return value, tris, fan
 
 
 def _cavities(G, f, max_rings):
@@ -141,14 +185,46 @@ def _cavities(G, f, max_rings):
     return out
 
 
-def retriangulate_backward(V0, F0, P, G, X, face, bary, *, locator, orientation=1,
-                           max_rings=3, max_polygon=60):
+def _agree_corners(V0, F0, orientation, locator, Pt, Xt):
+    """:func:`_agree` of triangles given by their corners ``(k, 3, 3)``."""
+    c = Pt.sum(axis=1)
+    c /= np.linalg.norm(c, axis=1)[:, None]
+    face, _ = locator.locate(c)
+    tri = V0[F0[face]]
+    n0 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) * orientation
+    n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0]) * orientation
+    return np.einsum("ij,ij->i", n0, n1) > 0
+
+
+def _inside_points(S, P, T, limit):
+    """Indices of the points ``S`` inside the sphere triangles ``P[T]`` (at
+    most ``limit``, nearest the triangles' centre first)."""
+    c = P[T].sum(axis=(0, 1))
+    c /= np.linalg.norm(c)
+    reach = np.min(P[T.ravel()] @ c)
+    near = np.flatnonzero(S @ c >= reach - 1e-12)
+    if len(near) == 0:
+        return near
+    Q = S[near]
+    a, b, cc = P[T[:, 0]], P[T[:, 1]], P[T[:, 2]]
+    d0 = Q @ np.cross(a, b).T
+    d1 = Q @ np.cross(b, cc).T
+    d2 = Q @ np.cross(cc, a).T
+    inside = ((d0 > 0) & (d1 > 0) & (d2 > 0)).any(axis=1)
+    near = near[inside]
+    order = np.argsort(-(S[near] @ c), kind="stable")
+    return near[order[:limit]]
+
+
+def retriangulate_backward(V0, F0, S, P, G, X, face, bary, *, locator,
+                           orientation=1, max_rings=3, max_polygon=60,
+                           max_steiner=24):
     """Re-triangulate around each backward face, dropping inner vertices.
 
     Parameters
     ----------
-    V0, F0 : numpy arrays
-        The original mesh.
+    V0, F0, S : numpy arrays
+        The original mesh and its spherical map.
     P, G, X, face, bary : numpy arrays
         A sphere triangulation wound outward on the sphere, closed, and its
         pull-back (as :func:`remesh.fix_normals.fix_normals` takes them).
@@ -162,49 +238,57 @@ def retriangulate_backward(V0, F0, P, G, X, face, bary, *, locator, orientation=
     max_polygon : int, default: 60
         Cavities with a longer boundary are not tried (the dynamic program
         costs the cube of it).
+    max_steiner : int, default: 24
+        When the polygon alone has no allowed triangulation, one vertex
+        inside it is kept: one of the cavity's own, or one of at most this
+        many original vertices inside it (added, pulled back exactly).
 
     Returns
     -------
     P, G, X, face, bary : numpy arrays
-        The vertices no face uses any more are removed (indices renumbered).
+        The vertices no face uses any more are removed (indices renumbered);
+        original vertices kept inside a cavity are appended.
     report : dict
         ``initial`` and ``remaining`` backward faces, ``replaced`` cavities,
-        ``removed`` vertices.
+        ``removed`` and ``added`` vertices.
     """
+    P = np.array(P, dtype=np.float64)
+    X = np.array(X, dtype=np.float64)
+    face = np.array(face, dtype=np.int64)
+    bary = np.array(bary, dtype=np.float64)
     G = np.array(G, dtype=np.int64)
     alive = np.ones(len(G), dtype=bool)
-    back = np.flatnonzero(~_agree(V0, F0, orientation, locator, P, X, G))
-    report = {"initial": int(len(back)), "replaced": 0, "removed": 0}
+    ref = (V0, F0, orientation, locator)
+    back = np.flatnonzero(~_agree(*ref, P, X, G))
+    report = {"initial": int(len(back)), "replaced": 0, "removed": 0, "added": 0}
     for f in back.tolist():
         if not alive[f]:
             continue
         live = np.flatnonzero(alive)
         Gl = G[live]
         fl = int(np.searchsorted(live, f))
-        if _agree(V0, F0, orientation, locator, P, X, Gl[[fl]])[0]:
+        if _agree(*ref, P, X, Gl[[fl]])[0]:
             continue                               # mended by an earlier cavity
         for cav in _cavities(Gl, fl, max_rings):
             poly = _boundary_cycle(Gl, cav)
             if poly is None or len(poly) > max_polygon:
                 continue
-            k = len(poly)
-            tri = np.array([(i, m, j) for i in range(k) for m in range(i + 1, k)
-                            for j in range(m + 1, k)], dtype=np.int64)
-            T = poly[tri]
-            det = np.einsum("ij,ij->i", P[T[:, 0]], np.cross(P[T[:, 1]], P[T[:, 2]]))
-            valid = det > _MIN_DET
-            if valid.any():
-                valid[valid] = _agree(V0, F0, orientation, locator, P, X, T[valid])
-            sc = _min_angles(X[T])
-            keys = [tuple(t) for t in tri.tolist()]
-            tris = _triangulate_polygon(poly, dict(zip(keys, valid.tolist())),
-                                        dict(zip(keys, sc.tolist())))
-            if tris is None:
+            new = _fill(ref, S, P, X, Gl[cav], poly, max_steiner)
+            if new is None:
                 continue
-            new = poly[np.asarray(tris, dtype=np.int64)]
+            tris, q = new
+            if q is not None:                       # an original vertex kept
+                row = np.flatnonzero((F0 == q).any(axis=1))[0]
+                b = (F0[row] == q).astype(np.float64)
+                P = np.vstack([P, S[q]])
+                X = np.vstack([X, V0[q]])
+                face = np.append(face, row)
+                bary = np.vstack([bary, b])
+                tris = np.where(tris < 0, len(P) - 1, tris)
+                report["added"] += 1
             alive[live[cav]] = False
-            G = np.vstack([G, new])
-            alive = np.concatenate([alive, np.ones(len(new), dtype=bool)])
+            G = np.vstack([G, tris])
+            alive = np.concatenate([alive, np.ones(len(tris), dtype=bool)])
             report["replaced"] += 1
             break
     G = G[alive]
@@ -215,5 +299,52 @@ def retriangulate_backward(V0, F0, P, G, X, face, bary, *, locator, orientation=
         G = remap[G]
         P, X, face, bary = P[used], X[used], face[used], bary[used]
         report["removed"] = int(np.sum(~used))
-    report["remaining"] = int(np.sum(~_agree(V0, F0, orientation, locator, P, X, G)))
+    report["remaining"] = int(np.sum(~_agree(*ref, P, X, G)))
     return P, G, X, face, bary, report
+
+
+def _fill(ref, S, P, X, cavity, poly, max_steiner):
+    """The best allowed triangulation of the cavity's polygon: ``(faces,
+    q)`` with ``q`` None, or an original vertex index whose row the faces
+    name ``-1``, or None when there is none (see :func:`retriangulate_backward`)."""
+    k = len(poly)
+    tri = np.array([(i, m, j) for i in range(k) for m in range(i + 1, k)
+                    for j in range(m + 1, k)], dtype=np.int64)
+    T = poly[tri]
+    valid = sphere_dets(P[T]) > _MIN_DET
+    if valid.any():
+        valid[valid] = _agree(*ref, P, X, T[valid])
+    _, sc3 = _triple_tables(k, valid, min_angles(X[T]), tri)
+    W, C = _chain_table(k, sc3)
+    if W[0, k - 1] > -np.inf:
+        out = []
+        _unfold_chain(C, 0, k - 1, k, out)
+        return poly[np.asarray(out, dtype=np.int64)], None
+    # one vertex inside: the cavity's own, or an original one
+    inner = np.setdiff1d(np.unique(cavity), poly)
+    orig = _inside_points(S, P, cavity, max_steiner)
+    cands = [(int(v), P[v], X[v]) for v in inner]
+    cands += [(-1 - int(i), S[i], ref[0][i]) for i in orig]
+    bi, ci = np.nonzero(~np.eye(k, dtype=bool))
+    best = None
+    for key, pq, xq in cands:
+        Pt = np.stack([P[poly[bi]], P[poly[ci]], np.broadcast_to(pq, (len(bi), 3))], axis=1)
+        Xt = np.stack([X[poly[bi]], X[poly[ci]], np.broadcast_to(xq, (len(bi), 3))], axis=1)
+        ok = sphere_dets(Pt) > _MIN_DET
+        if ok.any():
+            ok[ok] = _agree_corners(*ref, Pt[ok], Xt[ok])
+        okq = np.zeros((k, k), dtype=bool)
+        scq = np.full((k, k), -np.inf)
+        okq[bi, ci] = ok
+        scq[bi, ci] = np.where(ok, min_angles(Xt), -np.inf)
+        res = _triangulate_around(k, W, C, okq, scq)
+        if res is not None and (best is None or res[0] > best[0]):
+            best = (res[0], res[1], res[2], key)
+    if best is None:
+        return None
+    _, tris, fan, key = best
+    out = [poly[list(t)] for t in tris]
+    vq = key if key >= 0 else -1
+    out += [np.array([poly[b], poly[c], vq]) for b, c in fan]
+    faces = np.asarray(out, dtype=np.int64).reshape(-1, 3)
+    return faces, (None if key >= 0 else -1 - key)

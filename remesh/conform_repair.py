@@ -4,14 +4,9 @@ The second repair of :func:`remesh.sphere_triangulation_remesh`, run where
 :func:`remesh.fix_normals.fix_normals` (flips, moves and splits that also
 keep the remesh near the surface) leaves faces facing backwards.
 
-A triangulation of the sphere pulled back through a bijective map is closed,
-manifold and genus 0, but a coarse new triangle whose corners land on
-different sides of a thin or sharply folded part of the surface can face
-backwards: its normal opposes the original surface's normal where it lies
-(the face of the original mesh under its centroid on the sphere, the measure
-of :func:`remesh.normal_flips`).  :func:`conforming_repair` repairs such faces
-locally, on the sphere, so that the sphere triangulation stays an embedding
-and the pulled-back mesh stays closed, manifold and genus 0:
+Backward faces are measured as in :func:`remesh.normal_flips`.
+:func:`conforming_repair` mends them locally, on the sphere, keeping the
+sphere triangulation an embedding (the remesh closed, manifold, genus 0):
 
 1. edge flips: an edge of a backward face is flipped when its two faces form
    a convex quadrilateral on the sphere and the flip leaves fewer backward
@@ -63,10 +58,14 @@ from .pulled_triangulation import (
     AGREE,
     MIN_DET,
     PulledTriangulation,
+    candidate_stars,
+    choose_moves,
     match,
     match_touching,
     min_angles,
     sphere_dets,
+    star_candidates,
+    star_incidences,
 )
 
 __all__ = ["conforming_repair", "repair_flips", "improve_flips", "refine_faces", "relocate",
@@ -469,26 +468,10 @@ def relocate(T, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85), movable=None):
     if movable is not None:
         mark &= movable[:n] if len(movable) >= n else np.concatenate(
             [movable, np.ones(n - len(movable), dtype=bool)])
-    fi, ci = np.nonzero(mark[G])
+    fi, ci, vv, verts, first, val, gid, a, b = star_incidences(G, mark)
     if len(fi) == 0:
         return 0
-    vv = G[fi, ci]
-    o = np.argsort(vv, kind="stable")
-    fi, ci, vv = fi[o], ci[o], vv[o]
-    verts, first, val = np.unique(vv, return_index=True, return_counts=True)
-    gid = np.repeat(np.arange(len(verts)), val)          # group of each incidence
-    a = G[fi, (ci + 1) % 3]
-    b = G[fi, (ci + 2) % 3]
-    pv = P[vv]
-    cen = _unit(pv + P[a] + P[b])
-    mid = _unit(P[a] + P[b])
-    st = np.asarray(steps)
-    tgt = np.concatenate([cen, mid])
-    src = np.concatenate([pv, pv])
-    cg = np.concatenate([gid, gid])
-    cand = _unit((src[:, None, :] * (1 - st)[None, :, None]
-                  + tgt[:, None, :] * st[None, :, None]).reshape(-1, 3))
-    cg = np.repeat(cg, len(st))
+    cand, cg = star_candidates(P, vv, a, b, gid, steps)
     if T.S0 is not None:
         # sharp original vertices at the corners of the original faces under
         # the star's corners
@@ -497,50 +480,18 @@ def relocate(T, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85), movable=None):
         sh = T.sharpness[ov] < SHARP
         cand = np.vstack([cand, T.S0[ov[sh]]])
         cg = np.concatenate([cg, og[sh]])
-    oc = np.argsort(cg, kind="stable")
-    cand, cg = cand[oc], cg[oc]
-    # every (candidate, star face) pair
-    reps = val[cg]
-    pc = np.repeat(np.arange(len(cand)), reps)
-    off = np.arange(len(pc)) - np.repeat(np.cumsum(reps) - reps, reps)
-    inc = first[cg[pc]] + off                            # incidence index
-    tri = G[fi[inc]]
-    Pt = P[tri]
-    Pt[np.arange(len(pc)), ci[inc]] = cand[pc]
-    det = sphere_dets(Pt)
-    valid = np.ones(len(cand), dtype=bool)
-    np.logical_and.at(valid, pc, det > MIN_DET)
+    cand, cg, pc, inc, tri, Pt, valid = candidate_stars(P, G, fi, ci, first,
+                                                        val, cand, cg)
     keep = valid[pc]
     face, bary, xc = T.pull(cand)
     Xt = X[tri]
     Xt[np.arange(len(pc)), ci[inc]] = xc[pc]
     cosv = np.full(len(pc), -1.0)
     cosv[keep] = T.agreement_corners(Pt[keep], Xt[keep])
-    ngood = np.bincount(pc, weights=cosv > AGREE, minlength=len(cand))
-    neg = np.bincount(pc, weights=np.minimum(cosv, 0.0), minlength=len(cand))
-    minang = np.full(len(cand), np.pi)
-    np.minimum.at(minang, pc, min_angles(Xt))
-    cur = T.cos[fi]
-    now = np.bincount(gid, weights=cur > AGREE, minlength=len(verts))
-    neg0 = np.bincount(gid, weights=np.minimum(cur, 0.0), minlength=len(verts))
-    gain = ngood - now[cg]
-    less = neg - neg0[cg]                   # how much less backward (>= 0 better)
-    better = (gain > 0) | ((gain == 0) & (less > 1e-3))
-    score = np.where(valid & better, gain + 0.5 * np.tanh(less) + 0.01 * minang, -1.0)
-    best = np.full(len(verts), -1.0)
-    np.maximum.at(best, cg, score)
-    is_best = (score == best[cg]) & (score > 0)
-    pick = np.full(len(verts), -1, dtype=np.int64)
-    idx = np.flatnonzero(is_best)
-    pick[cg[idx[::-1]]] = idx[::-1]                     # lowest index wins
-    movers = np.flatnonzero(pick >= 0)
+    movers, pick = choose_moves(cosv, T.cos[fi], pc, gid, cg, fi, valid,
+                                min_angles(Xt), m, agree=AGREE)
     if len(movers) == 0:
         return 0
-    # vertices moved together share no face: the best-scoring one wins
-    mg = np.full(len(verts), -1, dtype=np.int64)
-    mg[movers] = np.arange(len(movers))
-    sel = mg[gid] >= 0
-    movers = movers[match_touching(mg[gid[sel]], fi[sel], best[movers], m)]
     k = pick[movers]
     T.move(verts[movers], cand[k], face[k], bary[k], xc[k])
     return len(movers)
@@ -559,8 +510,8 @@ def _inside_many(T, faces, cv):
 
 
 def conforming_repair(V0, F0, P, G, X, face, bary, *, locator, S, orientation=1,
-                max_rounds=30, max_flip_rounds=10, relocate=True, max_insert=0.25,
-                conform=True, improve=True):
+                      max_rounds=30, max_flip_rounds=10, relocate=True,
+                      max_insert=0.25, conform=True, improve=True):
     """Repair backward faces of a pulled-back sphere triangulation.
 
     Parameters

@@ -23,9 +23,16 @@ and the pulled-back mesh stays closed, manifold and genus 0:
    become two), the new vertex pulled back through the map; then flips and
    moves again.
 
+With a distance ``limit`` a face lying farther than it from the surface
+counts as bad too, so the same steps keep a remesh near the surface (and
+refine it where it is not).
+
 This is a heuristic: it stops after ``max_rounds`` refinements and reports
 the backward faces left (some remain on maps made of long thin slivers, such
-as the progressive map of a body with long thin legs).
+as the progressive map of a body with long thin legs);
+:func:`remesh.sphere_triangulation_remesh` hands those to
+:func:`remesh.conform_repair.conforming_repair` and then to
+:func:`remesh.cavity.retriangulate_backward`.
 
 All steps are vectorised over the backward faces and repeated a bounded
 number of rounds.  The faces are held wound outward *on the sphere*; the
@@ -37,6 +44,16 @@ from __future__ import annotations
 import numpy as np
 
 from spherical.sphere.pull_back import barycentric_sum
+
+from .pulled_triangulation import (
+    candidate_stars,
+    choose_moves,
+    match,
+    min_angles,
+    sphere_dets,
+    star_candidates,
+    star_incidences,
+)
 
 __all__ = ["fix_normals"]
 
@@ -90,31 +107,12 @@ def _agree_corners(V0, F0, orientation, locator, Pt, Xt, limit=None):
 
 
 def _sphere_det(P, T):
-    return _sphere_det_corners(P[T])
-
-
-def _sphere_det_corners(Pt):
-    """``det[a, b, c]`` of triangles given by their corners ``(k, 3, 3)``."""
-    return np.einsum("ij,ij->i", Pt[:, 0], np.cross(Pt[:, 1], Pt[:, 2]))
+    return sphere_dets(P[T])
 
 
 def _min_angle(X, T):
     """Smallest interior angle (radians) of each 3D triangle."""
-    return _min_angle_corners(X[T])
-
-
-def _min_angle_corners(Xt):
-    """:func:`_min_angle` of triangles given by their corners ``(k, 3, 3)``."""
-    e = [Xt[:, (k + 1) % 3] - Xt[:, k] for k in range(3)]
-    L = [np.linalg.norm(x, axis=1) for x in e]
-    out = np.full(len(Xt), np.pi)
-    for k in range(3):
-        u, w = e[k], -e[(k + 2) % 3]
-        den = L[k] * L[(k + 2) % 3]
-        cosang = np.einsum("ij,ij->i", u, w) / np.where(den > 0, den, 1.0)
-        ang = np.where(den > 0, np.arccos(np.clip(cosang, -1.0, 1.0)), 0.0)
-        out = np.minimum(out, ang)
-    return out
+    return min_angles(X[T])
 
 
 def _half_edges(G, n):
@@ -127,35 +125,6 @@ def _half_edges(G, n):
     pos = np.searchsorted(skey, b * n + a)
     twin = order[np.minimum(pos, len(key) - 1)]
     return key, skey, twin
-
-
-def _match(fa, fb, score, m):
-    """Pick candidates so that no face is touched by two: best score wins.
-
-    Candidate ``i`` touches faces ``fa[i]`` and ``fb[i]``; see
-    :func:`_match_touching`.
-    """
-    i = np.arange(len(score))
-    return _match_touching(np.concatenate([i, i]), np.concatenate([fa, fb]),
-                           score, m)
-
-
-def _match_touching(cand, faces, score, m):
-    """Candidates that touch no face another, better one touches.
-
-    Candidate ``cand[j]`` touches face ``faces[j]`` (any number of faces per
-    candidate); a candidate is kept when it has the best (score, then lowest
-    index) rank among all candidates touching any of its faces.  The best
-    candidate overall is always kept.  Returns the kept indices, ascending.
-    """
-    k = len(score)
-    rank = np.empty(k, dtype=np.int64)
-    rank[np.lexsort((np.arange(k), -score))] = np.arange(k)
-    best = np.full(m, k, dtype=np.int64)
-    np.minimum.at(best, faces, rank[cand])
-    mine = np.ones(k, dtype=bool)
-    np.logical_and.at(mine, cand, best[faces] == rank[cand])
-    return np.flatnonzero(mine)
 
 
 def _flip_round(ctx, G, good, faces, *, improve=False, min_gain=1e-3):
@@ -216,7 +185,7 @@ def _flip_round(ctx, G, good, faces, *, improve=False, min_gain=1e-3):
         return G, good, 0, 0
     # repairs first (by the angle they leave), then improvements by gain
     score = np.where(repair, 10.0 + new_angle, gain)
-    pick = _match(f[sel], g[sel], score, len(G))
+    pick = match(f[sel], g[sel], score, len(G))
     keep = sel[pick]
     # two flips must not create the same new edge
     lo, hi = np.minimum(c[keep], d[keep]), np.maximum(c[keep], d[keep])
@@ -261,41 +230,10 @@ def _relocate_round(ctx, G, good, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85)):
         return good, 0
     mark = np.zeros(n, dtype=bool)
     mark[G[bad].ravel()] = True
-    fi, ci = np.nonzero(mark[G])
-    vv = G[fi, ci]
-    o = np.argsort(vv, kind="stable")
-    fi, ci, vv = fi[o], ci[o], vv[o]
-    verts, first, val = np.unique(vv, return_index=True, return_counts=True)
-    gid = np.repeat(np.arange(len(verts)), val)          # group of each incidence
-    # candidates: towards each star face's centroid and far side midpoint
-    a = G[fi, (ci + 1) % 3]
-    b = G[fi, (ci + 2) % 3]
-    pv = P[vv]
-    cen = pv + P[a] + P[b]
-    cen /= np.linalg.norm(cen, axis=1)[:, None]
-    mid = P[a] + P[b]
-    mid /= np.linalg.norm(mid, axis=1)[:, None]
-    st = np.asarray(steps)
-    tgt = np.concatenate([cen, mid])
-    src = np.concatenate([pv, pv])
-    cg = np.concatenate([gid, gid])
-    cand = (src[:, None, :] * (1 - st)[None, :, None]
-            + tgt[:, None, :] * st[None, :, None]).reshape(-1, 3)
-    cand /= np.linalg.norm(cand, axis=1)[:, None]
-    cg = np.repeat(cg, len(st))
-    oc = np.argsort(cg, kind="stable")
-    cand, cg = cand[oc], cg[oc]
-    # every (candidate, star face) pair
-    reps = val[cg]
-    pc = np.repeat(np.arange(len(cand)), reps)
-    off = np.arange(len(pc)) - np.repeat(np.cumsum(reps) - reps, reps)
-    inc = first[cg[pc]] + off                            # incidence index
-    tri = G[fi[inc]].copy()
-    Pt = P[tri]
-    Pt[np.arange(len(pc)), ci[inc]] = cand[pc]
-    det = _sphere_det_corners(Pt)
-    valid = np.ones(len(cand), dtype=bool)
-    np.logical_and.at(valid, pc, det > _MIN_DET)
+    fi, ci, vv, verts, first, val, gid, a, b = star_incidences(G, mark)
+    cand, cg = star_candidates(P, vv, a, b, gid, steps)
+    cand, cg, pc, inc, tri, Pt, valid = candidate_stars(P, G, fi, ci, first,
+                                                        val, cand, cg)
     face, bary = ctx["locator"].locate(cand)
     V0, F0, orientation, locator = ctx["orig"]
     xc = barycentric_sum(V0, F0, face, bary)
@@ -303,32 +241,11 @@ def _relocate_round(ctx, G, good, *, steps=(0.1, 0.25, 0.4, 0.55, 0.7, 0.85)):
     Xt[np.arange(len(pc)), ci[inc]] = xc[pc]
     # agreement of each moved star face
     cosv = _agree_corners(V0, F0, orientation, locator, Pt, Xt, ctx["limit"])
-    ngood = np.bincount(pc, weights=cosv > 0, minlength=len(cand))
-    neg = np.bincount(pc, weights=np.minimum(cosv, 0.0), minlength=len(cand))
-    minang = np.full(len(cand), np.pi)
-    np.minimum.at(minang, pc, _min_angle_corners(Xt))
-    now = np.bincount(gid, weights=good[fi], minlength=len(verts))
     cur = _agree(V0, F0, orientation, locator, P, X, G[fi], ctx["limit"])
-    neg0 = np.bincount(gid, weights=np.minimum(cur, 0.0), minlength=len(verts))
-    gain = ngood - now[cg]
-    less = neg - neg0[cg]                   # how much less backward (>= 0 better)
-    better = (gain > 0) | ((gain == 0) & (less > 1e-3))
-    score = np.where(valid & better, gain + 0.5 * np.tanh(less) + 0.01 * minang, -1.0)
-    # best candidate of each vertex
-    best = np.full(len(verts), -1.0)
-    np.maximum.at(best, cg, score)
-    is_best = (score == best[cg]) & (score > 0)
-    pick = np.full(len(verts), -1, dtype=np.int64)
-    idx = np.flatnonzero(is_best)
-    pick[cg[idx[::-1]]] = idx[::-1]                     # lowest index wins
-    movers = np.flatnonzero(pick >= 0)
+    movers, pick = choose_moves(cosv, cur, pc, gid, cg, fi, valid,
+                                min_angles(Xt), m, agree=0.0)
     if len(movers) == 0:
         return good, 0
-    # vertices moved together share no face: the best-scoring one wins
-    mg = np.full(len(verts), -1, dtype=np.int64)
-    mg[movers] = np.arange(len(movers))
-    sel = mg[gid] >= 0
-    movers = movers[_match_touching(mg[gid[sel]], fi[sel], best[movers], m)]
     k = pick[movers]
     v = verts[movers]
     P = P.copy()
@@ -398,7 +315,7 @@ def _split_round(ctx, G, good):
     f, g = h // 3, t // 3
     kt = t % 3
     score = ln[np.arange(len(bad)), k]
-    keep = _match(f, g, score, len(G))
+    keep = match(f, g, score, len(G))
     # a pair of backward faces may both pick their shared edge: split it once
     lo = np.minimum(h[keep], t[keep])
     _, first = np.unique(lo, return_index=True)
@@ -460,6 +377,11 @@ def fix_normals(V0, F0, P, G, X, face, bary, *, locator, orientation=1,
         fewer backward faces than the best one.
     max_insert : float, default: 0.25
         Stop refining once the inserted points exceed this fraction of ``P``.
+    limit : float, optional
+        Also repair faces lying farther than this from the surface (at their
+        centroid or an edge midpoint, against the surface point under it),
+        so that the flips and moves keep a remesh near the surface; faces
+        facing backwards come first in choosing the state to return.
 
     Returns
     -------
@@ -471,7 +393,9 @@ def fix_normals(V0, F0, P, G, X, face, bary, *, locator, orientation=1,
         relocated; both counted over all rounds), ``rounds`` (refinement
         rounds run), ``kept_round`` (the round whose state is returned: the
         one with the fewest backward faces), ``inserted`` (its new vertices)
-        and ``remaining`` (its backward faces).
+        and ``remaining`` (its backward faces); with a ``limit``,
+        ``initial_far`` and ``far`` (faces only too far away, before and
+        after).
     """
     ctx = {"P": P, "X": X, "face": face, "bary": bary, "locator": locator,
            "orig": (V0, F0, orientation, locator), "limit": limit}

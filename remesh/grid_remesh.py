@@ -153,6 +153,12 @@ def sphere_triangulation_remesh(V, F, S, P, G, *, fix_normals=True, quality=True
     return Remesh(V=X, F=Gn, sphere=P, face=face, bary=bary, report=report)
 
 
+#: Refinement rounds of the conforming repair: its bisections around faces the
+#: first repair could not mend mostly add backward faces after a few rounds
+#: (a bent-limbed creature's Delaunay remesh: 3 left with 3 rounds, 6 with 30).
+CONFORM_ROUNDS = 3
+
+
 def _fit_and_repair(check, S, loc, arrays, *, tolerance, insert, max_rounds):
     """Insert points where the remesh misses the surface, then repair.
 
@@ -182,14 +188,14 @@ def _fit_and_repair(check, S, loc, arrays, *, tolerance, insert, max_rounds):
         # backwards is worse than one a little too far away)
         P, G, X, face, bary, again = conforming_repair(
             V0, F0, P, G, X, face, bary, locator=loc, S=S, orientation=o,
-            max_rounds=int(__import__("os").environ.get("CR", max_rounds)))
+            max_rounds=min(max_rounds, CONFORM_ROUNDS))
         fix = dict(fix, backward_pass=again, remaining=again["remaining"],
                    inserted=fix["inserted"] + again["inserted"])
     if fix["remaining"]:
         # still some: triangulate their neighbourhoods again without the
         # vertices inside (remesh.cavity)
         P, G, X, face, bary, cav = retriangulate_backward(
-            V0, F0, P, G, X, face, bary, locator=loc, orientation=o)
+            V0, F0, S, P, G, X, face, bary, locator=loc, orientation=o)
         fix = dict(fix, cavities=cav, remaining=cav["remaining"])
     return P, G, X, face, bary, fit, fix
 

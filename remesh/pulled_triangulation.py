@@ -36,7 +36,8 @@ import numpy as np
 
 from spherical.sphere.pull_back import interpolate
 
-__all__ = ["PulledTriangulation", "AGREE", "MIN_DET", "sphere_dets",
+__all__ = ["choose_moves", "star_incidences", "star_candidates", "candidate_stars",
+           "PulledTriangulation", "AGREE", "MIN_DET", "sphere_dets",
            "min_angles", "half_edge_twins", "match", "match_touching"]
 
 #: a face agrees with the surface when the cosine between its normal and the
@@ -385,3 +386,112 @@ def match_touching(cand, faces, score, m):
     mine = np.ones(k, dtype=bool)
     np.logical_and.at(mine, cand, best[faces] == rank[cand])
     return np.flatnonzero(mine)
+
+
+def choose_moves(cosv, cur, pc, gid, cg, fi, valid, angles, m, *, agree):
+    """Which vertices move, and where, in a round of relocation.
+
+    Each vertex (group ``g``) has candidate positions; each candidate ``c``
+    has one row per face of the vertex's star in ``cosv`` (its agreement
+    there, ``pc`` the candidate of each row, ``angles`` the smallest 3D
+    angle there).  ``cur`` and ``gid`` are the star's faces now (agreement,
+    group of each row; ``fi`` the face).  A candidate is better when more of
+    the star agrees (above ``agree``), or as many and the disagreeing ones
+    disagree less; ``valid`` says which candidates keep the star positively
+    wound.  Vertices moved together share no face (the best one wins, see
+    :func:`match_touching`).
+
+    Returns
+    -------
+    movers : numpy int64 array
+        Groups that move.
+    pick : numpy int64 array
+        The candidate each group moves to (``pick[movers]``).
+    """
+    nc = len(valid)
+    ng = int(gid.max()) + 1 if len(gid) else 0
+    ngood = np.bincount(pc, weights=cosv > agree, minlength=nc)
+    neg = np.bincount(pc, weights=np.minimum(cosv, 0.0), minlength=nc)
+    minang = np.full(nc, np.pi)
+    np.minimum.at(minang, pc, angles)
+    now = np.bincount(gid, weights=cur > agree, minlength=ng)
+    neg0 = np.bincount(gid, weights=np.minimum(cur, 0.0), minlength=ng)
+    gain = ngood - now[cg]
+    less = neg - neg0[cg]                   # how much less backward (>= 0 better)
+    better = (gain > 0) | ((gain == 0) & (less > 1e-3))
+    score = np.where(valid & better, gain + 0.5 * np.tanh(less) + 0.01 * minang, -1.0)
+    # best candidate of each vertex
+    best = np.full(ng, -1.0)
+    np.maximum.at(best, cg, score)
+    is_best = (score == best[cg]) & (score > 0)
+    pick = np.full(ng, -1, dtype=np.int64)
+    idx = np.flatnonzero(is_best)
+    pick[cg[idx[::-1]]] = idx[::-1]                     # lowest index wins
+    movers = np.flatnonzero(pick >= 0)
+    if len(movers) == 0:
+        return movers, pick
+    # vertices moved together share no face: the best-scoring one wins
+    mg = np.full(ng, -1, dtype=np.int64)
+    mg[movers] = np.arange(len(movers))
+    sel = mg[gid] >= 0
+    movers = movers[match_touching(mg[gid[sel]], fi[sel], best[movers], m)]
+    return movers, pick
+
+
+def star_incidences(G, mark):
+    """Every (face, corner) of ``G`` at a marked vertex, grouped by vertex.
+
+    Returns ``fi, ci`` (face and corner of each incidence, sorted by
+    vertex), ``vv`` (its vertex), ``verts``, ``first``, ``val`` (the marked
+    vertices, where each one's incidences start, how many), ``gid`` (group
+    of each incidence), ``a, b`` (the star face's other two corners).
+    """
+    fi, ci = np.nonzero(mark[G])
+    vv = G[fi, ci]
+    o = np.argsort(vv, kind="stable")
+    fi, ci, vv = fi[o], ci[o], vv[o]
+    verts, first, val = np.unique(vv, return_index=True, return_counts=True)
+    gid = np.repeat(np.arange(len(verts)), val)
+    a = G[fi, (ci + 1) % 3]
+    b = G[fi, (ci + 2) % 3]
+    return fi, ci, vv, verts, first, val, gid, a, b
+
+
+def star_candidates(P, vv, a, b, gid, steps):
+    """Candidate positions of each star's vertex: on the arcs towards each
+    star face's centroid and towards the midpoint of its far side, at the
+    fractions ``steps``.  Returns the points and their group."""
+    pv = P[vv]
+    cen = pv + P[a] + P[b]
+    cen /= np.linalg.norm(cen, axis=1)[:, None]
+    mid = P[a] + P[b]
+    mid /= np.linalg.norm(mid, axis=1)[:, None]
+    st = np.asarray(steps)
+    tgt = np.concatenate([cen, mid])
+    src = np.concatenate([pv, pv])
+    cand = (src[:, None, :] * (1 - st)[None, :, None]
+            + tgt[:, None, :] * st[None, :, None]).reshape(-1, 3)
+    cand /= np.linalg.norm(cand, axis=1)[:, None]
+    return cand, np.repeat(np.concatenate([gid, gid]), len(st))
+
+
+def candidate_stars(P, G, fi, ci, first, val, cand, cg):
+    """Every (candidate, star face) pair, the candidate in its vertex's place.
+
+    Candidates are sorted by group first.  Returns ``cand, cg`` (sorted),
+    ``pc`` (candidate of each pair), ``inc`` (its incidence), ``tri`` (the
+    star face), ``Pt`` (its sphere corners with the candidate) and
+    ``valid`` (candidates whose whole star stays positively wound).
+    """
+    oc = np.argsort(cg, kind="stable")
+    cand, cg = cand[oc], cg[oc]
+    reps = val[cg]
+    pc = np.repeat(np.arange(len(cand)), reps)
+    off = np.arange(len(pc)) - np.repeat(np.cumsum(reps) - reps, reps)
+    inc = first[cg[pc]] + off
+    tri = G[fi[inc]]
+    Pt = P[tri]
+    Pt[np.arange(len(pc)), ci[inc]] = cand[pc]
+    valid = np.ones(len(cand), dtype=bool)
+    np.logical_and.at(valid, pc, sphere_dets(Pt) > MIN_DET)
+    return cand, cg, pc, inc, tri, Pt, valid

@@ -123,14 +123,14 @@ def test_cavities_around_backward_faces_are_triangulated_again(creature, pulled)
     before = normal_flips(V, F, S, pb.points, G, P)
     args = [x.copy() for x in (P, G, pb.points, pb.face, pb.bary)]
     P2, G2, X2, face2, bary2, rep = retriangulate_backward(
-        V, F, P, G, pb.points, pb.face, pb.bary, locator=loc)
+        V, F, S, P, G, pb.points, pb.face, pb.bary, locator=loc)
     for a, b in zip(args, (P, G, pb.points, pb.face, pb.bary)):
         assert np.array_equal(a, b)                     # inputs untouched
     assert rep["initial"] == before > 0
     assert rep["replaced"] > 0
     assert rep["remaining"] == normal_flips(V, F, S, X2, G2, P2) < before
     # the inner vertices of the cavities are gone, every other one is used
-    assert len(P2) == len(P) - rep["removed"] and rep["removed"] > 0
+    assert len(P2) == len(P) + rep["added"] - rep["removed"] and rep["removed"] > 0
     assert np.array_equal(np.unique(G2), np.arange(len(P2)))
     validate_mesh(X2, G2)                               # closed, manifold, genus 0
     assert len(G2) == 2 * len(P2) - 4
@@ -141,15 +141,39 @@ def test_cavities_around_backward_faces_are_triangulated_again(creature, pulled)
 def test_polygon_triangulation_keeps_to_the_allowed_triangles():
     from remesh.cavity import _triangulate_polygon
 
-    tri = [(i, m, j) for i in range(5) for m in range(i + 1, 5) for j in range(m + 1, 5)]
-    ok = {t: True for t in tri}
-    score = {t: 1.0 for t in tri}
-    score[0, 1, 2] = 5.0
-    out = _triangulate_polygon(np.arange(5), ok, score)
-    assert len(out) == 3 and len({frozenset(t) for t in out}) == 3
-    # forbidding every triangle at vertex 0's diagonals leaves the fan from 1
-    ok = {t: not (t[0] == 0 and t[2] in (2, 3)) and not (t[0] == 0 and t[1] in (2, 3))
-          for t in tri}
-    out = _triangulate_polygon(np.arange(5), ok, score)
-    assert out is not None and all(ok[t] for t in out)
-    assert _triangulate_polygon(np.arange(4), {t: False for t in ok}, score) is None
+    tri = np.array([(i, m, j) for i in range(5) for m in range(i + 1, 5)
+                    for j in range(m + 1, 5)])
+    score = np.ones(len(tri))
+    score[0] = 5.0                                   # (0, 1, 2)
+    value, out = _triangulate_polygon(np.arange(5), np.ones(len(tri), bool), score, tri)
+    assert len(out) == 3 and value == 1.0
+    # the three triangles tile the pentagon: their diagonals are two, distinct
+    edges = {frozenset(e) for t in out for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
+    assert len(edges) == 5 + 2
+    # only the fan from vertex 1 allowed: it is found
+    fan1 = {(0, 1, 4), (1, 2, 3), (1, 3, 4)}
+    ok = np.array([tuple(t) in fan1 for t in tri.tolist()])
+    value, out = _triangulate_polygon(np.arange(5), ok, score, tri)
+    assert {tuple(sorted(t)) for t in out} == fan1
+    assert _triangulate_polygon(np.arange(5), np.zeros(len(tri), bool), score, tri) is None
+
+
+def test_a_vertex_inside_is_kept_when_the_polygon_alone_cannot_be_filled():
+    from remesh.cavity import _chain_table, _triangulate_around, _triple_tables
+
+    # a square whose two diagonals are both forbidden: only a fan around a
+    # point inside fills it
+    k = 4
+    tri = np.array([(i, m, j) for i in range(k) for m in range(i + 1, k)
+                    for j in range(m + 1, k)])
+    _, sc3 = _triple_tables(k, np.zeros(len(tri), bool), np.ones(len(tri)), tri)
+    W, C = _chain_table(k, sc3)
+    assert W[0, k - 1] == -np.inf
+    okq = np.zeros((k, k), bool)
+    scq = np.full((k, k), -np.inf)
+    for b in range(k):
+        okq[b, (b + 1) % k] = True
+        scq[b, (b + 1) % k] = 0.5
+    value, tris, fan = _triangulate_around(k, W, C, okq, scq)
+    assert value == 0.5 and tris == []
+    assert sorted(fan) == [(0, 1), (1, 2), (2, 3), (3, 0)]
