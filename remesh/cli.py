@@ -11,7 +11,7 @@ from pathlib import Path
 from spherical.cli.common import CommandError, whole_number
 from spherical.cli.sphere import MAX_SUBDIVISIONS, MAX_VERTICES, uv_grid
 
-from .fit_surface import TOLERANCE
+from .defaults import TOLERANCE
 
 __all__ = ["register", "run"]
 

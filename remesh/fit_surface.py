@@ -28,13 +28,11 @@ import numpy as np
 
 from spherical.sphere.pull_back import pull_back
 
+from .defaults import TOLERANCE
 from .spherical_delaunay import spherical_delaunay
 
 __all__ = ["fit_to_surface", "check_tolerance", "TOLERANCE", "REPAIR_SLACK"]
 
-#: Default largest deviation of a remesh from the surface, as a fraction of
-#: the bounding-box diagonal (half the remesh command's warning threshold).
-TOLERANCE = 0.005
 #: The backward-face repair that follows may leave faces up to this many
 #: tolerances from the surface (holding it to one tolerance leaves some
 #: backward faces it could otherwise repair).
