@@ -80,7 +80,7 @@ def run_uv(args):
             # the uv job's map (balanced) unless --method names another
             with step(f"mapping {size}", quiet=args.quiet):
                 smap = map_for_job((V, F), "uv", method=args.method,
-                                   refine=refine_option(args.refine),
+                                   refine=refine_option(args.refine, job=True),
                                    progress=not args.quiet)
             if not smap.bijective:
                 raise errors.MeshError(

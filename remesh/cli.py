@@ -226,7 +226,7 @@ def _run_sphere(args, mesh, grid, chart, *, name):
     from .grid_remesh import grid_remesh
     from .remeshing_map import remeshing_map
 
-    refine = refine_option(args.refine)
+    refine = refine_option(args.refine, job=True)
     # the remesh job's map (the balanced map) unless --method names another
     with step(f"mapping {name}", quiet=args.quiet):
         result = remeshing_map(mesh, method=args.method, refine=refine,

@@ -146,3 +146,20 @@ def test_auto_takes_the_two_hemisphere_map_where_the_tutte_map_collapses():
     p = parameterize((V, F), method="progressive")
     conf = r.report()["distortion"]["conformal"]["mean"]
     assert conf < 0.1 * p.report()["distortion"]["conformal"]["mean"]
+
+
+def test_refine_none_means_none_even_for_a_job_with_a_default_refinement(monkeypatch):
+    # no job has a default refinement today; one that had would still let
+    # --refine none (refine="none") ask for none, while None takes its own
+    from spherical.cli.common import refine_option
+    from spherical.maps import registry
+    from spherical.maps.parameterize import map_for_job
+
+    monkeypatch.setitem(registry.JOBS, "map", registry.Job("tutte", "area", "test"))
+    from spherical import icosphere
+
+    mesh = icosphere(2)
+    assert map_for_job(mesh, "map").refinement is not None
+    assert map_for_job(mesh, "map", refine="none").refinement is None
+    assert refine_option("none", job=True) == "none"
+    assert refine_option("none") is None and refine_option(None, job=True) is None

@@ -539,9 +539,14 @@ def job_refine(job):
     return JOBS[job].refine or "none"
 
 
-def refine_option(value):
+def refine_option(value, *, job=False):
     """The library's ``refine=`` for a ``--refine`` value: None when it was
-    not given or is ``none``, else the refinement's name."""
+    not given or is ``none``, else the refinement's name.  With ``job`` (for
+    :func:`spherical.maps.parameterize.map_for_job`), ``none`` stays
+    ``"none"``: no refinement even where the job has a default one, which
+    None (not given) takes."""
+    if value == "none" and job:
+        return "none"
     return None if value in (None, "none") else value
 
 

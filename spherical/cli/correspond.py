@@ -136,7 +136,7 @@ def run_correspondence(args):
                                "warp")
     elif args.align not in (None, "rotation", "principal", "none"):
         raise CommandError(f"--align {args.align} needs --landmarks LA LB")
-    refine = refine_option(args.refine)
+    refine = refine_option(args.refine, job=True)
     with warnings.catch_warnings(record=True) as caught, \
             step(f"mapping and corresponding {Path(args.mesh_a).name} and "
                  f"{Path(args.mesh_b).name}", quiet=args.quiet):

@@ -184,8 +184,9 @@ def map_for_job(mesh, job, F=None, *, method=None, refine=None, progress=False,
     method : str, optional
         Override the job's method (then ``refine`` is taken as given, None
         meaning none).
-    refine : {None, "area", "isometric"}, optional
-        Override the job's refinement.
+    refine : {None, "none", "area", "isometric"}, optional
+        Override the job's refinement; ``"none"`` asks for none even where
+        the job has a default refinement (None takes the job's).
     progress : bool, default: False
     **options
         Passed to the method.
@@ -204,9 +205,12 @@ def map_for_job(mesh, job, F=None, *, method=None, refine=None, progress=False,
     ('balanced', 'remesh uses the balanced map by default')
     """
     spec = job_map(job)
+    explicit_none = refine == "none"
+    if explicit_none:
+        refine = None
     if method is None:
         method = spec.method
-        if refine is None:
+        if refine is None and not explicit_none:
             refine = spec.refine
         why = f"{job} uses the {method} map by default: {spec.why}"
     else:
