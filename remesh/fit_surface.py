@@ -93,7 +93,7 @@ def _unit(P):
 
 
 def fit_to_surface(V0, F0, S, P, G, X, face, bary, *, locator, orientation,
-                   tolerance, max_rounds=8, max_inserted=None):
+                   tolerance, max_rounds=8, max_insert=0.25):
     """Refine a pulled-back sphere triangulation until it follows the surface.
 
     Parameters
@@ -114,9 +114,11 @@ def fit_to_surface(V0, F0, S, P, G, X, face, bary, *, locator, orientation,
         Largest deviation allowed, as a fraction of the original's
         bounding-box diagonal.
     max_rounds : int, default: 8
-    max_inserted : int, optional
-        Stop inserting after this many points (default: ``len(P)``, so the
-        result has at most twice the vertices given).
+    max_insert : float, default: 0.25
+        Stop inserting once the points added reach this fraction of ``P``
+        (a map that shrinks a long protrusion by orders of magnitude would
+        otherwise take many more points there, and the repair that follows
+        costs in proportion).
 
     Returns
     -------
@@ -130,7 +132,7 @@ def fit_to_surface(V0, F0, S, P, G, X, face, bary, *, locator, orientation,
     """
     diag = diagonal(V0)
     limit = tolerance * diag
-    budget = len(P) if max_inserted is None else int(max_inserted)
+    budget = int(max_insert * len(P))
     inserted = 0
     rounds = 0
     first = None
@@ -174,8 +176,8 @@ def fit_to_surface(V0, F0, S, P, G, X, face, bary, *, locator, orientation,
         cf = np.concatenate(cand_face)
         order = np.argsort(-np.concatenate(cand_dev), kind="stable")
         _, pick = np.unique(cf[order], return_index=True)
+        pick = np.sort(pick)[: budget - inserted]        # the farthest first
         Q = _unit(np.vstack(cand_point)[order[pick]])
-        Q = Q[: budget - inserted]
         if len(Q) == 0:
             break
         from scipy.spatial import cKDTree

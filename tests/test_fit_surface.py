@@ -54,7 +54,10 @@ def test_the_grid_alone_misses_the_limbs_and_the_fitted_one_does_not(limbs, grid
     sf = rep["surface_fit"]
     assert sf["tolerance"] == TOLERANCE and sf["inserted"] > 0 and sf["rounds"] > 0
     assert sf["initial_deviation"] > TOLERANCE >= sf["deviation"]
-    assert len(fit.V) == len(P) + sf["inserted"] + rep["normal_fix"]["inserted"]
+    cav = rep["normal_fix"].get("cavities", {"added": 0, "removed": 0})
+    assert len(fit.V) == (len(P) + sf["inserted"] + rep["normal_fix"]["inserted"]
+                          + cav["added"] - cav["removed"])
+    assert sf["inserted"] <= 0.25 * len(P)                 # the fit's budget
 
 
 def test_delaunay_samples_are_completed_too(limbs):
