@@ -159,6 +159,9 @@ def run(args):
             f"genus {r.report['genus']}"
             + (f", {r.report['normal_flips']} faces facing backwards"
                if "normal_flips" in r.report else "")
+            + (f"; {r.report['surface_fit']['inserted']} points added to follow "
+               f"the surface to {100 * r.report['surface_fit']['tolerance']:g}%"
+               if r.report.get("surface_fit", {}).get("inserted") else "")
         )
     return EXIT_OK
 

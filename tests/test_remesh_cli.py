@@ -31,7 +31,7 @@ def test_remesh_grid_report_and_picture(tmp_path):
     assert pic.stat().st_size > 10_000
 
 
-def test_remesh_uv_and_delaunay(tmp_path):
+def test_remesh_uv_and_delaunay(tmp_path, capsys):
     out = tmp_path / "uv.obj"
     assert main(["remesh", str(bundled_mesh()), "--grid", "uv:10x20", "-o",
                  str(out), "-q", "--tolerance", "0"]) == 0
@@ -43,10 +43,12 @@ def test_remesh_uv_and_delaunay(tmp_path):
     with np.load(out) as d:
         assert d["V"].shape == d["S"].shape == (800, 3)
         validate_mesh(d["V"], d["F"])
-    # by default points are added where 800 are too few for the surface
+    # by default points are added where 800 are too few for the surface,
+    # and the summary says how many
     out = tmp_path / "d2.npz"
     assert main(["remesh", str(bundled_mesh()), "--delaunay", "800",
-                 "--sampling", "area", "-o", str(out), "-q"]) == 0
+                 "--sampling", "area", "-o", str(out)]) == 0
+    assert "points added to follow the surface to 0.5%" in capsys.readouterr().out
     with np.load(out) as d:
         assert d["V"].shape == d["S"].shape and len(d["V"]) > 800
         validate_mesh(d["V"], d["F"])
