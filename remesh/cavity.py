@@ -161,6 +161,47 @@ def _triangulate_around(k, W, C, okq, scq):
     return value, tris, fan
 
 
+def _as_disc(G, faces):
+    """``faces`` grown into a disc where it can be: the faces it encloses
+    (every part of the rest but the largest) and the stars of vertices where
+    its boundary pinches are added.  Returns the faces (sorted)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    faces = np.unique(faces)
+    m = len(G)
+    for _ in range(4):
+        inside = np.zeros(m, dtype=bool)
+        inside[faces] = True
+        # the rest, in parts joined across edges
+        e = np.concatenate([G[:, [0, 1]], G[:, [1, 2]], G[:, [2, 0]]])
+        f = np.tile(np.arange(m), 3)
+        key = np.minimum(e[:, 0], e[:, 1]) * (G.max() + 1) + np.maximum(e[:, 0], e[:, 1])
+        o = np.argsort(key, kind="stable")
+        a, b = f[o][0::2], f[o][1::2]
+        keep = ~inside[a] & ~inside[b]
+        graph = coo_matrix((np.ones(int(keep.sum())), (a[keep], b[keep])), shape=(m, m))
+        _, lab = connected_components(graph, directed=False)
+        rest = ~inside
+        sizes = np.bincount(lab[rest], minlength=lab.max() + 1)
+        enclosed = rest & (lab != np.argmax(sizes))
+        grown = np.union1d(faces, np.flatnonzero(enclosed))
+        # pinched boundary vertices: their whole star joins
+        T = G[grown]
+        be = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
+        n = G.max() + 1
+        k1 = be[:, 0] * n + be[:, 1]
+        bnd = be[~np.isin(k1, be[:, 1] * n + be[:, 0])]
+        start, count = np.unique(bnd[:, 0], return_counts=True)
+        pinch = start[count > 1]
+        if len(pinch):
+            grown = np.union1d(grown, np.flatnonzero(np.isin(G, pinch).any(axis=1)))
+        if len(grown) == len(faces):
+            break
+        faces = grown
+    return faces
+
+
 def _cavities(G, f, max_rings):
     """Discs of faces around face ``f``, smallest first: ``f`` grown by
     whole vertex stars (1 to ``max_rings`` times) and by faces sharing an
@@ -218,7 +259,7 @@ def _inside_points(S, P, T, limit):
 
 def retriangulate_backward(V0, F0, S, P, G, X, face, bary, *, locator,
                            orientation=1, max_rings=3, max_polygon=60,
-                           max_steiner=24):
+                           max_steiner=24, max_passes=3):
     """Re-triangulate around each backward face, dropping inner vertices.
 
     Parameters
@@ -242,6 +283,9 @@ def retriangulate_backward(V0, F0, S, P, G, X, face, bary, *, locator,
         When the polygon alone has no allowed triangulation, one vertex
         inside it is kept: one of the cavity's own, or one of at most this
         many original vertices inside it (added, pulled back exactly).
+    max_passes : int, default: 3
+        Passes over the faces still backward (each pass stops the repair
+        when it mends none).
 
     Returns
     -------
@@ -261,36 +305,46 @@ def retriangulate_backward(V0, F0, S, P, G, X, face, bary, *, locator,
     ref = (V0, F0, orientation, locator)
     back = np.flatnonzero(~_agree(*ref, P, X, G))
     report = {"initial": int(len(back)), "replaced": 0, "removed": 0, "added": 0}
-    for f in back.tolist():
-        if not alive[f]:
-            continue
-        live = np.flatnonzero(alive)
-        Gl = G[live]
-        fl = int(np.searchsorted(live, f))
-        if _agree(*ref, P, X, Gl[[fl]])[0]:
-            continue                               # mended by an earlier cavity
-        for cav in _cavities(Gl, fl, max_rings):
-            poly = _boundary_cycle(Gl, cav)
-            if poly is None or len(poly) > max_polygon:
+    for _ in range(max_passes):
+        # a face no cavity could mend may be mendable once its neighbours'
+        # cavities were triangulated again: another pass over those left
+        before = report["replaced"]
+        for f in back.tolist():
+            if not alive[f]:
                 continue
-            new = _fill(ref, S, P, X, Gl[cav], poly, max_steiner)
-            if new is None:
-                continue
-            tris, q = new
-            if q is not None:                       # an original vertex kept
-                row = np.flatnonzero((F0 == q).any(axis=1))[0]
-                b = (F0[row] == q).astype(np.float64)
-                P = np.vstack([P, S[q]])
-                X = np.vstack([X, V0[q]])
-                face = np.append(face, row)
-                bary = np.vstack([bary, b])
-                tris = np.where(tris < 0, len(P) - 1, tris)
-                report["added"] += 1
-            alive[live[cav]] = False
-            G = np.vstack([G, tris])
-            alive = np.concatenate([alive, np.ones(len(tris), dtype=bool)])
-            report["replaced"] += 1
+            live = np.flatnonzero(alive)
+            Gl = G[live]
+            fl = int(np.searchsorted(live, f))
+            if _agree(*ref, P, X, Gl[[fl]])[0]:
+                continue                               # mended by an earlier cavity
+            for cav in _cavities(Gl, fl, max_rings):
+                poly = _boundary_cycle(Gl, cav)
+                if poly is None:
+                    cav = _as_disc(Gl, cav)
+                    poly = _boundary_cycle(Gl, cav)
+                if poly is None or len(poly) > max_polygon:
+                    continue
+                new = _fill(ref, S, P, X, Gl[cav], poly, max_steiner)
+                if new is None:
+                    continue
+                tris, q = new
+                if q is not None:                       # an original vertex kept
+                    row = np.flatnonzero((F0 == q).any(axis=1))[0]
+                    b = (F0[row] == q).astype(np.float64)
+                    P = np.vstack([P, S[q]])
+                    X = np.vstack([X, V0[q]])
+                    face = np.append(face, row)
+                    bary = np.vstack([bary, b])
+                    tris = np.where(tris < 0, len(P) - 1, tris)
+                    report["added"] += 1
+                alive[live[cav]] = False
+                G = np.vstack([G, tris])
+                alive = np.concatenate([alive, np.ones(len(tris), dtype=bool)])
+                report["replaced"] += 1
+                break
+        if report["replaced"] == before:
             break
+        back = np.flatnonzero(alive)[~_agree(*ref, P, X, G[alive])]
     G = G[alive]
     used = np.zeros(len(P), dtype=bool)
     used[G.ravel()] = True

@@ -177,3 +177,24 @@ def test_a_vertex_inside_is_kept_when_the_polygon_alone_cannot_be_filled():
     value, tris, fan = _triangulate_around(k, W, C, okq, scq)
     assert value == 0.5 and tris == []
     assert sorted(fan) == [(0, 1), (1, 2), (2, 3), (3, 0)]
+
+
+def test_a_cavity_with_a_hole_or_a_pinch_is_grown_into_a_disc():
+    from remesh.cavity import _as_disc, _boundary_cycle
+
+    _, G = icosphere(3)
+    star = np.flatnonzero((G == 0).any(axis=1))             # faces round vertex 0
+    ring = np.unique(G[star])
+    two = np.flatnonzero(np.isin(G, ring).any(axis=1))      # two rings round it
+    annulus = np.setdiff1d(two, star)
+    assert _boundary_cycle(G, annulus) is None              # two boundary loops
+    disc = _as_disc(G, annulus)
+    assert np.array_equal(disc, two) and _boundary_cycle(G, disc) is not None
+    # two faces sharing only a vertex: the boundary pinches there
+    f0 = star[0]
+    shares = (np.isin(G, G[f0]).sum(axis=1) == 1)
+    f1 = int(np.flatnonzero(shares)[0])
+    pinched = np.array([f0, f1])
+    assert _boundary_cycle(G, pinched) is None
+    grown = _as_disc(G, pinched)
+    assert _boundary_cycle(G, grown) is not None and np.isin(pinched, grown).all()
