@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .pulled_triangulation import min_angles, sphere_dets
+from .pulled_triangulation import min_angles, sphere_dets, surface_agreement
 
 __all__ = ["retriangulate_backward"]
 
@@ -28,17 +28,14 @@ _MIN_DET = 1e-15
 
 
 def _agree(V0, F0, orientation, locator, P, X, T):
-    """Cosine-free agreement test: True where triangle ``T`` (indices into
-    ``P``/``X``, wound outward on the sphere) faces the way of the original
-    face under its sphere centroid."""
-    c = P[T].sum(axis=1)
-    c /= np.linalg.norm(c, axis=1)[:, None]
-    face, _ = locator.locate(c)
-    tri = V0[F0[face]]
-    n0 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) * orientation
-    Xt = X[T]
-    n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0]) * orientation
-    return np.einsum("ij,ij->i", n0, n1) > 0
+    """True where triangle ``T`` (indices into ``P``/``X``, wound outward on
+    the sphere) faces the way of the original surface under it."""
+    return _agree_corners(V0, F0, orientation, locator, P[T], X[T])
+
+
+def _agree_corners(V0, F0, orientation, locator, Pt, Xt):
+    """:func:`_agree` of triangles given by their corners ``(k, 3, 3)``."""
+    return surface_agreement(V0, F0, orientation, locator, Pt, Xt)[0] > 0
 
 
 def _boundary_cycle(G, faces):
@@ -224,17 +221,6 @@ def _cavities(G, f, max_rings):
         out.append(faces)
     out.sort(key=len)
     return out
-
-
-def _agree_corners(V0, F0, orientation, locator, Pt, Xt):
-    """:func:`_agree` of triangles given by their corners ``(k, 3, 3)``."""
-    c = Pt.sum(axis=1)
-    c /= np.linalg.norm(c, axis=1)[:, None]
-    face, _ = locator.locate(c)
-    tri = V0[F0[face]]
-    n0 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) * orientation
-    n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0]) * orientation
-    return np.einsum("ij,ij->i", n0, n1) > 0
 
 
 def _inside_points(S, P, T, limit):

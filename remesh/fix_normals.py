@@ -53,6 +53,7 @@ from .pulled_triangulation import (
     sphere_dets,
     star_candidates,
     star_incidences,
+    surface_agreement,
 )
 
 __all__ = ["fix_normals"]
@@ -80,15 +81,7 @@ def _agree(V0, F0, orientation, locator, P, X, T, limit=None):
 def _agree_corners(V0, F0, orientation, locator, Pt, Xt, limit=None):
     """:func:`_agree` of triangles given by their corners, ``(k, 3, 3)``
     arrays on the sphere (``Pt``) and on the surface (``Xt``)."""
-    c = Pt.sum(axis=1)
-    c /= np.linalg.norm(c, axis=1)[:, None]
-    face, bary = locator.locate(c)
-    tri = V0[F0[face]]
-    n0 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) * orientation
-    n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0])
-    den = np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
-    dot = np.einsum("ij,ij->i", n0, n1)
-    cos = np.where(den > 0, dot / np.where(den > 0, den, 1.0), 0.0)
+    cos, face, bary = surface_agreement(V0, F0, orientation, locator, Pt, Xt)
     if limit is not None:
         # a triangle whose centroid lies farther than ``limit`` from the
         # surface point under it (it bridges across a fold or cuts a tip

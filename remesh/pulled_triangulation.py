@@ -36,7 +36,7 @@ import numpy as np
 
 from spherical.sphere.pull_back import interpolate
 
-__all__ = ["choose_moves", "star_incidences", "star_candidates", "candidate_stars",
+__all__ = ["surface_agreement", "choose_moves", "star_incidences", "star_candidates", "candidate_stars",
            "PulledTriangulation", "AGREE", "MIN_DET", "sphere_dets",
            "min_angles", "half_edge_twins", "match", "match_touching"]
 
@@ -73,6 +73,30 @@ def min_angles(Xt):
     den = 2.0 * np.sqrt(b2 * c2)
     cosang = np.where(den > 0, (b2 + c2 - a2) / np.where(den > 0, den, 1.0), 1.0)
     return np.arccos(np.clip(cosang, -1.0, 1.0))
+
+
+def surface_agreement(V0, F0, orientation, locator, Pt, Xt):
+    """How far each new triangle faces the way of the surface under it.
+
+    ``Pt`` and ``Xt`` are the triangles' corners ``(k, 3, 3)`` on the sphere
+    (wound outward there) and on the surface; the reference is the face of
+    the original ``(V0, F0)`` (wound as ``orientation`` says) under each
+    triangle's sphere centroid, found with ``locator``.  Returns the cosine
+    between the two normals (0 for a degenerate triangle; ``<= 0`` is a face
+    facing backwards), and that original face and the centroid's
+    barycentric coordinates in it.
+    """
+    if len(Pt) == 0:
+        return np.empty(0), np.empty(0, dtype=np.int64), np.empty((0, 3))
+    c = Pt.sum(axis=1)
+    c /= np.linalg.norm(c, axis=1)[:, None]
+    under, bary = locator.locate(c)
+    tri = V0[F0[under]]
+    n0 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) * orientation
+    n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0])
+    den = np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
+    dot = np.einsum("ij,ij->i", n0, n1)
+    return np.where(den > 0, dot / np.where(den > 0, den, 1.0), 0.0), under, bary
 
 
 def vertex_sharpness(V, F, U):
@@ -169,9 +193,9 @@ class PulledTriangulation:
         self.locator = locator
         self.orientation = orientation
         tri = V0[F0]
-        self.N0 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) * orientation
-        nn = np.linalg.norm(self.N0, axis=1)
-        self.U0 = self.N0 / np.where(nn > 0, nn, 1.0)[:, None]
+        n0 = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]) * orientation
+        nn = np.linalg.norm(n0, axis=1)
+        self.U0 = n0 / np.where(nn > 0, nn, 1.0)[:, None]
         self.sharpness = vertex_sharpness(V0, F0, self.U0)
         self.P = np.array(P, dtype=np.float64)
         self.X = np.array(X, dtype=np.float64)
@@ -191,16 +215,8 @@ class PulledTriangulation:
     def agreement_corners(self, Pt, Xt):
         """:meth:`agreement` of triangles given by their corners, ``(k, 3, 3)``
         on the sphere (``Pt``) and on the surface (``Xt``)."""
-        if len(Pt) == 0:
-            return np.empty(0)
-        c = Pt.mean(axis=1)
-        c /= np.linalg.norm(c, axis=1)[:, None]
-        under, _ = self.locator.locate(c)
-        n0 = self.N0[under]
-        n1 = np.cross(Xt[:, 1] - Xt[:, 0], Xt[:, 2] - Xt[:, 0])
-        den = np.linalg.norm(n0, axis=1) * np.linalg.norm(n1, axis=1)
-        dot = np.einsum("ij,ij->i", n0, n1)
-        return np.where(den > 0, dot / np.where(den > 0, den, 1.0), 0.0)
+        return surface_agreement(self.V0, self.F0, self.orientation,
+                                 self.locator, Pt, Xt)[0]
 
     def backward(self):
         """Indices of the faces facing backwards (ascending)."""

@@ -198,3 +198,21 @@ def test_a_cavity_with_a_hole_or_a_pinch_is_grown_into_a_disc():
     assert _boundary_cycle(G, pinched) is None
     grown = _as_disc(G, pinched)
     assert _boundary_cycle(G, grown) is not None and np.isin(pinched, grown).all()
+
+
+def test_the_cavity_step_reads_an_inward_wound_original_the_same_way(creature, pulled):
+    # the sphere triangulation is wound outward on the sphere whatever the
+    # original's winding: the same repair must come out of the reversed mesh
+    from remesh.cavity import retriangulate_backward
+
+    V, F, S = creature
+    loc, P, G, pb = pulled
+    ref = retriangulate_backward(V, F, S, P, G, pb.points, pb.face, pb.bary,
+                                 locator=loc)
+    Fi = F[:, ::-1].copy()
+    loci = SphereLocator(S, Fi, orientation=-1)
+    pbi = pull_back(V, Fi, S, P, locator=loci, orientation=-1)
+    inv = retriangulate_backward(V, Fi, S, P, G, pbi.points, pbi.face, pbi.bary,
+                                 locator=loci, orientation=-1)
+    assert inv[-1] == ref[-1] and inv[-1]["initial"] > 0
+    assert np.array_equal(inv[1], ref[1])
