@@ -167,15 +167,16 @@ def _as_disc(G, faces):
 
     faces = np.unique(faces)
     m = len(G)
+    # the two faces of each edge (the triangulation is closed)
+    e = np.concatenate([G[:, [0, 1]], G[:, [1, 2]], G[:, [2, 0]]])
+    f = np.tile(np.arange(m), 3)
+    key = np.minimum(e[:, 0], e[:, 1]) * (G.max() + 1) + np.maximum(e[:, 0], e[:, 1])
+    o = np.argsort(key, kind="stable")
+    a, b = f[o][0::2], f[o][1::2]
     for _ in range(4):
         inside = np.zeros(m, dtype=bool)
         inside[faces] = True
         # the rest, in parts joined across edges
-        e = np.concatenate([G[:, [0, 1]], G[:, [1, 2]], G[:, [2, 0]]])
-        f = np.tile(np.arange(m), 3)
-        key = np.minimum(e[:, 0], e[:, 1]) * (G.max() + 1) + np.maximum(e[:, 0], e[:, 1])
-        o = np.argsort(key, kind="stable")
-        a, b = f[o][0::2], f[o][1::2]
         keep = ~inside[a] & ~inside[b]
         graph = coo_matrix((np.ones(int(keep.sum())), (a[keep], b[keep])), shape=(m, m))
         _, lab = connected_components(graph, directed=False)
@@ -210,13 +211,14 @@ def _cavities(G, f, max_rings):
         faces = np.flatnonzero(np.isin(G, verts).any(axis=1))
         out.append(faces)
     faces = np.array([f])
+    n = G.max() + 1
+    Ga = np.sort(np.stack([G[:, [0, 1]], G[:, [1, 2]], G[:, [2, 0]]], axis=1), axis=2)
+    Gkeys = Ga[..., 0] * n + Ga[..., 1]                   # every face's edges
     for _ in range(2 * max_rings):
         T = G[faces]
         e = np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), axis=1)
-        n = G.max() + 1
         keys = e[:, 0] * n + e[:, 1]
-        Ga = np.sort(np.stack([G[:, [0, 1]], G[:, [1, 2]], G[:, [2, 0]]], axis=1), axis=2)
-        hit = np.isin(Ga[..., 0] * n + Ga[..., 1], keys).any(axis=1)
+        hit = np.isin(Gkeys, keys).any(axis=1)
         faces = np.flatnonzero(hit)
         out.append(faces)
     out.sort(key=len)
