@@ -53,6 +53,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from spherical.mesh.geometry import unit_rows
+
 from .conform_original import conform_to_original
 from .pulled_triangulation import (
     AGREE,
@@ -303,10 +305,6 @@ def _quad(T, h):
             T.G[g, (kt + 2) % 3])
 
 
-def _unit(Q):
-    return Q / np.linalg.norm(Q, axis=-1)[..., None]
-
-
 def _star_corners(kind, P, X, idx, Pq, Xq):
     """Corners of the triangles around a new point ``q``: ``kind`` 0 puts it
     in the quadrilateral ``a, b, c, d`` of an edge (four triangles), 1 inside
@@ -365,15 +363,15 @@ def refine_faces(T, faces):
     pts = [T.arc_points(a3, b3, tb), T.arc_points(a3, b3, tl)]
     pts += [T.arc_points(a3, b3, np.full(3 * q, w)) for w in (0.5, 0.3, 0.7)]
     for w in (0.5, 1.0, 2.0):
-        pts += [_unit(P[A] + P[B] + w * P[C]), _unit(P[A] + P[B] + w * P[D])]
+        pts += [unit_rows(P[A] + P[B] + w * P[C]), unit_rows(P[A] + P[B] + w * P[D])]
     Qe = np.stack(pts, axis=1)
     ne = Qe.shape[1]
     # points inside the face, (q, s2, 3)
     G = T.G[faces]
     Pf = P[G]
-    fp = [_unit(Pf.sum(axis=1))]
+    fp = [unit_rows(Pf.sum(axis=1))]
     for k in range(3):
-        fp.append(_unit(Pf.sum(axis=1) + Pf[:, k]))
+        fp.append(unit_rows(Pf.sum(axis=1) + Pf[:, k]))
     # sharp original vertices inside the face
     cf = np.concatenate([fs.reshape(q, -1), T.face[G]], axis=1)
     cv = T.F0[cf].reshape(q, -1)
@@ -613,7 +611,7 @@ def _region(T, faces, *, rings=1):
                   [1, 1, 2], [1, 1, 0], [0, 1, 1], [1, 0, 1], [4, 1, 1], [1, 4, 1],
                   [1, 1, 4], [3, 3, 1], [1, 3, 3], [3, 1, 3]], dtype=np.float64)
     Q = np.einsum("sk,fkj->fsj", w, T.P[T.G[faces]]).reshape(-1, 3)
-    under, _ = T.locator.locate(_unit(Q))
+    under, _ = T.locator.locate(unit_rows(Q))
     region = np.unique(under)
     n = len(T.V0)
     for _ in range(rings):

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from spherical.mesh.geometry import bbox_diagonal, unit_rows
 from spherical.sphere.pull_back import pull_back
 
 from .defaults import TOLERANCE
@@ -83,15 +84,6 @@ def check_tolerance(tolerance):
     return t if t > 0 else None
 
 
-def diagonal(V):
-    """Length of the bounding-box diagonal of the points ``V``."""
-    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
-
-
-def _unit(P):
-    return P / np.linalg.norm(P, axis=1)[:, None]
-
-
 def fit_to_surface(V0, F0, S, P, G, X, face, bary, *, locator, orientation,
                    tolerance, max_rounds=8, max_insert=0.25):
     """Refine a pulled-back sphere triangulation until it follows the surface.
@@ -130,7 +122,7 @@ def fit_to_surface(V0, F0, S, P, G, X, face, bary, *, locator, orientation,
         ``initial_deviation`` and ``deviation`` (the largest of both
         deviations before and after, as a fraction of the diagonal).
     """
-    diag = diagonal(V0)
+    diag = bbox_diagonal(V0)
     limit = tolerance * diag
     budget = int(max_insert * len(P))
     inserted = 0
@@ -159,7 +151,7 @@ def fit_to_surface(V0, F0, S, P, G, X, face, bary, *, locator, orientation,
         worst = max(worst, float(dmax.max(initial=0.0)))
         # faces whose centroid lies far from the surface point under it (a
         # face bridging across a fold can pass close to other surface parts)
-        centres = _unit(P[G].sum(axis=1))
+        centres = unit_rows(P[G].sum(axis=1))
         under = pull_back(V0, F0, S, centres, locator=locator,
                           orientation=orientation)
         df = np.linalg.norm(under.points - X[G].mean(axis=1), axis=1)
@@ -177,7 +169,7 @@ def fit_to_surface(V0, F0, S, P, G, X, face, bary, *, locator, orientation,
         order = np.argsort(-np.concatenate(cand_dev), kind="stable")
         _, pick = np.unique(cf[order], return_index=True)
         pick = np.sort(pick)[: budget - inserted]        # the farthest first
-        Q = _unit(np.vstack(cand_point)[order[pick]])
+        Q = unit_rows(np.vstack(cand_point)[order[pick]])
         if len(Q) == 0:
             break
         from scipy.spatial import cKDTree

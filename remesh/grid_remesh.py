@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from spherical.mesh.geometry import bbox_diagonal
 from spherical.mesh.icosphere import icosphere
 from spherical.mesh.uv_sphere import uv_sphere
 from spherical.sphere.pull_back import pull_back
@@ -14,7 +15,6 @@ from .fit_surface import (
     REPAIR_SLACK,
     TOLERANCE,
     check_tolerance,
-    diagonal,
     fit_to_surface,
 )
 from .fix_normals import fix_normals as repair_normals
@@ -178,7 +178,7 @@ def _fit_and_repair(check, S, loc, arrays, *, tolerance, insert, max_rounds):
         P, G, X, face, bary, fit = fit_to_surface(
             V0, F0, S, P, G, X, face, bary, locator=loc, orientation=o,
             tolerance=tolerance)
-    limit = None if tolerance is None else REPAIR_SLACK * tolerance * diagonal(V0)
+    limit = None if tolerance is None else REPAIR_SLACK * tolerance * bbox_diagonal(V0)
     P, G, X, face, bary, fix = repair_normals(
         V0, F0, P, G, X, face, bary, locator=loc, orientation=o,
         max_rounds=max_rounds, limit=limit)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from spherical.mesh.geometry import bbox_diagonal
 from spherical.mesh.validate import check_arrays, mesh_info
 
 from .sample_sphere import sample_faces
@@ -103,7 +104,7 @@ def remesh_quality(V0, F0, V1, F1, *, normal_flips=None, samples=20000, seed=0):
     """
     V0, F0 = check_arrays(V0, F0)
     V1, F1 = check_arrays(V1, F1)
-    diag = float(np.linalg.norm(V0.max(axis=0) - V0.min(axis=0)))
+    diag = bbox_diagonal(V0)
     haus, mean = surface_distances(V0, F0, V1, F1, samples=samples, seed=seed)
     ang = triangle_angles(V1, F1)
     info = mesh_info(V1, F1)

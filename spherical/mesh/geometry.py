@@ -13,7 +13,7 @@ import numpy as np
 
 from . import errors
 
-__all__ = ["cross", "norms", "face_normals", "double_areas", "igl_arrays",
+__all__ = ["cross", "unit_rows", "bbox_diagonal", "norms", "face_normals", "double_areas", "igl_arrays",
            "vertex_masses", "vertex_areas", "distinct_rows"]
 
 
@@ -48,6 +48,16 @@ def cross(u, w):
     out[:, 1] = u[:, 2] * w[:, 0] - u[:, 0] * w[:, 2]
     out[:, 2] = u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0]
     return out
+
+
+def unit_rows(x):
+    """Each vector along the last axis of ``x`` divided by its length."""
+    return x / np.linalg.norm(x, axis=-1)[..., None]
+
+
+def bbox_diagonal(V):
+    """Length of the diagonal of the bounding box of the points ``V``."""
+    return float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
 
 
 def norms(x):

@@ -14,7 +14,7 @@ import numpy as np
 
 from . import errors
 from .errors import SHOW, first_indices
-from .geometry import distinct_rows, face_normals, norms
+from .geometry import bbox_diagonal, distinct_rows, face_normals, norms
 from .topology import (
     directed_edges,
     edge_loops,
@@ -587,7 +587,7 @@ def _analyse(V, F, *, zero_area_tol=1e-12):
     info = {"n_vertices": n, "n_faces": m}
     problems = []
 
-    diag = float(np.linalg.norm(V.max(axis=0) - V.min(axis=0)))
+    diag = bbox_diagonal(V)
     info["bbox_diagonal"] = diag
 
     # repeated indices
