@@ -60,9 +60,12 @@ def test_stops_by_tolerance_and_never_raises_the_energy(creature_map):
 def test_the_map_depends_on_the_geometry_only(small_creature):
     # a rotated copy with renumbered vertices gets the same map up to a
     # rotation of the sphere: every choice (the collapses, the order of the
-    # sweeps) is made from the geometry.  Round-off from the order of
-    # summation is amplified level by level (1e-14 at the coarse levels) as
-    # the sweeps stop short of convergence, so the maps agree to 1e-2 here
+    # sweeps) is made from the geometry.  Round-off (1e-15 at the coarse
+    # levels) is amplified at the discrete choices of the fine levels (where
+    # a vertex goes back: its ring's mean when that lies in its kernel) and
+    # by the over-relaxed sweeps, which stop short of convergence in a flat
+    # valley of the energy, so the maps agree to about 1e-2 here, as closely
+    # as the same mesh mapped with 39 sweeps per level instead of 40
     # (exactly on a smoother mesh: tests/test_correspond.py, where the
     # numbering's order made them differ by 2% of the diagonal).
     V, F = small_creature
@@ -72,7 +75,8 @@ def test_the_map_depends_on_the_geometry_only(small_creature):
     S1 = balanced_map(V, F).S
     S2 = balanced_map((V @ Q.T)[perm], inv[F]).S[inv]
     R, _ = Rotation.align_vectors(S2, S1)
-    assert np.abs(R.apply(S1) - S2).max() < 0.05
+    d = np.linalg.norm(R.apply(S1) - S2, axis=1)
+    assert np.median(d) < 0.03 and d.max() < 0.2
 
 
 def test_inward_winding_and_inputs_untouched():
@@ -97,6 +101,7 @@ def test_a_tetrahedron_is_mapped():
     ({"sweeps": -1}, "sweeps"), ({"max_sweeps": 0}, "max_sweeps"),
     ({"tol": -1.0}, "tol"), ({"sweeps": True}, "sweeps"),
     ({"area_weight": 0.0}, "area_weight"), ({"area_weight": float("inf")}, "area_weight"),
+    ({"global_steps": -1}, "global_steps"), ({"global_steps": 2.0}, "global_steps"),
 ])
 def test_bad_options(kw, match):
     V, F = spherical.icosphere(1)
@@ -134,12 +139,40 @@ def test_rest_triangles_keep_fair_faces_and_the_target_areas():
     np.testing.assert_allclose(e[:5], e[:5, :1] * np.ones(3), rtol=1e-12)
 
 
-@pytest.mark.parametrize("area_weight", [1.0, 2.5])
-def test_the_compiled_sweep_makes_the_numpy_sweeps_steps(area_weight):
+def test_over_relaxed_sweeps_lower_the_energy_faster_and_flip_nothing():
+    # the same start as above: steps of 1.9 times the Newton step, halved
+    # until the star's energy drops, never raise the energy, never flip, and
+    # take more off per sweep here than plain steps
+    V, F = spherical.icosphere(3)
+    X0 = mobius_transform(V, [0.0, 0.0, 0.8])
+    en = SymmetricDirichlet(V, F)
+    out = {}
+    for omega in (1.0, 1.9):
+        X = X0.copy()
+        sweeps = LocalSweeps(en, len(V), omega=omega)
+        E = [en(X)[0]]
+        for _ in range(8):
+            sweeps.sweep(X)
+            E.append(en(X)[0])
+            assert independent_flips(X, F) == 0
+        assert np.all(np.diff(E) < 0)
+        out[omega] = E[-1]
+    assert out[1.9] < out[1.0]
+
+
+@pytest.mark.parametrize("omega", [0.9, 2.0, True])
+def test_over_relaxation_out_of_range(omega):
+    V, F = spherical.icosphere(1)
+    with pytest.raises(spherical.MeshError, match="omega"):
+        LocalSweeps(SymmetricDirichlet(V, F), len(V), omega=omega)
+
+
+@pytest.mark.parametrize("area_weight, omega", [(1.0, 1.0), (2.5, 1.0), (1.0, 1.9)])
+def test_the_compiled_sweep_makes_the_numpy_sweeps_steps(area_weight, omega):
     V, F = spherical.icosphere(3)
     X = mobius_transform(V, [0.3, 0.0, 0.6])
     en = SymmetricDirichlet(V, F, area_weight=area_weight)
-    sweeps = LocalSweeps(en, len(V))
+    sweeps = LocalSweeps(en, len(V), omega=omega)
     Xa, Xb = X.copy(), X.copy()
     for _ in range(5):
         assert sweeps.sweep(Xa, compiled=True) == sweeps.sweep(Xb, compiled=False)
@@ -256,3 +289,32 @@ def test_refinements_of_a_fair_map_keep_it():
     V, F = spherical.icosphere(3)
     r = spherical.parameterize(V * [1.5, 1.0, 0.8], F, method="tutte", refine="area")
     assert r.method == "tutte" and "balanced" not in r.reason
+
+
+def test_whole_mesh_steps_take_out_what_the_sweeps_leave(small_creature, creature_map):
+    # the sweeps stall along the limbs; the whole-mesh proxy steps after them
+    # lower the energy further, with no face flipped
+    V, F = small_creature
+    det = creature_map.details
+    assert det.global_steps >= 1
+    without = balanced_map(V, F, global_steps=0)
+    assert without.details.global_steps == 0
+    assert det.energy < without.details.energy
+    assert creature_map.report()["distortion"]["conformal"]["mean"] < \
+        without.report()["distortion"]["conformal"]["mean"]
+
+
+def test_proxy_descent_descends_flip_free_and_stops_by_gain():
+    from spherical.maps.refine_isometric import proxy_descent
+
+    V, F = spherical.icosphere(3)
+    X = mobius_transform(V, [0.0, 0.3, 0.7])
+    X0 = X.copy()
+    en = SymmetricDirichlet(V * np.array([1.5, 1.0, 0.8]), F)
+    Y, E = proxy_descent(en, X, steps=30, min_gain=1e-3)
+    assert np.array_equal(X, X0)  # the input is not modified
+    assert np.all(np.diff(E) < 0) and independent_flips(Y, F) == 0
+    assert np.allclose(np.linalg.norm(Y, axis=1), 1.0)
+    # it stopped because the last step gained little, not at the cap
+    assert len(E) - 1 < 30 and E[-2] - E[-1] < 1e-3 * E[-2]
+    assert all(a - b >= 1e-3 * a for a, b in zip(E[:-2], E[1:-1]))

@@ -9,7 +9,11 @@ strictly inside the spherical kernel of their one-ring
 (:func:`spherical.maps.progressive.coarse_to_fine`, bijective at every
 level), and after each level lowers the symmetric Dirichlet energy of that
 level's mesh (:mod:`spherical.maps.dirichlet`: angles and areas together)
-with flip-safe coloured Gauss-Seidel sweeps.  Every choice depends on the
+with flip-safe, over-relaxed, coloured Gauss-Seidel sweeps.  Sweeps move
+one ring per sweep; what they leave along a long limb (its image stretched
+around the base and not yet shrunk along its length) is taken out by a few
+whole-mesh proxy steps on the full mesh
+(:func:`spherical.maps.refine_isometric.proxy_descent`).  Every choice depends on the
 geometry only (:func:`spherical.maps.hierarchy.geometric_order`), so a
 rotated, renumbered copy of a mesh gets the same map.
 
@@ -51,6 +55,7 @@ from ..mesh.validate import prepare
 from .dirichlet import LocalSweeps, SymmetricDirichlet
 from .hierarchy import build_hierarchy, geometric_order
 from .progressive import coarse_to_fine
+from .refine_isometric import proxy_descent
 from .result import Details, finish
 
 __all__ = ["BalancedDetails", "balanced_map", "rest_triangles", "settle_extremes"]
@@ -74,6 +79,8 @@ class BalancedDetails(Details):
     energy_start, energy : float
         Symmetric Dirichlet energy (1 for an isometry) of the full mesh when
         its last vertices went back, and at the end.
+    global_steps : int
+        Whole-mesh steps taken after the final sweeps.
     stopped : str
         Why the final sweeps stopped: ``"tolerance"`` (the energy gained
         less than ``tol`` per sweep over the last five), ``"stationary"`` (no
@@ -85,13 +92,15 @@ class BalancedDetails(Details):
         sweeps, and after the last pass over them
         (:func:`settle_extremes`).
     history : list of float
-        The energy of the full mesh after each final sweep: the start's
-        less each sweep's decrease (not in the report).
+        The energy of the full mesh after each final sweep (the start's
+        less each sweep's decrease), then after each whole-mesh step (not in
+        the report).
     """
 
     levels: int
     sweeps: int = 0
     final_sweeps: int = 0
+    global_steps: int = 0
     energy_start: float = 0.0
     energy: float = 0.0
     stopped: str = "tolerance"
@@ -153,7 +162,13 @@ def rest_triangles(V, F, targets, *, original=None, fair=2.0, quality=0.5):
     return rest, float(keep.mean())
 
 
-_FINE = 0.125  # a level with more than this share of the faces is "fine"
+_FINE = 0.5  # a level with more than this share of the faces is "fine"
+_OMEGA = 1.9  # over-relaxation of the sweeps (LocalSweeps(omega=...))
+_GLOBAL_GAIN = 1e-3  # whole-mesh steps stop after one that gains less
+# ... and are taken only when the sweeps leave the energy above this (1: an
+# isometry): a nearly isometric map gains nothing visible from them, and each
+# costs a sparse factorisation of the whole mesh
+_GLOBAL_FROM = 1.25
 
 
 def area_ratios(V, F, X):
@@ -227,7 +242,7 @@ def _level_sweeps(n_sweeps, share):
 
 
 def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=1.0,
-                 progress=False):
+                 global_steps=8, progress=False):
     """Map a closed genus-0 mesh to the sphere with balanced distortion.
 
     Parameters
@@ -248,6 +263,11 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
     area_weight : float, default: 1.0
         ``alpha`` of the energy ``|J|^2 + alpha |J^-1|^2``: above 1 areas
         weigh more than angles.
+    global_steps : int, default: 8
+        After the full mesh's sweeps, if they left the energy above 1.25 (1
+        for an isometry), at most this many whole-mesh proxy steps
+        (:func:`spherical.maps.refine_isometric.proxy_descent`), until one
+        gains less than 0.1% of the energy; 0: none.
     progress : bool, default: False
         Show a tqdm progress bar.
 
@@ -283,7 +303,8 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
     """
     t0 = time.perf_counter()
     check = prepare(V, F)
-    for name, value, low in (("sweeps", sweeps, 0), ("max_sweeps", max_sweeps, 1)):
+    for name, value, low in (("sweeps", sweeps, 0), ("max_sweeps", max_sweeps, 1),
+                             ("global_steps", global_steps, 0)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
             raise errors.MeshError(f"{name} must be an integer >= {low}, found {value!r}")
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol >= 0:
@@ -327,7 +348,8 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
                 near[st.removed] = True
                 near[Fa[near[Fa].any(axis=1)].ravel()] = True
                 movable = near[verts]
-            local = LocalSweeps(energy, len(verts), movable, priority=rank[verts])
+            local = LocalSweeps(energy, len(verts), movable, priority=rank[verts],
+                                omega=_OMEGA)
             Xl = st.X[verts]
             Xl /= np.linalg.norm(Xl, axis=1)[:, None]
             if not st.final:
@@ -362,6 +384,12 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
                     stopped = "tolerance"
                     break
             details.final_sweeps = len(hist) - 1
+            if global_steps and E > _GLOBAL_FROM:
+                Xl, eg = proxy_descent(energy, Xl, steps=global_steps, min_gain=_GLOBAL_GAIN)
+                details.global_steps = len(eg) - 1
+                hist.extend(eg[1:])
+                if bar is not None:
+                    bar.set_postfix(energy=f"{eg[-1]:.4g}")
             details.energy = energy(Xl)[0]
             details.stopped, details.history = stopped, hist
             st.X[verts] = Xl
@@ -377,4 +405,4 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
     return finish(check, S / np.linalg.norm(S, axis=1)[:, None], method="balanced",
                   details=details, started=t0,
                   options=dict(sweeps=sweeps, tol=tol, max_sweeps=max_sweeps,
-                               area_weight=area_weight))
+                               area_weight=area_weight, global_steps=global_steps))

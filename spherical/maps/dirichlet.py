@@ -24,6 +24,7 @@ import os
 
 import numpy as np
 
+from ..mesh import errors
 from ..mesh.geometry import cross
 from ..mesh.topology import colour_classes, vertex_colouring
 from ..mesh.weights import halfedge_cotangents
@@ -172,6 +173,12 @@ class LocalSweeps:
         sweeps depend on the geometry, not on the vertex numbering (pass
         :func:`spherical.maps.hierarchy.geometric_order` to break its ties
         by position too).
+    omega : float, default: 1.0
+        Over-relaxation: each vertex first tries ``omega`` times its Newton
+        step, then halves it (``1 <= omega < 2``).  Point relaxation removes
+        smooth, long-range errors slowly (a limb whose image must stretch
+        around its base and shrink along its length relaxes one ring per
+        sweep); over-relaxed steps carry them further per sweep.
 
     Notes
     -----
@@ -185,11 +192,16 @@ class LocalSweeps:
     definite by raising its smaller eigenvalue.  The step is halved, vertex
     by vertex, until the star's energy decreases with every face positively
     oriented; a vertex that finds no such step stays where it is.  So the
-    energy never increases and no face ever flips.
+    energy never increases and no face ever flips.  With ``omega > 1`` the
+    first trial is the over-relaxed step (successive over-relaxation), with
+    the same test.
     """
 
-    def __init__(self, energy, n, movable=None, priority=None):
+    def __init__(self, energy, n, movable=None, priority=None, omega=1.0):
+        if isinstance(omega, bool) or not 1.0 <= omega < 2.0:
+            raise errors.MeshError(f"omega must be in [1, 2), found {omega!r}")
         self.energy = energy
+        self.omega = float(omega)
         F, C = energy.F, energy.C
         self.classes = []
         if priority is None:
@@ -266,7 +278,8 @@ class LocalSweeps:
             al = float(self.energy.area_weight)
             for vs, f, loc, b, c, cab, cac, cbc in self.classes:
                 k, g = _kernel(X, vs, np.searchsorted(loc, np.arange(len(vs) + 1)),
-                               f, b, c, cab, cac, cbc, A, w, al, halvings, _GAIN)
+                               f, b, c, cab, cac, cbc, A, w, al, halvings, _GAIN,
+                               self.omega)
                 moved += int(k)
                 self.gained += float(g)
             return moved
@@ -299,7 +312,7 @@ class LocalSweeps:
             step = (-(S22 * G1 - S12 * G2) / dH)[:, None] * T1 + \
                 (-(S11 * G2 - S12 * G1) / dH)[:, None] * T2
             E0 = np.bincount(loc, e, k)
-            t = np.ones(k)
+            t = np.full(k, self.omega)
             todo = np.isfinite(step).all(axis=1)
             new = a0.copy()
             sel = np.flatnonzero(todo[loc])
@@ -339,7 +352,8 @@ def _corner_terms(X, a0, a1, a2, bj, cj, cab, cac, cbc, Ar):
     return D, det, x0, x1, x2, y0, y1, y2, q0, q1, q2
 
 
-def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, al, halvings, gain):
+def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, al, halvings, gain,
+                 omega):
     """The per-vertex Newton steps of one colour class, compiled: the same
     arithmetic as the numpy path of :meth:`LocalSweeps.sweep`, vertex by
     vertex (the vertices of a class share no face, so each may move at
@@ -402,7 +416,7 @@ def _sweep_class(X, vs, start, f, b, c, cab, cac, cbc, A, w, al, halvings, gain)
         st0, st1, st2 = d1 * u0 + d2 * s0, d1 * u1 + d2 * s1, d1 * u2 + d2 * s2
         if not (np.isfinite(st0) and np.isfinite(st1) and np.isfinite(st2)):
             continue
-        t = 1.0
+        t = omega
         for _ in range(halvings):
             p0, p1, p2 = a0 + t * st0, a1 + t * st1, a2 + t * st2
             pn = np.sqrt(p0 * p0 + p1 * p1 + p2 * p2)

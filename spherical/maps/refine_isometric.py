@@ -89,7 +89,7 @@ from .refine_area import refine_area
 from .refinement import check_iteration_options, check_start, start_map
 from .result import Details, finish
 
-__all__ = ["IsometricDetails", "refine_isometric"]
+__all__ = ["IsometricDetails", "proxy_descent", "refine_isometric"]
 
 _ARMIJO = 1e-4  # sufficient decrease, times the step and the slope
 _LINE_STEPS = 40  # halvings of the step per iteration
@@ -306,6 +306,69 @@ def _acceptable(en, Y):
     return not collapsed_mask(Y, en.F, 1e-12).any()
 
 
+def _line_search(en, X, D, E, slope, t):
+    """Halve the step ``t`` along the tangent displacements ``D`` until the
+    energy decreases by Armijo's rule with no face flipped or collapsed:
+    ``(Y, t)``, or ``(None, t)`` after ``_LINE_STEPS`` halvings."""
+    for _ in range(_LINE_STEPS):
+        Y = X + t * D
+        Y /= np.linalg.norm(Y, axis=1)[:, None]
+        E2, _ = en(Y)
+        if E2 <= E + _ARMIJO * t * slope and _acceptable(en, Y):
+            return Y, t
+        t *= 0.5
+    return None, t
+
+
+def proxy_descent(energy, X, *, steps=8, min_gain=1e-3):
+    """Whole-mesh proxy steps on a bijective map, until they gain little.
+
+    A vertex-by-vertex relaxation (:class:`spherical.maps.dirichlet.LocalSweeps`)
+    stalls on errors that span a whole part of the surface, such as a limb
+    whose image must at once stretch around its base and shrink along its
+    length: each sweep moves them by about one ring.  One sparse solve of the
+    proxy system (see the module docstring) moves every vertex together.
+
+    Parameters
+    ----------
+    energy : SymmetricDirichlet
+        The energy (any ``area_weight``; the proxy matrix is the one of
+        ``area_weight=1``, positive definite, so each step still descends).
+    X : (n, 3) numpy float64 array
+        A map with every face positively oriented; not modified.
+    steps : int, default: 8
+        At most this many steps.
+    min_gain : float, default: 1e-3
+        Stop after a step that lowered the energy by less than this share.
+
+    Returns
+    -------
+    X : (n, 3) numpy float64 array
+        The map after the steps (every face positively oriented, none
+        collapsed: each accepted state is checked).
+    energies : list of float
+        The energy before and after each step.
+    """
+    proxy = _Proxy(energy.F, len(X))
+    E, _, G = energy(X, grad=True)
+    energies = [E]
+    t = 1.0
+    for k in range(int(steps)):
+        D, slope = _direction(energy, proxy, X, G)
+        if not slope < 0:
+            break
+        Y, t = _line_search(energy, X, D, E, slope, min(1.0, 4.0 * t) if k else 1.0)
+        if Y is None:
+            break
+        X = Y
+        E_before = E
+        E, _, G = energy(X, grad=True)
+        energies.append(E)
+        if E_before - E < min_gain * E_before:
+            break
+    return X, energies
+
+
 def _iterate(en, proxy, X, iters, tol, bar=None, t_start=None, probe=False):
     """The refinement loop from the bijective map ``X``; ``probe``: stop
     with ``"short"`` when each of the first ``_PROBE`` steps is shorter than
@@ -324,14 +387,8 @@ def _iterate(en, proxy, X, iters, tol, bar=None, t_start=None, probe=False):
             it -= 1
             break
         t = min(1.0, 4.0 * t_prev) if it > 1 else 1.0
-        for _ in range(_LINE_STEPS):
-            Y = X + t * D
-            Y /= np.linalg.norm(Y, axis=1)[:, None]
-            E2, _ = en(Y)
-            if E2 <= E + _ARMIJO * t * slope and _acceptable(en, Y):
-                break
-            t *= 0.5
-        else:
+        Y, t = _line_search(en, X, D, E, slope, t)
+        if Y is None:
             short = probe and it <= _PROBE and max(history["step"]) < _SHORT_STEP
             stopped = "short" if short else "stalled"
             it -= 1
