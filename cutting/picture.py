@@ -14,9 +14,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from spherical.maps.picture import ANGLE_CMAP, AREA_CMAP
 from spherical.mesh.io import write_image
 from spherical.mesh.objects import to_polydata
-from spherical.mesh.render import add_log_scalars, log_annotations, offscreen_plotter
+from spherical.mesh.render import (
+    add_log_scalars,
+    angle_range,
+    log_annotations,
+    offscreen_plotter,
+    ratio_range,
+)
 from spherical.mesh.topology import unique_edges
 
 from .atlas import uv_face_distortion
@@ -67,12 +74,7 @@ def uv_picture(atlas, path, *, size=700, title=None):
     K, L, flipped = uv_face_distortion(atlas.V_cut, atlas.F_cut, atlas.uv)
     angle = np.log10(K)
     area = L / np.log(10.0)
-    finite = angle[np.isfinite(angle)]
-    hi = 10.0 ** float(np.percentile(finite, 99)) if len(finite) else 1.0
-    aclim = (1.0, max(hi, 1.0 + 1e-3))
-    fin = np.abs(area[np.isfinite(area)])
-    top = max(float(np.percentile(fin, 98)) if len(fin) else 0.0, np.log10(1.02))
-    rclim = (10.0 ** -top, 10.0 ** top)
+    aclim, rclim = angle_range(K), ratio_range(area)
     UV = np.column_stack([atlas.UV_cut, np.zeros(len(atlas.UV_cut))])
     B, lines = _seam_lines(atlas)
     r = atlas.report
@@ -85,8 +87,8 @@ def uv_picture(atlas, path, *, size=700, title=None):
     plotter = offscreen_plotter(shape=(1, 2), window_size=[3 * int(size), int(size)])
     try:
         for col, (name, values, lim, cmap, bar) in enumerate((
-                ("angle distortion", angle, aclim, "viridis", log_annotations(*aclim)),
-                ("area distortion", area, rclim, "RdBu_r",
+                ("angle distortion", angle, aclim, ANGLE_CMAP, log_annotations(*aclim)),
+                ("area distortion", area, rclim, AREA_CMAP,
                  log_annotations(*rclim, symmetric=True)))):
             plotter.subplot(0, col)
             add_log_scalars(plotter, to_polydata(UV, atlas.F_cut), values, name,

@@ -15,10 +15,12 @@ import spherical
 from spherical.maps.picture import ANGLE_CMAP, AREA_CMAP, PANELS, render_map
 from spherical.mesh import render as render_module
 from spherical.mesh.render import (
+    angle_range,
     log_annotations,
     log_ticks,
     principal_axes,
     ratio_labels,
+    ratio_range,
 )
 from spherical.sphere import subdivide as subdivide_module
 from spherical.sphere.subdivide import (
@@ -157,6 +159,21 @@ def test_log_ticks_are_readable():
     bar = log_annotations(0.01, 100.0, symmetric=True)
     assert "1" in bar.values() and "0.1" in bar.values() and "10" in bar.values()
     assert all(abs(k) < 2 for k in bar)  # none at the very ends of the bar
+
+
+def test_colour_ranges_of_both_pictures():
+    # the map picture and the uv picture share these: angle distortion from 1
+    # to its 99th percentile, area ratio symmetric about 1 at the 98th
+    # percentile of |log|, collapsed faces (nan, inf) ignored
+    K = np.concatenate([np.linspace(1.0, 3.0, 1001), [np.inf, np.nan]])
+    lo, hi = angle_range(K)
+    assert lo == 1.0 and hi == pytest.approx(np.percentile(K[:1001], 99))
+    assert angle_range(np.ones(10))[1] > 1.0  # a bar that is not empty
+    L = np.concatenate([np.linspace(-2.0, 1.0, 1001), [np.nan, -np.inf]])
+    lo, hi = ratio_range(L)
+    assert lo * hi == pytest.approx(1.0)
+    assert np.log10(hi) == pytest.approx(np.percentile(np.abs(L[:1001]), 98))
+    assert ratio_range(np.zeros(5))[1] == pytest.approx(1.02)
 
 
 def test_principal_axes_are_reproducible():

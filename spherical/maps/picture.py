@@ -21,9 +21,11 @@ from ..mesh.io import write_image
 from ..mesh.objects import to_polydata
 from ..mesh.render import (
     add_log_scalars,
+    angle_range,
     log_annotations,
     offscreen_plotter,
     principal_camera,
+    ratio_range,
 )
 from ..mesh.topology import unique_edges
 from ..sphere.subdivide import arcs_on_sphere, subdivide_on_sphere, subdivisions_for
@@ -47,35 +49,24 @@ _EDGES_UP_TO = 20000  # draw the edges of meshes with fewer faces
 
 
 def _measures(V, F, S, orientation):
-    from ..sphere.metrics import distortion, distortion_summary
+    from ..sphere.metrics import distortion_and_summary
 
-    d = distortion(V, F, S, orientation=orientation)
-    summary = distortion_summary(V, F, S, orientation=orientation)
-    return d, summary
+    return distortion_and_summary(V, F, S, orientation=orientation)
 
 
 def _angle_values(d, clim):
     """log10 of the conformal distortion (nan on collapsed faces), its range."""
-    bad = ~d.valid
-    K = np.where(bad, np.nan, d.conformal)
-    finite = K[np.isfinite(K)]
+    K = np.where(~d.valid, np.nan, d.conformal)
     if clim is None:
-        hi = float(np.percentile(finite, 99)) if len(finite) else 1.0
-        clim = (1.0, max(hi, 1.0 + 1e-3))
+        clim = angle_range(K)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.log10(K), clim
 
 
 def _area_values(d, clim):
     """log10 of the area ratio (nan on collapsed faces), a symmetric range."""
-    bad = ~d.valid
-    L = np.where(bad, np.nan, d.log_area_ratio / np.log(10.0))
-    finite = L[np.isfinite(L)]
-    if clim is None:
-        top = float(np.percentile(np.abs(finite), 98)) if len(finite) else 0.0
-        top = max(top, np.log10(1.02))
-        clim = (10.0 ** -top, 10.0 ** top)
-    return L, clim
+    L = np.where(~d.valid, np.nan, d.log_area_ratio / np.log(10.0))
+    return L, ratio_range(L) if clim is None else clim
 
 
 def render_map(V, F, S, path, *, orientation=1, title=None, seconds=None,

@@ -20,7 +20,8 @@ import sys
 import numpy as np
 
 __all__ = ["headless", "offscreen_plotter", "principal_axes", "principal_camera",
-           "log_ticks", "ratio_labels", "log_annotations", "add_log_scalars"]
+           "log_ticks", "ratio_labels", "log_annotations", "add_log_scalars",
+           "angle_range", "ratio_range"]
 
 _PROBED = False
 
@@ -238,6 +239,47 @@ def ratio_labels(values):
                 abs(float(t) - v) <= 1e-3 * abs(v) for t, v in zip(labels, values)):
             return labels
     return [f"{v:.9g}" for v in values]
+
+
+def angle_range(K):
+    """The colour range of a conformal distortion: 1 to its 99th percentile.
+
+    Parameters
+    ----------
+    K : array_like of float
+        Per-face conformal distortion (at least 1; non-finite values, as on
+        collapsed faces, are ignored).
+
+    Returns
+    -------
+    (lo, hi) : tuple of float
+        ``(1, p99)``, with ``hi`` a little above 1 when every face keeps
+        its angles.
+    """
+    K = np.asarray(K, dtype=np.float64)
+    finite = K[np.isfinite(K)]
+    hi = float(np.percentile(finite, 99)) if len(finite) else 1.0
+    return 1.0, max(hi, 1.0 + 1e-3)
+
+
+def ratio_range(log10_ratio):
+    """The colour range of a ratio that goes both ways (an area ratio).
+
+    Parameters
+    ----------
+    log10_ratio : array_like of float
+        Per-face ``log10`` of the ratio (non-finite values are ignored).
+
+    Returns
+    -------
+    (lo, hi) : tuple of float
+        ``(1 / t, t)`` with ``log10 t`` the 98th percentile of ``|log10
+        ratio|``, ``t`` at least 1.02.
+    """
+    L = np.abs(np.asarray(log10_ratio, dtype=np.float64))
+    finite = L[np.isfinite(L)]
+    top = max(float(np.percentile(finite, 98)) if len(finite) else 0.0, np.log10(1.02))
+    return 10.0 ** -top, 10.0 ** top
 
 
 def log_annotations(lo, hi, *, symmetric=False):

@@ -81,6 +81,7 @@ __all__ = [
     "solid_angles",
     "distortion",
     "distortion_summary",
+    "distortion_and_summary",
 ]
 
 _FOUR_PI = 4.0 * np.pi
@@ -777,9 +778,26 @@ def distortion_summary(V, F=None, S=None, *, orientation=None, tol=1e-12):
     return _distortion_summary(V, F, S, orientation, _check_tol(tol), dbl)
 
 
-def _distortion_summary(V, F, S, orientation, tol=1e-12, double_areas=None):
+def distortion_and_summary(V, F=None, S=None, *, orientation=None, tol=1e-12):
+    """:func:`distortion` and :func:`distortion_summary` of one map, computed once.
+
+    Parameters and errors as :func:`distortion_summary`.
+
+    Returns
+    -------
+    d : Distortion
+        The per-face measures.
+    summary : dict
+        The mesh-level numbers made from them.
+    """
+    V, F, S, orientation, dbl = _inputs(V, F, S, orientation)
+    return _distortion_summary(V, F, S, orientation, _check_tol(tol), dbl, faces=True)
+
+
+def _distortion_summary(V, F, S, orientation, tol=1e-12, double_areas=None, faces=False):
     """:func:`distortion_summary` on arrays already checked (float64 and
-    int64, indices in range, finite); ``double_areas`` as in :func:`_distortion`."""
+    int64, indices in range, finite); ``double_areas`` as in :func:`_distortion`;
+    ``faces``: return ``(Distortion, summary)``."""
     d, t = _distortion(V, F, S, orientation, tol, double_areas)
     omega = _solid_angles(S, F, num=orientation * t)
     ok = d.valid
@@ -807,4 +825,4 @@ def _distortion_summary(V, F, S, orientation, tol=1e-12, double_areas=None):
     else:
         out["stretch_l2"] = None
         out["stretch_linf"] = None
-    return out
+    return (d, out) if faces else out
