@@ -30,7 +30,7 @@ from ..mesh.topology import colour_classes, vertex_colouring
 from ..mesh.weights import halfedge_cotangents
 from ..sphere.tangent import tangent_basis
 
-__all__ = ["LocalSweeps", "SymmetricDirichlet"]
+__all__ = ["LocalSweeps", "SymmetricDirichlet", "energy_partials"]
 
 try:  # the compiled sweep (numba, a dependency); the numpy sweep otherwise
     os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(
@@ -47,6 +47,37 @@ _GAIN = 1e-9
 
 def _dot(u, v):
     return np.einsum("ij,ij->i", u, v)
+
+
+def energy_partials(A, D, det, weight, area_weight=1.0):
+    """A face's energy as a function of ``D`` and ``det``, and its partials.
+
+    The energy of a face is ``e = w A D (1 + alpha (A / det)^2)``, with
+    ``D = |J|^2`` (quadratic in the corners), ``det`` the oriented area
+    (linear in each corner), ``A`` the rest area and ``w`` the face's weight.
+
+    Parameters
+    ----------
+    A, D, det, weight : (k,) numpy float64 arrays
+    area_weight : float, default: 1.0
+        ``alpha``.
+
+    Returns
+    -------
+    e, fD, fdet, fDdet, fdd : (k,) numpy float64 arrays
+        ``e`` and its derivatives ``de/dD``, ``de/ddet``, ``d2e/dD ddet`` and
+        ``d2e/ddet2`` (``d2e/dD2`` is 0); ``e`` is infinite where ``det <=
+        0``.
+    """
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        r = A / det
+        fD = weight * A * (1.0 + area_weight * r * r)
+        e = np.where(det > 0, fD * D, np.inf)
+        A3 = A * A * A
+        fDdet = -2.0 * area_weight * weight * A3 / det**3
+        fdet = fDdet * D
+        fdd = 6.0 * area_weight * weight * A3 * D / det**4
+    return e, fD, fdet, fDdet, fdd
 
 
 class SymmetricDirichlet:
@@ -246,20 +277,11 @@ class LocalSweeps:
         eab, eac, ebc = a - B, a - Cc, Cc - B
         D = (cab * _dot(eab, eab) + cac * _dot(eac, eac) + cbc * _dot(ebc, ebc)) / (2 * A)
         det = 0.5 * _dot(a, bc)
-        al = en.area_weight
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            r = A / det
-            e = np.where(det > 0, en.weight[f] * A * D * (1.0 + al * r * r), np.inf)
+        e, fD, fdet, fDdet, fdd = energy_partials(A, D, det, en.weight[f], en.area_weight)
         if not grad:
             return e
-        w = en.weight[f]
         gD = (cab[:, None] * eab + cac[:, None] * eac) / A[:, None]
         gdet = 0.5 * bc
-        A3 = A * A * A
-        fD = w * A * (1.0 + al * r * r)
-        fdet = -2.0 * al * w * A3 * D / det**3
-        fDdet = -2.0 * al * w * A3 / det**3
-        fdd = 6.0 * al * w * A3 * D / det**4
         return e, fD[:, None] * gD + fdet[:, None] * gdet, fD * (cab + cac) / A, \
             fDdet, fdd, gD, gdet
 

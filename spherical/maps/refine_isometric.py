@@ -84,7 +84,7 @@ from ..mesh.sparse import SPDSequence
 from ..sphere.metrics import collapsed_mask, triple_products
 from ..sphere.mobius import mobius_normalize
 from ..sphere.tangent import tangent_basis
-from .dirichlet import SymmetricDirichlet
+from .dirichlet import SymmetricDirichlet, energy_partials
 from .refine_area import refine_area
 from .refinement import check_iteration_options, check_start, start_map
 from .result import Details, finish
@@ -248,12 +248,8 @@ def _face_hessians(en, X):
          + C[:, 2] * np.einsum("ij,ij->i", e2, e2)) / (2.0 * A)
     bc, ca, ab = cross(b, c), cross(c, a), cross(a, b)
     det = 0.5 * np.einsum("ij,ij->i", a, bc)
-    # energy A D (1 + A^2 / det^2) as f(D, det): its partial derivatives ...
-    A3, r2 = A * A * A, (A / det) ** 2
-    fD = wt * A * (1.0 + r2)
-    fdet = -2.0 * wt * A3 * D / det**3
-    fDdet = -2.0 * wt * A3 / det**3
-    fdd = 6.0 * wt * A3 * D / det**4
+    # energy A D (1 + alpha A^2 / det^2) as f(D, det): its partial derivatives ...
+    _, fD, fdet, fDdet, fdd = energy_partials(A, D, det, wt, en.area_weight)
     # ... and those of D and det in the 9 corner coordinates
     gD = np.concatenate([C[:, 1, None] * e1 - C[:, 2, None] * e2,
                          C[:, 2, None] * e2 - C[:, 0, None] * e0,
