@@ -162,7 +162,15 @@ def rest_triangles(V, F, targets, *, original=None, fair=2.0, quality=0.5):
     return rest, float(keep.mean())
 
 
-_FINE = 0.5  # a level with more than this share of the faces is "fine"
+# Levels holding up to _COARSE of the faces get every sweep.  Levels up to
+# _FINE too, but stop once a sweep gains less than _MID_TOL * tol (along long
+# limbs these sweeps set the layout, slowly but steadily; on a nearly
+# isometric surface they soon gain nothing).  Beyond _FINE only the vertices
+# put back and their neighbours move, a third of the sweeps, stopped once a
+# sweep gains less than tol.
+_COARSE = 0.125
+_FINE = 0.5
+_MID_TOL = 0.1
 _OMEGA = 1.9  # over-relaxation of the sweeps (LocalSweeps(omega=...))
 _GLOBAL_GAIN = 1e-3  # whole-mesh steps stop after one that gains less
 # ... and are taken only when the sweeps leave the energy above this (1: an
@@ -253,8 +261,10 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
         Faces of a closed, manifold, genus-0 mesh (outward or inward wound).
     sweeps : int, default: 40
         Gauss-Seidel sweeps after each coarse level (levels holding more than
-        an eighth of the faces get a third of them, at least 2, and stop
-        early once a sweep gains less than ``tol``).
+        an eighth of the faces stop early once a sweep gains less than a
+        tenth of ``tol``; those holding more than half of them move only the
+        vertices put back and their neighbours, with a third of the sweeps,
+        at least 2, stopped once a sweep gains less than ``tol``).
     tol : float, default: 1e-3
         The full mesh's sweeps stop when the energy gained less than this
         fraction per sweep over the last five.
@@ -353,14 +363,16 @@ def balanced_map(V, F=None, *, sweeps=40, tol=1e-3, max_sweeps=400, area_weight=
             Xl = st.X[verts]
             Xl /= np.linalg.norm(Xl, axis=1)[:, None]
             if not st.final:
-                # a fine level stops early once a sweep gains less than tol
-                E = energy(Xl)[0] if movable is not None and tol > 0 else None
+                # a fine level stops early once a sweep gains less than tol (a
+                # middle level: a tenth of it; the coarse levels never)
+                E = energy(Xl)[0] if len(Fa) > _COARSE * m and tol > 0 else None
+                stop = tol if movable is not None else _MID_TOL * tol
                 for _ in range(_level_sweeps(sweeps, len(Fa) / m)):
                     local.sweep(Xl)
                     total += 1
                     if E is not None:
                         E -= local.gained
-                        if local.gained < tol * E:
+                        if local.gained < stop * E:
                             break
                 st.X[verts] = Xl
                 continue
