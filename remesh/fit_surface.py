@@ -30,9 +30,17 @@ from spherical.mesh.geometry import bbox_diagonal, unit_rows
 from spherical.sphere.pull_back import pull_back
 
 from .defaults import TOLERANCE
+from .pulled_triangulation import (
+    AGREE,
+    MIN_DET,
+    PulledTriangulation,
+    match,
+    sphere_dets,
+)
 from .spherical_delaunay import spherical_delaunay
 
-__all__ = ["fit_to_surface", "check_tolerance", "TOLERANCE", "REPAIR_SLACK"]
+__all__ = ["fit_to_surface", "split_far_faces", "check_tolerance", "TOLERANCE",
+           "REPAIR_SLACK"]
 
 #: The backward-face repair that follows may leave faces up to this many
 #: tolerances from the surface (holding it to one tolerance leaves some
@@ -198,3 +206,128 @@ def fit_to_surface(V0, F0, S, P, G, X, face, bary, *, locator, orientation,
         "deviation": worst / diag if diag > 0 else 0.0,
     }
     return P, G, X, face, bary, report
+
+
+def split_far_faces(V0, F0, P, G, X, face, bary, *, locator, orientation, limit,
+                    max_rounds=4, max_insert=0.05):
+    """Split faces that lie too far from the surface.
+
+    The last step of a remesh that follows the surface: the repairs before it
+    (flips, moves, re-triangulated cavities) can leave long slivers that
+    bridge over a neck of the surface, their middle farther from it than
+    their corners.  Each face with a point farther than ``limit`` from the
+    surface (nearest distance, at the points :func:`fit_to_surface` checks)
+    is split, in rounds (no face in two splits of a round): one of its edges,
+    the longest first, at the middle of its sphere arc (or a third of the way
+    along it either way), or else the face itself at its farthest point; the
+    new point is pulled back onto the surface.  A split is made only when its
+    new faces are positively wound on the sphere and face the way of the
+    surface under them, so no face turns backwards and the triangulation
+    stays a closed embedding.
+
+    Parameters
+    ----------
+    V0, F0 : numpy arrays
+        The original mesh.
+    P, G, X, face, bary : numpy arrays
+        A closed sphere triangulation wound outward on the sphere and its
+        pull-back.
+    locator : spherical.sphere.locate.SphereLocator
+        Point location in the original's spherical map.
+    orientation : {1, -1}
+        Winding of ``F0``.
+    limit : float
+        Largest distance allowed, in the mesh's units.
+    max_rounds : int, default: 4
+    max_insert : float, default: 0.05
+        At most this fraction of ``len(P)`` points is added, the farthest
+        faces first.
+
+    Returns
+    -------
+    P, G, X, face, bary : numpy arrays
+    report : dict
+        ``far`` faces before, ``far_left`` after, ``splits`` made,
+        ``initial_deviation`` and ``deviation`` (the largest distance before
+        and after, in units of ``limit``).
+    """
+    T = PulledTriangulation(V0, F0, P, G, X, face, bary, locator=locator,
+                            orientation=orientation)
+    budget = int(max_insert * len(P))
+    splits = 0
+    first = None
+    for rounds in range(max_rounds + 1):
+        Xs = np.einsum("sc,fcj->fsj", _BARY, T.X[T.G])
+        d, _ = _distances(Xs.reshape(-1, 3), V0, F0)
+        d = d.reshape(len(T.G), len(_BARY))
+        dev = d.max(axis=1)
+        far = np.flatnonzero(dev > limit)
+        if first is None:
+            first, first_dev = len(far), float(dev.max(initial=0.0))
+        if not len(far) or rounds == max_rounds or splits >= budget:
+            break
+        edge, face_in = _far_candidates(T, far, d[far].argmax(axis=1))
+        ef, eh, eQ, epull = edge
+        ff, fQ, fpull = face_in
+        # one split per far face (its first allowed candidate), no face in two
+        cand_f = np.concatenate([ef, ff])
+        other = np.concatenate([T.twin[eh] // 3, ff])
+        order = np.arange(len(cand_f))
+        _, first_of = np.unique(cand_f, return_index=True)
+        pick = order[first_of]
+        keep = pick[match(cand_f[pick], other[pick], dev[cand_f[pick]], len(T.G))]
+        keep = keep[np.argsort(-dev[cand_f[keep]], kind="stable")][: budget - splits]
+        if not len(keep):
+            break
+        ke, kf = keep[keep < len(ef)], keep[keep >= len(ef)] - len(ef)
+        T.split(eh[ke], eQ[ke], *(x[ke] for x in epull))
+        T.insert(ff[kf], fQ[kf], *(x[kf] for x in fpull))
+        splits += len(keep)
+    P, G, X, face, bary = T.arrays()
+    scale = 1.0 / limit if limit > 0 else 0.0
+    report = {"far": int(first), "far_left": int(len(far)), "splits": int(splits),
+              "initial_deviation": float(first_dev * scale),
+              "deviation": float(dev.max(initial=0.0) * scale)}
+    return P, G, X, face, bary, report
+
+
+def _far_candidates(T, far, worst):
+    """The allowed splits of the faces ``far`` (``worst``: the index in
+    ``_BARY`` of each one's farthest point), in the order they are preferred:
+    ``(faces, half-edges, points, (face, bary, X))`` of the edge splits and
+    ``(faces, points, (face, bary, X))`` of the splits at the farthest point."""
+    L = T.face_lengths(far)
+    ranks = np.argsort(-L, axis=1)                    # longest edge first
+    ef, eh, et = [], [], []
+    for j in range(3):
+        for t in (0.5, 1 / 3, 2 / 3):
+            ef.append(far)
+            eh.append(3 * far + ranks[:, j])
+            et.append(np.full(len(far), t))
+    ef, eh, et = np.concatenate(ef), np.concatenate(eh), np.concatenate(et)
+    a, b = T.ends(eh)
+    Q = T.arc_points(a, b, et)
+    fq, bq, xq = T.pull(Q)
+    tw = T.twin[eh]
+    c = T.G[eh // 3, (eh % 3 + 2) % 3]
+    e = T.G[tw // 3, (tw % 3 + 2) % 3]
+    # the four faces of a split: (a, q, c), (q, b, c), (b, q, e), (q, a, e)
+    ok = np.ones(len(eh), dtype=bool)
+    for u, v, q_mid in ((a, c, True), (b, c, False), (b, e, True), (a, e, False)):
+        Pt = np.stack([T.P[u], Q, T.P[v]] if q_mid else [Q, T.P[u], T.P[v]], axis=1)
+        Xt = np.stack([T.X[u], xq, T.X[v]] if q_mid else [xq, T.X[u], T.X[v]], axis=1)
+        ok &= sphere_dets(Pt) > MIN_DET
+        ok[ok] &= T.agreement_corners(Pt[ok], Xt[ok]) > AGREE
+    edge = (ef[ok], eh[ok], Q[ok], (fq[ok], bq[ok], xq[ok]))
+    # the face itself at its farthest point: (a, b, q), (b, c, q), (c, a, q)
+    tri = T.G[far]
+    R = unit_rows(np.einsum("fc,fcj->fj", _BARY[worst], T.P[tri]))
+    gq, cq, yq = T.pull(R)
+    ok = np.ones(len(far), dtype=bool)
+    for u, v in ((0, 1), (1, 2), (2, 0)):
+        Pt = np.stack([T.P[tri[:, u]], T.P[tri[:, v]], R], axis=1)
+        Xt = np.stack([T.X[tri[:, u]], T.X[tri[:, v]], yq], axis=1)
+        ok &= sphere_dets(Pt) > MIN_DET
+        ok[ok] &= T.agreement_corners(Pt[ok], Xt[ok]) > AGREE
+    face_in = (far[ok], R[ok], (gq[ok], cq[ok], yq[ok]))
+    return edge, face_in

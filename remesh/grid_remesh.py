@@ -16,6 +16,7 @@ from .fit_surface import (
     TOLERANCE,
     check_tolerance,
     fit_to_surface,
+    split_far_faces,
 )
 from .fix_normals import fix_normals as repair_normals
 from .quality import remesh_quality
@@ -168,7 +169,10 @@ def _fit_and_repair(check, S, loc, arrays, *, tolerance, insert, max_rounds):
     (:func:`remesh.fix_normals.fix_normals`), and backward faces still left
     by conforming to the original
     (:func:`remesh.conform_repair.conforming_repair`, which never leaves
-    more than it was given).  Returns ``P, G, X, face, bary, fit, fix`` (the
+    more than it was given) and by re-triangulating their neighbourhoods
+    (:func:`remesh.cavity.retriangulate_backward`); after an insertion,
+    faces still more than twice the tolerance away are split
+    (:func:`remesh.fit_surface.split_far_faces`).  Returns ``P, G, X, face, bary, fit, fix`` (the
     two reports; ``fit`` None without insertion).
     """
     V0, F0, o = check.V, check.F, check.orientation
@@ -197,6 +201,11 @@ def _fit_and_repair(check, S, loc, arrays, *, tolerance, insert, max_rounds):
         P, G, X, face, bary, cav = retriangulate_backward(
             V0, F0, S, P, G, X, face, bary, locator=loc, orientation=o)
         fix = dict(fix, cavities=cav, remaining=cav["remaining"])
+    if fit is not None:
+        # slivers the repairs left bridging over a neck: split them
+        P, G, X, face, bary, far = split_far_faces(
+            V0, F0, P, G, X, face, bary, locator=loc, orientation=o, limit=limit)
+        fit = dict(fit, far_splits=far)
     return P, G, X, face, bary, fit, fix
 
 def grid_remesh(V, F, S, *, grid="icosphere", level=5, rows=32, cols=64,

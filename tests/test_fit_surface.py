@@ -114,3 +114,33 @@ def test_the_warning_names_the_tolerance_when_it_was_off():
     args.no_repair = True
     (text,) = quality_warnings(report, {"method": "balanced"}, args)
     assert "--no-repair" in text
+
+
+def test_far_faces_are_split_and_the_embedding_kept():
+    # a coarse icosphere pulled back onto a fine one: its big flat faces lie
+    # up to 1.4% of the diagonal inside the round surface; the splits bring
+    # them closer with every new face positively wound and facing outwards
+    from remesh.fit_surface import split_far_faces
+    from remesh.pulled_triangulation import AGREE, PulledTriangulation, sphere_dets
+    from spherical.sphere.locate import SphereLocator
+
+    V0, F0 = icosphere(4)
+    P, G = icosphere(1)
+    loc = SphereLocator(V0, F0)
+    pb = pull_back(V0, F0, V0, P, locator=loc)
+    diag = np.linalg.norm(V0.max(axis=0) - V0.min(axis=0))
+    limit = 0.01 * diag
+    args = (P.copy(), G.copy(), pb.points.copy(), pb.face.copy(), pb.bary.copy())
+    before = [a.copy() for a in args]
+    P2, G2, X2, face2, bary2, rep = split_far_faces(
+        V0, F0, *args, locator=loc, orientation=1, limit=limit, max_insert=8.0)
+    assert all(np.array_equal(a, b) for a, b in zip(args, before))  # inputs kept
+    assert rep["far"] > 0 and rep["splits"] > 0
+    assert rep["deviation"] < 0.6 * rep["initial_deviation"]
+    assert np.array_equal(P2[:len(P)], P)  # the given points first, unmoved
+    assert (sphere_dets(P2[G2]) > 0).all()
+    assert len(P2) - len(G2) / 2 == 2     # closed, genus 0: V - E + F = 2
+    validate_mesh(X2, G2)                  # raises unless closed, manifold, genus 0
+    T = PulledTriangulation(V0, F0, P2, G2, X2, face2, bary2, locator=loc)
+    assert (T.cos > AGREE).all()
+    np.testing.assert_allclose(np.linalg.norm(X2, axis=1), 1.0, atol=0.01)
