@@ -174,6 +174,21 @@ def test_outputs_inside_an_input_folder_are_never_taken_as_inputs(tmp_path):
     assert [(r["name"], r["status"]) for r in rows] == [("one", "skipped")]
 
 
+def test_maps_in_gifti_and_vtk_are_named_by_their_suffix(tmp_path):
+    # the formats the map command writes by a suffix: the batch's maps too
+    d = tmp_path / "m"
+    d.mkdir()
+    blob(d / "one.ply", 3, subdivisions=1)
+    rows = batch(d, tmp_path / "gii", workers=1, map_format="gifti")
+    assert [(r["status"], Path(r["map"]).name) for r in rows] == [("ok", "one_sphere.gii")]
+    S, F = read_mesh(tmp_path / "gii" / "one_sphere.gii")
+    assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-6)  # float32 in GIfTI
+    assert main([str(d), "-o", str(tmp_path / "vtk"), "--format", "vtk", "--workers",
+                 "1", "-q"]) == 0
+    S2, F2 = read_mesh(tmp_path / "vtk" / "one_sphere.vtk")
+    assert np.array_equal(F2, F) and np.allclose(S2, S, atol=1e-6)
+
+
 def test_killed_worker_is_retried_once_then_recorded(tmp_path):
     d = tmp_path / "m"
     d.mkdir()
@@ -540,8 +555,18 @@ def test_option_errors(tmp_path, monkeypatch, capsys):
         batch(m, out, method="nope")
     with pytest.raises(ValueError, match="workers must be at least 1"):
         batch(m, out, workers=0)
-    with pytest.raises(ValueError, match="map format"):
+    with pytest.raises(ValueError, match="map format 'stl'.*gifti"):
         batch(m, out, map_format="stl")
+    with pytest.raises(ValueError, match="no suffix.*spherical map"):
+        batch(m, out, map_format="freesurfer")
+    import importlib.util
+
+    real = importlib.util.find_spec
+    with monkeypatch.context() as mp:  # nibabel not installed
+        mp.setattr(importlib.util, "find_spec",
+                   lambda name, *a: None if name == "nibabel" else real(name, *a))
+        with pytest.raises(ImportError, match=r"spherical\[neuro\]"):
+            batch(m, out, map_format="gifti")
     with pytest.raises(FileNotFoundError, match="does not exist"):
         batch(m, tmp_path / "no" / "out")
     (tmp_path / "file.txt").write_text("x")

@@ -5,7 +5,7 @@
 and glob patterns, maps every mesh with :func:`spherical.parameterize` and
 writes, in the output folder,
 
-- ``NAME_sphere.ply`` (or ``.obj`` / ``.npz``): the map, and
+- ``NAME_sphere.ply`` (or ``.obj``, ``.npz``, ``.gii``, ``.vtk``): the map, and
   ``NAME_report.json``: its report plus ``input``, ``map`` and ``status``;
 - ``summary.csv`` and ``summary.json``: one row per mesh (mesh, vertices,
   faces, method, seconds, flipped and collapsed faces, the distortion summary, status, error class
@@ -108,6 +108,7 @@ __all__ = [
     "map_one",
     "find_meshes",
     "output_names",
+    "MAP_FORMATS",
     "default_workers",
     "register",
     "run",
@@ -507,8 +508,8 @@ def map_one(mesh, output, *, method="auto", attempt=0, clean=False, refine=None)
     mesh : str
         The input file.
     output : str
-        Where the map goes; its suffix (``.ply``, ``.obj`` or ``.npz``) picks
-        the format.  The job writes it (atomically, as
+        Where the map goes; its suffix (``.ply``, ``.obj``, ``.npz``, ``.gii``
+        or ``.vtk``) picks the format.  The job writes it (atomically, as
         :func:`spherical.mesh.io.write_mesh` does).
     method : str, default: "auto"
         The batch's method (a name of :func:`spherical.available_methods`).
@@ -1000,27 +1001,49 @@ def _check_takes(fn, mapper, options):
             "does) or leave the option out")
 
 
+#: The map formats of a batch, by ``--format`` name: their suffix names the
+#: map files and picks the writer (FreeSurfer files have no suffix).
+MAP_FORMATS = {"ply": ".ply", "obj": ".obj", "npz": ".npz", "gifti": ".gii",
+               "gii": ".gii", "vtk": ".vtk"}
+
+
 def check_options(*, method, workers, cluster, map_format, mapper, options=()):
     """Check a batch's options before any work; the map suffix.
 
     Returns
     -------
     str
-        The map files' suffix (``".ply"``, ``".obj"`` or ``".npz"``).
+        The map files' suffix (``".ply"``, ``".obj"``, ``".npz"``, ``".gii"``
+        or ``".vtk"``).
 
     Raises
     ------
     ValueError
-        Unknown method, a bad ``workers``, ``cluster`` or ``map_format``, or
-        a ``mapper`` that cannot be imported.
+        Unknown method, a bad ``workers``, ``cluster`` or ``map_format``
+        (``gifti`` without nibabel: a ``MissingDependencyError``), or a
+        ``mapper`` that cannot be imported.
     ClusterUnavailable
         ``cluster`` was given and ``dask.distributed`` is not installed.
     """
-    from ..mesh.io import WRITE_SUFFIXES
+    key = str(map_format).lstrip(".").lower()
+    if key == "freesurfer":
+        raise ValueError("map format 'freesurfer': FreeSurfer files carry no suffix "
+                         "to name a batch's maps by; map them one at a time with "
+                         "`spherical map MESH -o lh.NAME` (or --format freesurfer)")
+    if key not in MAP_FORMATS:
+        raise ValueError(f"map format {map_format!r}: use "
+                         + ", ".join(sorted(set(MAP_FORMATS) - {"gii"})))
+    map_format = MAP_FORMATS[key]
+    if map_format == ".gii":
+        import importlib.util
 
-    map_format = "." + str(map_format).lstrip(".").lower()
-    if map_format not in WRITE_SUFFIXES:
-        raise ValueError(f"map format {map_format!r}: use ply, obj or npz")
+        from ..mesh.errors import MissingDependencyError
+
+        if importlib.util.find_spec("nibabel") is None:
+            # every mesh would fail alike: say so before any work
+            raise MissingDependencyError(
+                "map format gifti needs the package nibabel, which is not "
+                "installed; install it with pip install 'spherical[neuro]'")
     _check_method(method)
     fn = _load_mapper(mapper)
     if options:
@@ -1173,9 +1196,10 @@ def batch(inputs, outdir, *, method="auto", workers=None, cluster=None,
         Redo meshes whose outputs are complete and newer than the input.
     progress : bool, default: False
         Show a tqdm bar (meshes done / failed / remaining).
-    map_format : {"ply", "obj", "npz"}, default: "ply"
-        Format of the maps (PLY/OBJ: the sphere as vertex positions; NPZ:
-        arrays ``V``, ``F``, ``S``).
+    map_format : {"ply", "obj", "npz", "gifti", "vtk"}, default: "ply"
+        Format of the maps (PLY/OBJ/GIfTI/VTK: the sphere as vertex
+        positions; NPZ: arrays ``V``, ``F``, ``S``).  FreeSurfer surfaces,
+        which have no suffix, are written by ``spherical map`` one at a time.
     mapper : str, default: :data:`DEFAULT_MAPPER`
         The per-mesh job, ``"module:function"``: the extension point for
         custom jobs.  The function is imported in every worker and called as
@@ -1354,8 +1378,9 @@ def register(sub):
     add_refine(p, "batch")
     add_clean(p)
     add_force(p, extra="redo meshes whose outputs are up to date")
-    p.add_argument("--format", default="ply", choices=("ply", "obj", "npz"),
-                   help="map file format (default: ply)")
+    p.add_argument("--format", default="ply",
+                   choices=("ply", "obj", "npz", "gifti", "vtk"),
+                   help="map file format (default: ply; gifti writes NAME_sphere.gii)")
     add_quiet(p)
     p.set_defaults(func=run, mapper=DEFAULT_MAPPER)
     return p
