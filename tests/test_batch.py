@@ -174,7 +174,7 @@ def test_outputs_inside_an_input_folder_are_never_taken_as_inputs(tmp_path):
     assert [(r["name"], r["status"]) for r in rows] == [("one", "skipped")]
 
 
-def test_maps_in_gifti_and_vtk_are_named_by_their_suffix(tmp_path):
+def test_maps_in_gifti_and_vtk_are_named_by_their_suffix(tmp_path, capsys):
     # the formats the map command writes by a suffix: the batch's maps too
     d = tmp_path / "m"
     d.mkdir()
@@ -183,8 +183,15 @@ def test_maps_in_gifti_and_vtk_are_named_by_their_suffix(tmp_path):
     assert [(r["status"], Path(r["map"]).name) for r in rows] == [("ok", "one_sphere.gii")]
     S, F = read_mesh(tmp_path / "gii" / "one_sphere.gii")
     assert np.allclose(np.linalg.norm(S, axis=1), 1.0, atol=1e-6)  # float32 in GIfTI
+    capsys.readouterr()
     assert main([str(d), "-o", str(tmp_path / "vtk"), "--format", "vtk", "--workers",
-                 "1", "-q"]) == 0
+                 "1"]) == 0
+    cap = capsys.readouterr()
+    # as every command: the files it wrote on stderr (the summaries, which
+    # name the maps), the counts on stdout
+    summary = tmp_path / "vtk" / "summary.csv"
+    assert f"wrote: {summary}" in cap.err.splitlines()
+    assert "1 meshes: 1 mapped" in cap.out
     S2, F2 = read_mesh(tmp_path / "vtk" / "one_sphere.vtk")
     assert np.array_equal(F2, F) and np.allclose(S2, S, atol=1e-6)
 

@@ -98,6 +98,7 @@ from .common import (
     job_refine,
     whole_number,
     write_json,
+    wrote,
 )
 from .folder_lock import FolderLock
 from .lifetime import STOP_SIGNALS, StopFlag, die_with_parent, signals_blocked
@@ -1343,6 +1344,9 @@ def run(args):
         if r["status"] == "failed":
             print(f"failed: {r['mesh']}: {r['error']}: {r['message']}",
                   file=sys.stderr)
+    # the maps and reports are named in the summary; these two name them all
+    out = Path(args.outdir)
+    wrote([out / f"{SUMMARY_NAME}.csv", out / f"{SUMMARY_NAME}.json"], quiet=args.quiet)
     if not args.quiet:
         print(f"{counts['total']} meshes: {counts.get('ok', 0)} mapped, "
               f"{counts.get('skipped', 0)} skipped (up to date), "
