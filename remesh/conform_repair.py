@@ -265,24 +265,6 @@ def _lepp(T, faces, depth=12):
     return h
 
 
-def _split_children(T, h, Q, X):
-    """The four triangles splitting half-edges ``h`` at ``Q`` (pulled back to
-    ``X``) would give, as corners on the sphere and on the surface
-    ``(4, k, 3, 3)`` each, and the two faces they replace."""
-    t = T.twin[h]
-    f, k = h // 3, h % 3
-    g, kt = t // 3, t % 3
-    a, b, c = T.G[f, k], T.G[f, (k + 1) % 3], T.G[f, (k + 2) % 3]
-    d = T.G[g, (kt + 2) % 3]
-    Pq, Xq = Q, X
-    P, Xv = T.P, T.X
-    Pt = np.stack([np.stack([P[a], Pq, P[c]], axis=1), np.stack([Pq, P[b], P[c]], axis=1),
-                   np.stack([P[b], Pq, P[d]], axis=1), np.stack([Pq, P[a], P[d]], axis=1)])
-    Xt = np.stack([np.stack([Xv[a], Xq, Xv[c]], axis=1), np.stack([Xq, Xv[b], Xv[c]], axis=1),
-                   np.stack([Xv[b], Xq, Xv[d]], axis=1), np.stack([Xq, Xv[a], Xv[d]], axis=1)])
-    return Pt, Xt, f, g
-
-
 def _inside(T, faces, Q):
     """Whether each point ``Q[i]`` lies strictly inside sphere face
     ``faces[i]`` (each of the three sub-triangles wound positively)."""
@@ -422,7 +404,7 @@ def refine_faces(T, faces):
     al, bl = T.ends(hl)
     Ql = T.arc_points(al, bl, balanced_points(T, al, bl))
     fl, bal, Xl = T.pull(Ql)
-    Pl = _split_children(T, hl, Ql, Xl)[0]
+    Pl = T.split_corners(hl, Ql, Xl)[0]
     okl = (sphere_dets(Pl.reshape(-1, 3, 3)).reshape(4, -1) > MIN_DET).all(axis=0)
     hl, Ql, fl, bal, Xl = hl[okl], Ql[okl], fl[okl], bal[okl], Xl[okl]
     # apply changes sharing no face

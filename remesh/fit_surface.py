@@ -272,9 +272,7 @@ def split_far_faces(V0, F0, P, G, X, face, bary, *, locator, orientation, limit,
         # one split per far face (its first allowed candidate), no face in two
         cand_f = np.concatenate([ef, ff])
         other = np.concatenate([T.twin[eh] // 3, ff])
-        order = np.arange(len(cand_f))
-        _, first_of = np.unique(cand_f, return_index=True)
-        pick = order[first_of]
+        _, pick = np.unique(cand_f, return_index=True)
         keep = pick[match(cand_f[pick], other[pick], dev[cand_f[pick]], len(T.G))]
         keep = keep[np.argsort(-dev[cand_f[keep]], kind="stable")][: budget - splits]
         if not len(keep):
@@ -308,26 +306,22 @@ def _far_candidates(T, far, worst):
     a, b = T.ends(eh)
     Q = T.arc_points(a, b, et)
     fq, bq, xq = T.pull(Q)
-    tw = T.twin[eh]
-    c = T.G[eh // 3, (eh % 3 + 2) % 3]
-    e = T.G[tw // 3, (tw % 3 + 2) % 3]
-    # the four faces of a split: (a, q, c), (q, b, c), (b, q, e), (q, a, e)
-    ok = np.ones(len(eh), dtype=bool)
-    for u, v, q_mid in ((a, c, True), (b, c, False), (b, e, True), (a, e, False)):
-        Pt = np.stack([T.P[u], Q, T.P[v]] if q_mid else [Q, T.P[u], T.P[v]], axis=1)
-        Xt = np.stack([T.X[u], xq, T.X[v]] if q_mid else [xq, T.X[u], T.X[v]], axis=1)
-        ok &= sphere_dets(Pt) > MIN_DET
-        ok[ok] &= T.agreement_corners(Pt[ok], Xt[ok]) > AGREE
+    ok = _allowed(T, *T.split_corners(eh, Q, xq))
     edge = (ef[ok], eh[ok], Q[ok], (fq[ok], bq[ok], xq[ok]))
-    # the face itself at its farthest point: (a, b, q), (b, c, q), (c, a, q)
-    tri = T.G[far]
-    R = unit_rows(np.einsum("fc,fcj->fj", _BARY[worst], T.P[tri]))
+    # the face itself at its farthest point
+    R = unit_rows(np.einsum("fc,fcj->fj", _BARY[worst], T.P[T.G[far]]))
     gq, cq, yq = T.pull(R)
-    ok = np.ones(len(far), dtype=bool)
-    for u, v in ((0, 1), (1, 2), (2, 0)):
-        Pt = np.stack([T.P[tri[:, u]], T.P[tri[:, v]], R], axis=1)
-        Xt = np.stack([T.X[tri[:, u]], T.X[tri[:, v]], yq], axis=1)
-        ok &= sphere_dets(Pt) > MIN_DET
-        ok[ok] &= T.agreement_corners(Pt[ok], Xt[ok]) > AGREE
+    ok = _allowed(T, *T.insert_corners(far, R, yq))
     face_in = (far[ok], R[ok], (gq[ok], cq[ok], yq[ok]))
     return edge, face_in
+
+
+def _allowed(T, Pt, Xt):
+    """Whether every triangle of each candidate, ``(s, k, 3, 3)`` corners on
+    the sphere and on the surface, is positively wound on the sphere and
+    faces the way of the surface under it."""
+    s, k = Pt.shape[:2]
+    ok = (sphere_dets(Pt.reshape(-1, 3, 3)) > MIN_DET).reshape(s, k).all(axis=0)
+    cos = T.agreement_corners(Pt[:, ok].reshape(-1, 3, 3), Xt[:, ok].reshape(-1, 3, 3))
+    ok[ok] = (cos.reshape(s, -1) > AGREE).all(axis=0)
+    return ok

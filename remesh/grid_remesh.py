@@ -172,8 +172,8 @@ def _fit_and_repair(check, S, loc, arrays, *, tolerance, insert, max_rounds):
     more than it was given) and by re-triangulating their neighbourhoods
     (:func:`remesh.cavity.retriangulate_backward`); after an insertion,
     faces still more than twice the tolerance away are split
-    (:func:`remesh.fit_surface.split_far_faces`).  Returns ``P, G, X, face, bary, fit, fix`` (the
-    two reports; ``fit`` None without insertion).
+    (:func:`remesh.fit_surface.split_far_faces`).  Returns ``P, G, X, face,
+    bary, fit, fix`` (the two reports; ``fit`` None without insertion).
     """
     V0, F0, o = check.V, check.F, check.orientation
     P, G, X, face, bary = arrays

@@ -36,8 +36,8 @@ import numpy as np
 
 from spherical.sphere.pull_back import interpolate
 
-__all__ = ["surface_agreement", "choose_moves", "star_incidences", "star_candidates", "candidate_stars",
-           "PulledTriangulation", "AGREE", "MIN_DET", "sphere_dets",
+__all__ = ["surface_agreement", "choose_moves", "star_incidences", "star_candidates",
+           "candidate_stars", "PulledTriangulation", "AGREE", "MIN_DET", "sphere_dets",
            "min_angles", "half_edge_twins", "match", "match_touching"]
 
 #: a face agrees with the surface when the cosine between its normal and the
@@ -346,6 +346,35 @@ class PulledTriangulation:
         f, g, T1, T2 = self.flip_rows(h)
         self._rewrite(np.concatenate([f, g]), np.vstack([T1, T2]),
                       np.empty((0, 3), dtype=np.int64))
+
+    def split_corners(self, h, Q, X):
+        """Corners of the four faces :meth:`split` would make of half-edges
+        ``h`` at sphere points ``Q`` (pulled back to ``X``): ``(Pt, Xt)``, on
+        the sphere and on the surface, each ``(4, len(h), 3, 3)``."""
+        t = self.twin[h]
+        f, k = h // 3, h % 3
+        g, kt = t // 3, t % 3
+        a, b, c = self.G[f, k], self.G[f, _NEXT[k]], self.G[f, _PREV[k]]
+        d = self.G[g, _PREV[kt]]
+        out = []
+        for Y, Yq in ((self.P, Q), (self.X, X)):
+            out.append(np.stack([np.stack([Y[a], Yq, Y[c]], axis=1),
+                                 np.stack([Yq, Y[b], Y[c]], axis=1),
+                                 np.stack([Y[b], Yq, Y[d]], axis=1),
+                                 np.stack([Yq, Y[a], Y[d]], axis=1)]))
+        return tuple(out)
+
+    def insert_corners(self, faces, Q, X):
+        """Corners of the three faces :meth:`insert` would make of ``faces``
+        at sphere points ``Q`` (pulled back to ``X``): ``(Pt, Xt)``, each
+        ``(3, len(faces), 3, 3)``."""
+        a, b, c = self.G[faces].T
+        out = []
+        for Y, Yq in ((self.P, Q), (self.X, X)):
+            out.append(np.stack([np.stack([Y[a], Y[b], Yq], axis=1),
+                                 np.stack([Y[b], Y[c], Yq], axis=1),
+                                 np.stack([Y[c], Y[a], Yq], axis=1)]))
+        return tuple(out)
 
     def split(self, h, Q, face, bary, X):
         """Split the edges of half-edges ``h`` (no face in two of them) at
