@@ -775,7 +775,7 @@ def distortion_summary(V, F=None, S=None, *, orientation=None, tol=1e-12):
     (0, 1.0, 1.0)
     """
     V, F, S, orientation, dbl = _inputs(V, F, S, orientation)
-    return _distortion_summary(V, F, S, orientation, _check_tol(tol), dbl)
+    return _distortion_summary(V, F, S, orientation, _check_tol(tol), dbl)[1]
 
 
 def distortion_and_summary(V, F=None, S=None, *, orientation=None, tol=1e-12):
@@ -791,13 +791,12 @@ def distortion_and_summary(V, F=None, S=None, *, orientation=None, tol=1e-12):
         The mesh-level numbers made from them.
     """
     V, F, S, orientation, dbl = _inputs(V, F, S, orientation)
-    return _distortion_summary(V, F, S, orientation, _check_tol(tol), dbl, faces=True)
+    return _distortion_summary(V, F, S, orientation, _check_tol(tol), dbl)
 
 
-def _distortion_summary(V, F, S, orientation, tol=1e-12, double_areas=None, faces=False):
-    """:func:`distortion_summary` on arrays already checked (float64 and
-    int64, indices in range, finite); ``double_areas`` as in :func:`_distortion`;
-    ``faces``: return ``(Distortion, summary)``."""
+def _distortion_summary(V, F, S, orientation, tol=1e-12, double_areas=None):
+    """:func:`distortion_and_summary` on arrays already checked (float64 and
+    int64, indices in range, finite); ``double_areas`` as in :func:`_distortion`."""
     d, t = _distortion(V, F, S, orientation, tol, double_areas)
     omega = _solid_angles(S, F, num=orientation * t)
     ok = d.valid
@@ -825,4 +824,4 @@ def _distortion_summary(V, F, S, orientation, tol=1e-12, double_areas=None, face
     else:
         out["stretch_l2"] = None
         out["stretch_linf"] = None
-    return (d, out) if faces else out
+    return d, out
