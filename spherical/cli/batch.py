@@ -1005,7 +1005,7 @@ def _check_takes(fn, mapper, options):
 #: The map formats of a batch, by ``--format`` name: their suffix names the
 #: map files and picks the writer (FreeSurfer files have no suffix).
 MAP_FORMATS = {"ply": ".ply", "obj": ".obj", "npz": ".npz", "gifti": ".gii",
-               "gii": ".gii", "vtk": ".vtk"}
+               "vtk": ".vtk"}
 
 
 def check_options(*, method, workers, cluster, map_format, mapper, options=()):
@@ -1032,8 +1032,7 @@ def check_options(*, method, workers, cluster, map_format, mapper, options=()):
                          "to name a batch's maps by; map them one at a time with "
                          "`spherical map MESH -o lh.NAME` (or --format freesurfer)")
     if key not in MAP_FORMATS:
-        raise ValueError(f"map format {map_format!r}: use "
-                         + ", ".join(sorted(set(MAP_FORMATS) - {"gii"})))
+        raise ValueError(f"map format {map_format!r}: use " + ", ".join(MAP_FORMATS))
     map_format = MAP_FORMATS[key]
     if map_format == ".gii":
         import importlib.util
@@ -1382,8 +1381,7 @@ def register(sub):
     add_refine(p, "batch")
     add_clean(p)
     add_force(p, extra="redo meshes whose outputs are up to date")
-    p.add_argument("--format", default="ply",
-                   choices=("ply", "obj", "npz", "gifti", "vtk"),
+    p.add_argument("--format", default="ply", choices=tuple(MAP_FORMATS),
                    help="map file format (default: ply; gifti writes NAME_sphere.gii)")
     add_quiet(p)
     p.set_defaults(func=run, mapper=DEFAULT_MAPPER)
