@@ -13,9 +13,9 @@ with flip-safe, over-relaxed, coloured Gauss-Seidel sweeps.  Sweeps move
 one ring per sweep; what they leave along a long limb (its image stretched
 around the base and not yet shrunk along its length) is taken out by a few
 whole-mesh proxy steps on the full mesh
-(:func:`spherical.maps.refine_isometric.proxy_descent`).  Every choice depends on the
-geometry only (:func:`spherical.maps.hierarchy.geometric_order`), so a
-rotated, renumbered copy of a mesh gets the same map.
+(:func:`spherical.maps.refine_isometric.proxy_descent`).  Every choice
+depends on the geometry only (:func:`spherical.maps.hierarchy.geometric_order`),
+so a rotated, renumbered copy of a mesh gets the same map.
 
 A coarse level's triangles do not have the surface's shape: a coarse face on
 a thin limb spans a long stretch of it.  Each coarse face therefore stands for

@@ -13,8 +13,8 @@ import numpy as np
 
 from . import errors
 
-__all__ = ["cross", "unit_rows", "bbox_diagonal", "norms", "face_normals", "double_areas", "igl_arrays",
-           "vertex_masses", "vertex_areas", "distinct_rows"]
+__all__ = ["cross", "unit_rows", "bbox_diagonal", "norms", "face_normals",
+           "double_areas", "igl_arrays", "vertex_masses", "vertex_areas", "distinct_rows"]
 
 
 def distinct_rows(P):
