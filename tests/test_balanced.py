@@ -318,3 +318,28 @@ def test_proxy_descent_descends_flip_free_and_stops_by_gain():
     # it stopped because the last step gained little, not at the cap
     assert len(E) - 1 < 30 and E[-2] - E[-1] < 1e-3 * E[-2]
     assert all(a - b >= 1e-3 * a for a, b in zip(E[:-2], E[1:-1]))
+
+
+def test_the_same_mesh_gets_the_same_map_bit_for_bit():
+    # the whole-mesh steps solve with PARDISO when it is installed, whose
+    # threads sum in a varying order unless MKL's reproducible mode is on
+    # (spherical.mesh.sparse turns it on before MKL loads; run in a fresh
+    # process so that no earlier test has loaded MKL first).  The creature
+    # has 16k unknowns, above the size where SuperLU is used instead.
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("pypardiso")
+    code = ("import numpy as np\n"
+            "from spherical.mesh.shapes import creature\n"
+            "from spherical.maps.balanced import balanced_map\n"
+            "V, F = creature(1)\n"
+            "a, b = balanced_map(V, F), balanced_map(V, F)\n"
+            "assert a.details.global_steps > 0\n"
+            "print(np.array_equal(a.S, b.S))\n")
+    env = {k: v for k, v in os.environ.items() if k != "MKL_CBWR"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split()[-1] == "True"

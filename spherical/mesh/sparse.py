@@ -4,7 +4,8 @@
 of up to ``_SMALL`` unknowns with SuperLU in symmetric mode, larger ones with
 MKL PARDISO through pypardiso when it is installed (the optional ``fast``
 extra; multithreaded: two to four times faster than CHOLMOD from 10k to 480k
-unknowns on two cores), else with CHOLMOD through cholespy (a runtime
+unknowns on two cores; in MKL's reproducible mode, so that the same matrix
+gives the same solution bit for bit), else with CHOLMOD through cholespy (a runtime
 dependency); SuperLU is the last resort when neither imports.
 ``lu_solver`` is SuperLU for general matrices.  Both return a function
 ``solve(b)`` for ``b`` of shape ``(k,)`` or ``(k, r)``.  ``SPDSequence``
@@ -196,11 +197,19 @@ class _PardisoFactor:
             pass
 
 
-def _point_pypardiso_to_mkl():
-    """Set ``PYPARDISO_MKL_RT`` (pypardiso's documented setting) to the MKL
-    runtime installed next to Python, when it is unset: otherwise pypardiso
-    searches the whole ``sys.prefix`` tree for it on import and again for
-    every solver (0.4 s each in a virtual environment)."""
+def _prepare_pypardiso():
+    """Settings read when pypardiso loads MKL, made before it does.
+
+    ``MKL_CBWR=AUTO`` (unless set): MKL's conditional numerical
+    reproducibility, without which PARDISO's threads sum in a varying order
+    and the same matrix factors to results that differ from run to run in
+    the last bits (4e-10 after the balanced map's whole-mesh steps, enough to
+    change a remesh by a vertex).  ``PYPARDISO_MKL_RT`` (pypardiso's
+    documented setting) to the MKL runtime installed next to Python, when it
+    is unset: otherwise pypardiso searches the whole ``sys.prefix`` tree for
+    it on import and again for every solver (0.4 s each in a virtual
+    environment)."""
+    os.environ.setdefault("MKL_CBWR", "AUTO")
     if os.environ.get("PYPARDISO_MKL_RT"):
         return
     import glob
@@ -232,7 +241,7 @@ def _upper_csr(C):
 def _pardiso_solver(C, step):
     """PARDISO on the lower triangle ``C`` (CSC, sorted); None when pypardiso
     or its MKL runtime is not installed."""
-    _point_pypardiso_to_mkl()
+    _prepare_pypardiso()
     try:
         from pypardiso.pardiso_wrapper import PyPardisoError, PyPardisoSolver
 
@@ -356,7 +365,7 @@ class SPDSequence:
                 and np.array_equal(pattern[1], U.indices))
         if not same:
             self._free(slot)
-            _point_pypardiso_to_mkl()
+            _prepare_pypardiso()
             try:
                 from pypardiso.pardiso_wrapper import PyPardisoSolver
 
